@@ -1,0 +1,1 @@
+"""Planner plug-ins for sat_replay (registered through the ``sat_replay.planners`` entry points)."""

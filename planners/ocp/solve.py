@@ -1,0 +1,183 @@
+"""Named solve strategies (transcription + solver + options + warm start) and :func:`solve`."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from planners.ocp.collocation import transcribe_collocation, transcribe_combined
+from planners.ocp.guess import centre_guess, order_guess
+from planners.ocp.nlp import TranscribedNlp
+from planners.ocp.problem import OcpInstance, OcpModel
+from planners.ocp.result import OcpSolution, SolveStats, Trajectory
+from planners.ocp.shooting import transcribe_multiple_shooting
+
+Transcribe = Callable[[OcpModel, int], TranscribedNlp]
+
+IPOPT_QUIET: dict[str, Any] = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "ipopt.linear_solver": "mumps",
+}
+
+
+@dataclass(frozen=True)
+class Strategy:
+    """How to solve: a transcription, an NLP solver with its options, and the initial guess
+    (``centre``: no target information, the cold start; ``order``: a visiting-order rollout)."""
+
+    name: str
+    transcribe: Transcribe
+    description: str
+    solver: str = "ipopt"
+    options: Mapping[str, Any] = field(default_factory=dict)
+    guess: str = "centre"
+
+
+THESIS_STRATEGIES = ("collocation", "combined", "bfgs", "bfgs-loose")
+
+STRATEGIES: dict[str, Strategy] = {
+    s.name: s
+    for s in (
+        Strategy(
+            "collocation",
+            transcribe_collocation,
+            "4.3.1 pure collocation (Gauss-Legendre, degree 4 UAV / 2 icebergs), exact Hessian",
+        ),
+        Strategy(
+            "combined",
+            transcribe_combined,
+            "4.3.2 UAV collocation + Euler single shooting in the objective, exact Hessian",
+        ),
+        Strategy(
+            "bfgs",
+            transcribe_combined,
+            "4.3.3 combined with limited-memory BFGS",
+            options={"ipopt.hessian_approximation": "limited-memory"},
+        ),
+        Strategy(
+            "bfgs-loose",
+            transcribe_combined,
+            "4.3.3 BFGS- : combined, limited-memory BFGS, tol 1e-3",
+            options={"ipopt.hessian_approximation": "limited-memory", "ipopt.tol": 1e-3},
+        ),
+        Strategy(
+            "ms-rk4",
+            transcribe_multiple_shooting,
+            "multiple shooting, one RK4 step per 2 s interval, exact Hessian",
+        ),
+        Strategy(
+            "ms-rk4-warm",
+            transcribe_multiple_shooting,
+            "ms-rk4 started from a visiting-order pursuit rollout",
+            guess="order",
+        ),
+    )
+}
+
+
+def _options_key(opts: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
+    return tuple(sorted((k, repr(v)) for k, v in opts.items()))
+
+
+_SOLVERS: dict[tuple[int, str, tuple[tuple[str, str], ...]], ca.Function] = {}
+
+
+def solver_for(tn: TranscribedNlp, solver: str, options: Mapping[str, Any]) -> tuple[ca.Function, float]:
+    """The nlpsol Function for a transcribed NLP (cached); also the seconds spent building it."""
+    key = (id(tn), solver, _options_key(options))
+    if key in _SOLVERS:
+        return _SOLVERS[key], 0.0
+    t0 = time.perf_counter()
+    opts = dict(options)
+    if solver == "ipopt":
+        opts = {**IPOPT_QUIET, **opts}
+    fn = ca.nlpsol("ocp_" + tn.transcription.replace("-", "_"), solver, tn.nlp, opts)
+    _SOLVERS[key] = fn
+    return fn, time.perf_counter() - t0
+
+
+_STATUS = {
+    "Solve_Succeeded": "optimal",
+    "Solved_To_Acceptable_Level": "feasible",
+    "Maximum_Iterations_Exceeded": "time_limit",
+    "Maximum_CpuTime_Exceeded": "time_limit",
+    "Maximum_WallTime_Exceeded": "time_limit",
+    "Infeasible_Problem_Detected": "infeasible",
+}
+
+
+def _status(stats: Mapping[str, Any]) -> str:
+    ret = str(stats.get("return_status", ""))
+    if ret in _STATUS:
+        return _STATUS[ret]
+    return "optimal" if stats.get("success", False) else "failed"
+
+
+def initial_guess(instance: OcpInstance, kind: str) -> Trajectory:
+    if kind == "centre":
+        return centre_guess(instance)
+    if kind == "order":
+        return order_guess(instance)
+    raise ValueError(f"unknown initial guess {kind!r} (known: centre, order)")
+
+
+def solve(
+    instance: OcpInstance,
+    strategy: str | Strategy = "fast",
+    guess: Trajectory | None = None,
+    *,
+    options: Mapping[str, Any] | None = None,
+) -> OcpSolution:
+    """Solve ``instance`` with a named strategy (see :data:`STRATEGIES`).
+
+    ``guess`` overrides the strategy's initial guess (e.g. the shifted previous solution of a
+    receding horizon); ``options`` are merged over the strategy's solver options. Never raises
+    for a solver failure: the status says so.
+    """
+    strat = STRATEGIES[strategy] if isinstance(strategy, str) else strategy
+    t_start = time.perf_counter()
+    tb = time.perf_counter()
+    tn = strat.transcribe(instance.model, instance.n_intervals)
+    opts = {**strat.options, **(options or {})}
+    fn, build_solver_s = solver_for(tn, strat.solver, opts)
+    build_s = time.perf_counter() - tb
+    tg = time.perf_counter()
+    traj0 = guess if guess is not None else initial_guess(instance, strat.guess)
+    w0 = tn.initial(instance, traj0)
+    lbw, ubw = tn.bounds(instance)
+    guess_s = time.perf_counter() - tg
+    ts = time.perf_counter()
+    res = fn(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0, p=tn.parameters(instance))
+    solver_s = time.perf_counter() - ts
+    st = fn.stats()
+    w = np.asarray(res["x"]).ravel()
+    traj, terms = tn.read(w, instance)
+    wall_s = time.perf_counter() - t_start - build_s
+    stats = SolveStats(
+        status=_status(st),
+        success=bool(st.get("success", False)),
+        iterations=int(st.get("iter_count", 0)),
+        wall_s=wall_s,
+        solver_s=solver_s,
+        build_s=build_s if build_solver_s > 0 else 0.0,
+        guess_s=guess_s,
+        solver=strat.solver,
+        message=str(st.get("return_status", "")),
+    )
+    return OcpSolution(
+        strategy=strat.name,
+        trajectory=traj,
+        objective=float(res["f"]),
+        terms=terms,
+        stats=stats,
+        n_intervals=instance.n_intervals,
+        primal=w,
+        multipliers=(np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()),
+    )

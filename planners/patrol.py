@@ -1,0 +1,48 @@
+"""Lane geometry shared by the patrol base cases (5.7.2): parallel lanes along x, spaced two FOV
+radii apart so the sensor's swaths just touch, inset by one FOV radius from the area's edges."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+
+from sat_replay.types import Area, Plan, SolverStats, UavPlan, UavState, Waypoint, WorldSnapshot
+
+
+def lane_ys(area: Area, spacing_m: float) -> list[float]:
+    """Lane y coordinates covering [y_min, y_max] with swaths of width ``spacing_m``."""
+    n = max(1, math.ceil(area.height_m / spacing_m))
+    step = area.height_m / n
+    return [area.y_min_m + (i + 0.5) * step for i in range(n)]
+
+
+def lane_xs(area: Area, inset_m: float) -> tuple[float, float]:
+    inset = min(inset_m, area.width_m / 2)
+    return area.x_min_m + inset, area.x_max_m - inset
+
+
+def rotate_to_nearest(points: Sequence[Waypoint], uav: UavState) -> list[Waypoint]:
+    """The closed circuit ``points`` started at the point nearest the UAV."""
+    if not points:
+        return []
+    best = min(range(len(points)), key=lambda i: math.hypot(points[i].x_m - uav.x_m, points[i].y_m - uav.y_m))
+    return list(points[best:]) + list(points[:best])
+
+
+def circuit_plan(
+    snapshot: WorldSnapshot,
+    name: str,
+    version: str,
+    circuit: Sequence[Waypoint],
+    started: float,
+) -> Plan:
+    """A plan that flies ``circuit`` once for every UAV, from its nearest point."""
+    uavs = tuple(UavPlan(u.uav_id, tuple(rotate_to_nearest(circuit, u))) for u in snapshot.uavs)
+    return Plan(
+        snapshot.t_s,
+        name,
+        version,
+        uavs,
+        SolverStats("heuristic", wall_s=time.perf_counter() - started),
+    )

@@ -1,0 +1,42 @@
+"""``random``: random waypoints, base case 3 (5.7.2).
+
+The UAV flies to a waypoint drawn uniformly in the area and gets a new one when it arrives or
+after 50 s of trying (the thesis found 50 s best). Draws come from the planner's own generator,
+seeded from the mission, so the world never depends on them."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from planners.base import take_params
+from sat_replay.types import ParamValue, Plan, SolverStats, UavPlan, Waypoint, WorldSnapshot
+
+DEFAULTS: dict[str, ParamValue] = {"give_up_s": 50.0}
+
+
+class RandomWaypointPlanner:
+    name = "random"
+    version = "1.0.0"
+    description = "Random waypoints in the area, renewed on arrival or after 50 s (base case 3)"
+    oracle = False
+    defaults = DEFAULTS
+
+    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
+        self.params = take_params(self.name, params, DEFAULTS)
+        self.rng = rng
+        self.replan_period_s = float(self.params["give_up_s"])
+        self.replan_on = frozenset({"waypoint_reached"})
+
+    def plan(self, snapshot: WorldSnapshot) -> Plan:
+        started = time.perf_counter()
+        area = snapshot.area
+        uavs = []
+        for uav in snapshot.uavs:
+            x = float(self.rng.uniform(area.x_min_m, area.x_max_m))
+            y = float(self.rng.uniform(area.y_min_m, area.y_max_m))
+            uavs.append(UavPlan(uav.uav_id, (Waypoint(x, y),)))
+        stats = SolverStats("heuristic", wall_s=time.perf_counter() - started)
+        return Plan(snapshot.t_s, self.name, self.version, tuple(uavs), stats)

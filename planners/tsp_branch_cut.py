@@ -1,0 +1,244 @@
+"""Branch-and-cut for the binary TSP formulation (:mod:`planners.tsp_dfj`).
+
+The thesis re-solves the MILP after adding the subtour constraints of each integer solution. HiGHS
+1.16 offers no lazy-constraint callback (see :mod:`planners.tsp_lp`), and interrupting its MIP at
+every integer solution with subtours restarts its search each time, so the search is done here on
+one warm LP instead:
+
+1. root: the LP over candidate edges (k nearest neighbours + the incumbent's edges); subtour
+   constraints (3.13e) separated on the fractional solution (components, then Stoer–Wagner) and
+   blossoms, the LP re-solved warm after each round; missing edges priced in until none has a
+   negative reduced cost: the root bound is then valid over all edges;
+2. an LP-guided tour (greedy on the LP values, then 2-opt/Or-opt) may improve the incumbent;
+3. reduced-cost fixing against the incumbent: every edge with z_root + rc_e above what a better
+   tour may cost is left out (or fixed to 0), every other edge becomes a column;
+4. best-first branching on the most fractional edge (x_e = 1 branch first among equal bounds),
+   with the same separation at every node, so an integral node solution is always a tour; nodes
+   whose bound reaches the incumbent minus the proof gap are pruned.
+
+With a time limit the best tour is returned with the smallest bound among the open nodes.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planners.tsp_bounds import ProofRule
+from planners.tsp_dfj import DfjRelaxation, HandleRow, candidate_edges, cycles_of, subtour_handle
+from planners.tsp_heuristics import greedy_edge_tour, local_search, tour_length
+from planners.tsp_lp import LpOutcome
+from planners.tsp_separation import SupportGraph, separate_blossoms, separate_subtour_sets
+
+_INTEGRAL_TOL = 1e-6
+_FIX_MARGIN = 1e-6  # reduced-cost fixing must clear its target by this (relative)
+_TAIL_ROUNDS = 3  # blossom rounds stop when the bound rose less than _TAIL_REL over these
+_TAIL_REL = 1e-5
+_MAX_CUT_ROUNDS = 50
+
+
+@dataclass
+class SearchOutcome:
+    tour: np.ndarray
+    length: float
+    bound: float
+    optimal: bool
+    status: str
+    rounds: int = 0
+    cuts: int = 0
+    nodes: int = 0
+
+
+@dataclass(order=True)
+class _Node:
+    bound: float
+    neg_depth: int
+    seq: int
+    decisions: tuple[tuple[int, float], ...] = field(compare=False)
+
+
+class BranchAndCut:
+    """One TSP search; ``run`` returns a :class:`SearchOutcome`."""
+
+    def __init__(
+        self, d: np.ndarray, start_tour: np.ndarray, deadline: float, solver: str
+    ) -> None:
+        self.d = d
+        self.n = int(d.shape[0])
+        self.rule = ProofRule.for_matrix(d)
+        self.deadline = deadline
+        self.best_tour = start_tour
+        self.best_len = tour_length(d, start_tour)
+        self.relax = DfjRelaxation(d, candidate_edges(d, start_tour), solver)
+        self.rounds = 0
+        self.cuts = 0
+        self.nodes = 0
+        self._lo = np.zeros(self.relax.n_cols)
+        self._hi = np.ones(self.relax.n_cols)
+        self._base_hi = np.ones(self.relax.n_cols)
+
+    # --- bookkeeping -------------------------------------------------------------------------
+    def _remaining_s(self) -> float:
+        return self.deadline - time.perf_counter()
+
+    def _target(self) -> float:
+        """A node is worth exploring only if its bound is below this."""
+        return self.best_len - self.rule.gap(self.best_len)
+
+    def _offer(self, tour: np.ndarray) -> None:
+        length = tour_length(self.d, tour)
+        if length < self.best_len - 1e-12 * max(1.0, abs(length)):
+            self.best_tour, self.best_len = tour, length
+
+    def _grow_bounds(self) -> None:
+        extra = self.relax.n_cols - self._lo.size
+        if extra > 0:
+            self._lo = np.r_[self._lo, np.zeros(extra)]
+            self._hi = np.r_[self._hi, np.ones(extra)]
+            self._base_hi = np.r_[self._base_hi, np.ones(extra)]
+
+    def _apply(self, decisions: tuple[tuple[int, float], ...]) -> None:
+        lo = np.zeros(self.relax.n_cols)
+        hi = self._base_hi.copy()
+        for col, value in decisions:
+            lo[col] = hi[col] = value
+        changed = np.flatnonzero((lo != self._lo) | (hi != self._hi))
+        self.relax.model.set_col_bounds(changed, lo[changed], hi[changed])
+        self._lo, self._hi = lo, hi
+
+    # --- cutting planes ----------------------------------------------------------------------
+    def _cut_loop(self, prune: bool) -> LpOutcome | None:
+        """Solve the LP, add violated subtour rows (3.13e), then blossoms, repeat. Returns the
+        last LP (None if it failed); stops early once the bound reaches the target."""
+        history: list[float] = []
+        for _ in range(_MAX_CUT_ROUNDS):
+            if self._remaining_s() <= 0:
+                return None
+            lp = self.relax.model.solve_lp(self._remaining_s())
+            self.rounds += 1
+            if lp.status != "optimal" or lp.x is None:
+                return lp
+            if prune and lp.objective >= self._target():
+                return lp
+            history.append(lp.objective)
+            graph = SupportGraph.from_edges(self.n, self.relax.cols, lp.x)
+            rows = [subtour_handle(self.n, vs.nodes) for vs in separate_subtour_sets(graph, 0)]
+            if not rows and not self._tailing(history):
+                rows = [HandleRow(b.handle, b.teeth, b.rhs) for b in separate_blossoms(graph)]
+            if not rows:
+                return lp
+            self.relax.add_rows(rows)
+            self.cuts += len(rows)
+        return lp
+
+    @staticmethod
+    def _tailing(history: list[float]) -> bool:
+        if len(history) <= _TAIL_ROUNDS:
+            return False
+        old, new = history[-1 - _TAIL_ROUNDS], history[-1]
+        return new - old < _TAIL_REL * max(1.0, abs(new))
+
+    def _root(self) -> LpOutcome | None:
+        """Cut and price until the LP over the columns is optimal over all edges."""
+        while True:
+            lp = self._cut_loop(prune=False)
+            if lp is None or lp.x is None:
+                return None
+            added = self.relax.price(lp, limit=max(50, self.n))
+            self._grow_bounds()
+            if added == 0:
+                return lp
+
+    def _lp_tour(self, lp: LpOutcome) -> None:
+        """Greedy on the LP support by decreasing value, then on the other columns, then
+        2-opt/Or-opt around the edges the LP did not suggest."""
+        assert lp.x is not None
+        cols = self.relax.cols
+        order = np.lexsort((self.d[cols[:, 0], cols[:, 1]], -lp.x))
+        support = order[lp.x[order] > 1e-6]
+        tour = greedy_edge_tour(self.d, cols[support], pool=cols)
+        nxt = np.roll(tour, -1)
+        suggested = lp.x[self.relax.col_index[tour, nxt]] > 0.5
+        suggested &= self.relax.col_index[tour, nxt] >= 0
+        active = np.unique(np.r_[tour[~suggested], nxt[~suggested]])
+        self._offer(local_search(self.d, tour, active_nodes=active))
+
+    def _fix(self, z: float, rc: np.ndarray) -> None:
+        """Reduced-cost fixing: add every edge with z + rc ≤ target as a column, cap the others
+        at 0. Valid for tours shorter than the target (the root LP is over all edges)."""
+        target = self._target() + _FIX_MARGIN * max(1.0, abs(self._target()))
+        keep = z + rc <= target
+        self.relax.add_edges(self.relax.missing_edges(keep))
+        self._grow_bounds()
+        cols = self.relax.cols
+        out = ~keep[cols[:, 0], cols[:, 1]]
+        self._base_hi[out] = 0.0
+
+    # --- search ------------------------------------------------------------------------------
+    def run(self) -> SearchOutcome:
+        root = self._root()
+        if root is None or root.x is None:
+            return self._outcome(-math.inf)
+        self._lp_tour(root)
+        bound = root.objective
+        rc_root = self.relax.reduced_costs(root)
+        self._fix(root.objective, rc_root)
+        self._apply(())
+        heap = [_Node(bound, 0, 0, ())]
+        seq = 1
+        while heap:
+            node = heapq.heappop(heap)
+            if node.bound >= self._target():
+                continue
+            if self._remaining_s() <= 0:
+                heapq.heappush(heap, node)
+                break
+            self._apply(node.decisions)
+            lp = self._cut_loop(prune=True)
+            self.nodes += 1
+            if lp is None:
+                heapq.heappush(heap, node)
+                break
+            if lp.status == "infeasible" or lp.x is None or lp.objective >= self._target():
+                continue
+            x = lp.x
+            frac = np.abs(x - np.round(x))
+            if frac.max() < _INTEGRAL_TOL:  # no subtour row is violated: a tour
+                cycles = cycles_of(self.n, self.relax.cols[x > 0.5])
+                if len(cycles) == 1:
+                    self._offer(cycles[0])
+                    self._fix(root.objective, rc_root)
+                continue
+            if self.nodes % 10 == 1:
+                self._lp_tour(lp)
+            col = int(np.argmin(np.abs(x - 0.5)))
+            depth = -node.neg_depth + 1
+            for value in (1.0, 0.0):
+                child = (*node.decisions, (col, value))
+                heapq.heappush(heap, _Node(lp.objective, -depth, seq, child))
+                seq += 1
+        open_bound = min((nd.bound for nd in heap), default=math.inf)
+        return self._outcome(min(open_bound, self.best_len) if heap else self.best_len, bound)
+
+    def _outcome(self, bound: float, root_bound: float = -math.inf) -> SearchOutcome:
+        bound = max(bound, root_bound) if math.isfinite(root_bound) else bound
+        bound = self.rule.tidy(bound, self.best_len)
+        optimal = self.rule.proves(bound, self.best_len)
+        if optimal:
+            status = "optimal"
+        else:
+            status = "time_limit" if self._remaining_s() <= 0 else "feasible"
+        return SearchOutcome(
+            tour=self.best_tour,
+            length=self.best_len,
+            bound=bound,
+            optimal=optimal,
+            status=status,
+            rounds=self.rounds,
+            cuts=self.cuts,
+            nodes=self.nodes,
+        )

@@ -1,0 +1,3 @@
+from sat_replay.cli.app import main
+
+main()

@@ -1,0 +1,1 @@
+"""The ``sat-replay`` command line (typer + rich)."""

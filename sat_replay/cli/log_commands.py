@@ -1,0 +1,83 @@
+"""``sat-replay info | doctor | recover``: look into, check and save mission logs.
+
+Errors a user can cause (a missing file, a file that is not MCAP, an MCAP that is not a mission
+log) are SatReplayErrors: ``sat_replay.cli.app.main`` prints them as one line and exits 2.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from sat_replay.cli.app import app
+from sat_replay.log import recovery
+
+LogArg = Annotated[Path, typer.Argument(help="An MCAP mission log.", show_default=False)]
+
+
+@app.command("info")
+def info_command(
+    log: LogArg,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """What a mission log holds: topics and counts, duration, scenario, planner."""
+    info = recovery.inspect(log)
+    if as_json:
+        typer.echo(json.dumps(info.to_json()))
+        return
+    console = Console()
+    state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"
+    console.print(f"[bold]{info.path}[/]: {state}")
+    planner = f"{info.planner['name']} {info.planner['version']}" if info.planner else "-"
+    console.print(f"scenario {info.scenario or '-'}, planner {planner}")
+    span = "" if info.start_s is None else f" ({info.start_s:.3f} s to {info.end_s:.3f} s)"
+    console.print(f"{info.messages} messages over {info.duration_s:.3f} s{span}")
+    table = Table("topic", "messages")
+    for topic, count in info.topics.items():
+        table.add_row(topic, str(count))
+    console.print(table)
+    for problem in info.problems:
+        console.print(f"[yellow]problem[/]: {problem}", highlight=False)
+
+
+@app.command("doctor")
+def doctor_command(log: LogArg) -> None:
+    """Check a mission log. Exit 0 healthy, 1 damaged (says what), 2 not a mission log."""
+    report = recovery.doctor(log)
+    if report.healthy:
+        typer.echo(f"healthy: {report.path} ({report.messages_checked} messages checked)")
+        return
+    typer.echo(f"damaged: {report.path}")
+    for problem in report.problems:
+        typer.echo(f"  {problem}")
+    typer.echo(f"  (run `sat-replay recover {report.path} OUT.mcap` to save what can be read)")
+    raise typer.Exit(code=1)
+
+
+@app.command("recover")
+def recover_command(
+    input_log: Annotated[Path, typer.Argument(metavar="IN", help="The damaged or cut-short log.")],
+    output_log: Annotated[Path, typer.Argument(metavar="OUT", help="The new log to write.")],
+    force: Annotated[bool, typer.Option("--force", help="Replace OUT if it exists.")] = False,
+) -> None:
+    """Write a complete log with every message that can still be read from IN."""
+    report = recovery.recover(input_log, output_log, overwrite=force)
+    last = "-" if report.last_good_t_s is None else f"{report.last_good_t_s:.3f} s"
+    salvaged = f" ({report.messages_salvaged} from a chunk cut short)" * bool(
+        report.messages_salvaged
+    )
+    typer.echo(
+        f"recovered {report.output}: kept {report.messages_kept} messages{salvaged}, "
+        f"last good time {last}"
+    )
+    if not report.dropped:
+        typer.echo("dropped: nothing")
+    for line in report.dropped:
+        typer.echo(f"dropped: {line}")
+    for line in report.warnings:
+        typer.echo(f"warning: {line}")

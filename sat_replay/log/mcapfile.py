@@ -1,0 +1,364 @@
+"""A lean MCAP writer for field recording: chunked, zstd, indexed, flushed chunk by chunk.
+
+Why not ``mcap.writer.Writer``: it costs ~9 µs per message here (a record builder per field),
+twice the whole per-message budget of the simulator, and it does not hand finished chunks to the
+operating system. This writer appends message records to a ``bytearray`` with one
+``struct.pack`` (~1 µs) and writes every other record with the ``mcap.records`` classes, so the
+file layout is exactly the library's.
+
+Layout of a file written here::
+
+    magic, Header, Metadata*, (Schema, Channel)* as topics appear, Chunk + its MessageIndex
+    records, ..., DataEnd, summary (Schema, Channel, Statistics, ChunkIndex, MetadataIndex,
+    SummaryOffset), Footer, magic
+
+Schemas, channels and metadata are written outside chunks, each as soon as it is known, so a
+damaged chunk never takes a channel definition with it. Each finished chunk, with its message
+indexes, goes to the OS in one ``write`` call on an unbuffered file (optionally followed by
+``fsync``): a killed recorder loses at most the chunk in progress.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import zlib
+from pathlib import Path
+from typing import Any, Literal
+
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+
+MAGIC = b"\x89MCAP0\r\n"
+Compression = Literal["zstd", "none"]
+
+_MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, times
+_MESSAGE_FIXED_BYTES = 2 + 4 + 8 + 8
+_OP_MESSAGE = int(Opcode.MESSAGE)
+_INDEX_HEADER = struct.Struct("<BQHI")  # opcode, record length, channel, records byte length
+_FOOTER_PREFIX = struct.Struct("<BQQQ")
+_ZSTD_BLOCK_BYTES = 32 * 1024
+"""The compressor ends a zstd block every 32 KiB of records, so a chunk cut short still
+decompresses up to its last complete block (see recovery.py); costs < 1 % in size."""
+
+
+class McapFileWriter:
+    """Writes one MCAP file. Not thread-safe; call :meth:`close` (or use ``with``) to finish.
+
+    A chunk is finished and flushed once its uncompressed records reach ``chunk_size_bytes``,
+    or before a message that would make it span ``chunk_span_ns`` of log time or more.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        chunk_size_bytes: int,
+        chunk_span_ns: int,
+        compression: Compression = "zstd",
+        fsync: bool = False,
+        library: str = "sat_replay",
+        profile: str = "",
+    ) -> None:
+        if chunk_size_bytes <= 0 or chunk_span_ns <= 0:
+            raise ValueError("chunk_size_bytes and chunk_span_ns must be positive")
+        if compression not in ("zstd", "none"):
+            raise ValueError(f"compression must be 'zstd' or 'none', got {compression!r}")
+        self.path = Path(path)
+        self._file = open(self.path, "wb", buffering=0)  # noqa: SIM115 -- closed in close()
+        self._pos = 0
+        self._data_crc = 0
+        self._fsync = fsync
+        self._chunk_size = chunk_size_bytes
+        self._chunk_span_ns = chunk_span_ns
+        self._compression = compression
+        self._zstd = zstandard.ZstdCompressor(level=3, write_content_size=True)
+        self._schemas: list[Schema] = []
+        self._channels: list[Channel] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._counts: dict[int, int] = {}
+        self._start_ns: int | None = None
+        self._end_ns = 0
+        self._closed = False
+        self._buf = bytearray()
+        self._index: dict[int, list[tuple[int, int]]] = {}
+        self._chunk_max_ns = self._chunk_first_ns = 0
+        self._chunk_sorted = True
+        self._reset_chunk()
+        self._emit(MAGIC)
+        self._emit_record(Header(profile=profile, library=library))
+
+    # --- records outside chunks ---------------------------------------------------------
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """Write a Metadata record now (and index it in the summary)."""
+        offset = self._pos
+        length = self._emit_record(Metadata(name=name, metadata=data))
+        self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
+
+    def add_schema(self, name: str, encoding: str, data: bytes) -> int:
+        """Write a Schema record now; returns its id (1, 2, ...)."""
+        schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
+        self._schemas.append(schema)
+        self._emit_record(schema)
+        return schema.id
+
+    def add_channel(
+        self, topic: str, message_encoding: str, schema_id: int, metadata: dict[str, str] | None
+    ) -> int:
+        """Write a Channel record now; returns its id (1, 2, ...)."""
+        channel = Channel(
+            id=len(self._channels) + 1,
+            topic=topic,
+            message_encoding=message_encoding,
+            schema_id=schema_id,
+            metadata=dict(metadata or {}),
+        )
+        self._channels.append(channel)
+        self._counts[channel.id] = 0
+        self._emit_record(channel)
+        return channel.id
+
+    # --- messages -------------------------------------------------------------------------
+
+    def add_message(
+        self, channel_id: int, log_ns: int, data: bytes, publish_ns: int, sequence: int
+    ) -> None:
+        """Append a message record to the chunk in progress (times: ns, unsigned 64-bit)."""
+        if self._closed:
+            raise ValueError(f"{self.path}: write after close")
+        buf = self._buf
+        if not buf:
+            self._chunk_first_ns = log_ns
+        elif log_ns - self._chunk_first_ns >= self._chunk_span_ns:
+            self.finish_chunk()  # a chunk spans less than chunk_span_ns of log time
+            buf = self._buf
+            self._chunk_first_ns = log_ns
+        index = self._index.get(channel_id)
+        if index is None:
+            index = self._index[channel_id] = []
+        index.append((log_ns, len(buf)))
+        buf += _MESSAGE_HEADER.pack(
+            _OP_MESSAGE,
+            _MESSAGE_FIXED_BYTES + len(data),
+            channel_id,
+            sequence,
+            log_ns,
+            publish_ns,
+        )
+        buf += data
+        if log_ns >= self._chunk_max_ns:
+            self._chunk_max_ns = log_ns
+        else:
+            self._chunk_sorted = False
+        if len(buf) >= self._chunk_size:
+            self.finish_chunk()
+
+    def finish_chunk(self) -> None:
+        """Compress the chunk in progress, write it with its indexes, flush to the OS.
+
+        Messages added out of log-time order within the chunk are put in order first (viewers
+        such as Rerun flag chunks whose rows are out of order); ties keep their order.
+        """
+        if not self._buf:
+            return
+        if not self._chunk_sorted:
+            self._sort_chunk()
+        raw = bytes(self._buf)
+        if self._compression == "zstd":
+            compression, data = "zstd", self._compress(raw)
+        else:
+            compression, data = "", raw
+        chunk = Chunk(
+            compression=compression,
+            data=data,
+            message_start_time=min(entries[0][0] for entries in self._index.values()),
+            message_end_time=self._chunk_max_ns,
+            uncompressed_crc=zlib.crc32(raw),
+            uncompressed_size=len(raw),
+        )
+        builder = RecordBuilder()
+        chunk.write(builder)
+        chunk_length = builder.count
+        parts = [builder.end()]
+        offsets: dict[int, int] = {}
+        at = self._pos + chunk_length
+        for channel_id, entries in self._index.items():
+            offsets[channel_id] = at
+            part = _message_index_bytes(channel_id, entries)
+            parts.append(part)
+            at += len(part)
+            self._counts[channel_id] += len(entries)
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=chunk.message_start_time,
+                message_end_time=chunk.message_end_time,
+                chunk_start_offset=self._pos,
+                chunk_length=chunk_length,
+                message_index_offsets=offsets,
+                message_index_length=at - self._pos - chunk_length,
+                compression=compression,
+                compressed_size=len(data),
+                uncompressed_size=len(raw),
+            )
+        )
+        if self._start_ns is None or chunk.message_start_time < self._start_ns:
+            self._start_ns = chunk.message_start_time
+        self._end_ns = max(self._end_ns, chunk.message_end_time)
+        self._emit(b"".join(parts))
+        if self._fsync:
+            os.fsync(self._file.fileno())
+        self._reset_chunk()
+
+    # --- finishing ------------------------------------------------------------------------
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def message_count(self) -> int:
+        """Messages in finished chunks plus the chunk in progress."""
+        return sum(self._counts.values()) + self.pending_messages
+
+    @property
+    def pending_messages(self) -> int:
+        """Messages of the chunk in progress (not yet handed to the OS)."""
+        return sum(len(v) for v in self._index.values())
+
+    def close(self) -> None:
+        """Finish the last chunk, write DataEnd, the summary, the footer; fsync; close."""
+        if self._closed:
+            return
+        try:
+            self.finish_chunk()
+            self._emit_record(DataEnd(data_section_crc=self._data_crc))
+            self._write_summary()
+            os.fsync(self._file.fileno())
+        finally:
+            self._closed = True
+            self._file.close()
+
+    def abandon(self) -> None:
+        """Close the file as a recorder that lost power would leave it (for tests and tools):
+        finished chunks only, no summary."""
+        if not self._closed:
+            self._closed = True
+            self._file.close()
+
+    def _write_summary(self) -> None:
+        summary_start = self._pos
+        builder = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+
+        def group(opcode: Opcode, records: list[Any]) -> None:
+            start = builder.count
+            for record in records:
+                record.write(builder)
+            if records:
+                offsets.append(SummaryOffset(opcode, summary_start + start, builder.count - start))
+
+        statistics = Statistics(
+            message_count=sum(self._counts.values()),
+            schema_count=len(self._schemas),
+            channel_count=len(self._channels),
+            attachment_count=0,
+            metadata_count=len(self._metadata_indexes),
+            chunk_count=len(self._chunk_indexes),
+            message_start_time=self._start_ns or 0,
+            message_end_time=self._end_ns,
+            channel_message_counts=dict(self._counts),
+        )
+        group(Opcode.SCHEMA, self._schemas)
+        group(Opcode.CHANNEL, self._channels)
+        group(Opcode.STATISTICS, [statistics])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        summary_offset_start = summary_start + builder.count
+        for offset in offsets:
+            offset.write(builder)
+        summary = builder.end()
+        crc = zlib.crc32(summary)
+        crc = zlib.crc32(
+            _FOOTER_PREFIX.pack(Opcode.FOOTER, 20, summary_start, summary_offset_start), crc
+        )
+        footer = RecordBuilder()
+        Footer(summary_start, summary_offset_start, crc).write(footer)
+        self._emit(summary + footer.end() + MAGIC)
+
+    # --- internals ------------------------------------------------------------------------
+
+    def _reset_chunk(self) -> None:
+        self._buf = bytearray()
+        self._index = {}
+        self._chunk_max_ns = -1
+        self._chunk_first_ns = -1
+        self._chunk_sorted = True
+
+    def _sort_chunk(self) -> None:
+        """Rebuild the chunk's records and indexes in (log time, arrival) order."""
+        old = self._buf
+        records = sorted(
+            (log_ns, offset, channel_id)
+            for channel_id, entries in self._index.items()
+            for log_ns, offset in entries
+        )
+        self._buf = bytearray()
+        self._index = {}
+        for log_ns, offset, channel_id in records:
+            (length,) = struct.unpack_from("<Q", old, offset + 1)
+            self._index.setdefault(channel_id, []).append((log_ns, len(self._buf)))
+            self._buf += old[offset : offset + 9 + length]
+
+    def _compress(self, raw: bytes) -> bytes:
+        compressor = self._zstd.compressobj(size=len(raw))
+        parts = []
+        for start in range(0, len(raw), _ZSTD_BLOCK_BYTES):
+            parts.append(compressor.compress(raw[start : start + _ZSTD_BLOCK_BYTES]))
+            parts.append(compressor.flush(zstandard.COMPRESSOBJ_FLUSH_BLOCK))
+        parts.append(compressor.flush(zstandard.COMPRESSOBJ_FLUSH_FINISH))
+        return b"".join(parts)
+
+    def _emit_record(self, record: Header | Metadata | Schema | Channel | DataEnd) -> int:
+        builder = RecordBuilder()
+        record.write(builder)
+        data = builder.end()
+        self._emit(data)
+        return len(data)
+
+    def _emit(self, data: bytes) -> None:
+        """Hand bytes to the OS now (unbuffered file: one write call, retried if short)."""
+        if self._closed:
+            raise ValueError(f"{self.path}: write after close")
+        view = memoryview(data)
+        while view:
+            written = self._file.write(view)
+            if written is None:  # non-blocking file; not used here
+                continue
+            view = view[written:]
+        self._pos += len(data)
+        self._data_crc = zlib.crc32(data, self._data_crc)
+
+
+def _message_index_bytes(channel_id: int, entries: list[tuple[int, int]]) -> bytes:
+    """A MessageIndex record: (log time, offset in the chunk's records) per message."""
+    flat = [value for entry in entries for value in entry]
+    body_length = 16 * len(entries)
+    return _INDEX_HEADER.pack(
+        Opcode.MESSAGE_INDEX, 2 + 4 + body_length, channel_id, body_length
+    ) + struct.pack(f"<{len(flat)}Q", *flat)

@@ -1,0 +1,274 @@
+"""``MissionWriter``: records a mission into an MCAP mission log.
+
+Time base: every message's MCAP ``log_time`` and ``publish_time`` are the mission time
+``round(t_s * 1e9)`` in nanoseconds since the mission start (t_s = 0 is the epoch, log time 0);
+the message itself also carries ``t_s`` as a double, exactly.
+
+Chunking and flushing: a chunk is finished when its uncompressed records reach
+``chunk_size_bytes`` (256 KiB by default) or its messages span ``chunk_span_s`` of mission time
+(10 s by default), whichever comes first, and goes to the OS at once. A field recorder that dies
+loses at most the chunk in progress, i.e. at most 10 s of data; 256 KiB keeps zstd at a good
+ratio (a mission is ~4 MB compressed) while a chunk is decompressed in ~1 ms when a viewer
+seeks. Chunks are cut on mission time, not wall-clock time, so the same run gives the same file.
+``fsync=True`` also forces every chunk to the disk (survives power loss, not just a killed
+process), for a few ms per chunk.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap_protobuf.schema import build_file_descriptor_set
+
+import sat_replay
+from sat_replay.log import topics
+from sat_replay.log.convert import (
+    DOMAIN_TYPES,
+    MESSAGE_CLASSES,
+    MISSION_METADATA_KEY,
+    MISSION_METADATA_NAME,
+    NS_PER_S,
+    Encoder,
+    config_to_json,
+    time_ns,
+)
+from sat_replay.log.errors import LogWriteError
+from sat_replay.log.geodesy import LocalTangentPlane
+from sat_replay.log.mcapfile import Compression, McapFileWriter
+from sat_replay.log.topics import TopicKind
+from sat_replay.types import (
+    DetectionSet,
+    Event,
+    MissionConfig,
+    NvpSet,
+    Plan,
+    ProbabilityGrid,
+    TrackSet,
+    TruthSet,
+    UavState,
+)
+
+MAX_T_S = 1.8e10
+"""Log times are unsigned 64-bit nanoseconds: t_s below 1.8e10 s (570 years) fit."""
+DEFAULT_CHUNK_SIZE_BYTES = 256 * 1024
+DEFAULT_CHUNK_SPAN_S = 10.0
+LIBRARY = f"sat_replay/{sat_replay.__version__}"
+
+
+class MissionWriter:
+    """Writes one mission log. Use as a context manager; not thread-safe.
+
+    ``write_fix`` adds ``/uav/<id>/fix`` (foxglove.LocationFix) beside every UAV state,
+    ``write_foxglove_grid`` adds ``/estimate/grid/foxglove`` (foxglove.Grid) beside every grid.
+    Raises LogWriteError for a time, topic or value that cannot be stored; the file is left
+    valid up to the last finished chunk and :meth:`close` still finishes it.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        config: MissionConfig,
+        *,
+        chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES,
+        chunk_span_s: float = DEFAULT_CHUNK_SPAN_S,
+        compression: Compression = "zstd",
+        fsync: bool = False,
+        write_fix: bool = True,
+        write_foxglove_grid: bool = True,
+    ) -> None:
+        self.path = Path(path)
+        self.config = config
+        try:
+            self._plane = LocalTangentPlane(config.origin)
+        except ValueError as exc:
+            raise LogWriteError(self.path, f"mission config origin: {exc}") from None
+        if not (math.isfinite(chunk_span_s) and chunk_span_s > 0):
+            raise LogWriteError(self.path, f"chunk_span_s must be > 0, got {chunk_span_s!r}")
+        mission_json = config_to_json(config)
+        try:
+            self._file = McapFileWriter(
+                self.path,
+                chunk_size_bytes=chunk_size_bytes,
+                chunk_span_ns=time_ns(chunk_span_s),
+                compression=compression,
+                fsync=fsync,
+                library=LIBRARY,
+            )
+        except OSError as exc:
+            raise LogWriteError(self.path, f"cannot create the log ({exc.strerror})") from None
+        except ValueError as exc:
+            raise LogWriteError(self.path, str(exc)) from None
+        self._file.add_metadata(MISSION_METADATA_NAME, {MISSION_METADATA_KEY: mission_json})
+        self._encoder = Encoder()
+        self._write_fix = write_fix
+        self._write_foxglove_grid = write_foxglove_grid
+        self._schema_ids: dict[TopicKind, int] = {}
+        self._channels: dict[str, _Channel] = {}
+        self._uav_topics: dict[int, tuple[str, str]] = {}
+
+    # --- context manager ------------------------------------------------------------------
+
+    def __enter__(self) -> MissionWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Finish the log: last chunk, summary, footer. Idempotent."""
+        self._file.close()
+
+    @property
+    def message_count(self) -> int:
+        """Messages written so far."""
+        return self._file.message_count
+
+    @property
+    def pending_messages(self) -> int:
+        """Messages of the chunk in progress: what a crash now would lose."""
+        return self._file.pending_messages
+
+    # --- writing --------------------------------------------------------------------------
+
+    def write(self, topic: str, t_s: float, obj: Any) -> None:
+        """Write ``obj`` on ``topic`` at mission time ``t_s`` (s, >= 0; the MCAP log time).
+
+        Writes exactly the one message: views (fix, foxglove grid) come from the typed methods.
+        """
+        kind = topics.kind_of(topic)
+        if kind is None:
+            raise LogWriteError(self.path, f"{topic!r} is not a mission-log topic")
+        expected = DOMAIN_TYPES[kind]
+        if type(obj) is not expected:
+            raise LogWriteError(
+                self.path,
+                f"topic {topic} carries {expected.__name__}, got {type(obj).__name__}",
+            )
+        uav_id = getattr(obj, "uav_id", None)
+        if kind in (TopicKind.UAV_STATE, TopicKind.UAV_FIX) and uav_id != topics.uav_id_of(topic):
+            raise LogWriteError(self.path, f"topic {topic} got a message of UAV {uav_id}")
+        self._write(topic, kind, t_s, obj)
+
+    def write_uav_state(self, state: UavState) -> None:
+        """``/uav/<id>/state`` and (unless disabled) its geodetic ``/uav/<id>/fix``."""
+        pair = self._uav_topics.get(state.uav_id)
+        if pair is None:
+            pair = self._uav_topic_pair(state.uav_id)
+        self._write(pair[0], TopicKind.UAV_STATE, state.t_s, state)
+        if self._write_fix:
+            data = self._encoder.fix_of_state(state, self._plane)
+            self._write_data(pair[1], TopicKind.UAV_FIX, state.t_s, data)
+
+    def write_detections(self, detections: DetectionSet) -> None:
+        self._write(topics.DETECTIONS, TopicKind.DETECTIONS, detections.t_s, detections)
+
+    def write_truth(self, truth: TruthSet) -> None:
+        self._write(topics.TRUTH, TopicKind.TRUTH, truth.t_s, truth)
+
+    def write_tracks(self, tracks: TrackSet) -> None:
+        self._write(topics.TRACKS, TopicKind.TRACKS, tracks.t_s, tracks)
+
+    def write_grid(self, grid: ProbabilityGrid) -> None:
+        """``/estimate/grid`` and (unless disabled) ``/estimate/grid/foxglove``."""
+        self._write(topics.GRID, TopicKind.GRID, grid.t_s, grid)
+        if self._write_foxglove_grid:
+            self._write(topics.GRID_FOXGLOVE, TopicKind.GRID_FOXGLOVE, grid.t_s, grid)
+
+    def write_nvp(self, nvp: NvpSet) -> None:
+        self._write(topics.NVP, TopicKind.NVP, nvp.t_s, nvp)
+
+    def write_plan(self, plan: Plan) -> None:
+        self._write(topics.PLAN, TopicKind.PLAN, plan.t_s, plan)
+
+    def write_event(self, event: Event) -> None:
+        self._write(topics.EVENTS, TopicKind.EVENTS, event.t_s, event)
+
+    def write_all(self, objects: Iterable[Any]) -> None:
+        """Write domain objects of any topic type, each with its typed method."""
+        for obj in objects:
+            method = _TYPED_METHODS.get(type(obj))
+            if method is None:
+                raise LogWriteError(self.path, f"no topic carries {type(obj).__name__}")
+            method(self, obj)
+
+    # --- internals ------------------------------------------------------------------------
+
+    def _write(self, topic: str, kind: TopicKind, t_s: float, obj: Any) -> None:
+        try:
+            data = self._encoder.encode(kind, obj)
+        except (ValueError, TypeError, OverflowError) as exc:
+            raise LogWriteError(self.path, f"{topic} at t={t_s!r} s: {exc}") from None
+        self._write_data(topic, kind, t_s, data)
+
+    def _write_data(self, topic: str, kind: TopicKind, t_s: float, data: bytes) -> None:
+        channel = self._channels.get(topic)
+        if channel is None:
+            channel = self._add_channel(topic, kind)
+        if not 0.0 <= t_s < MAX_T_S:  # also refuses NaN
+            raise LogWriteError(
+                self.path,
+                f"{topic}: t_s must be finite and >= 0 (log times count ns from mission start), "
+                f"got {t_s!r}",
+            )
+        channel.sequence = sequence = (channel.sequence + 1) & 0xFFFFFFFF
+        t_ns = round(t_s * NS_PER_S)  # time_ns(), inlined: this runs for every message
+        try:
+            self._file.add_message(channel.id, t_ns, data, t_ns, sequence)
+        except ValueError:
+            raise LogWriteError(self.path, "write after close") from None
+
+    def _uav_topic_pair(self, uav_id: int) -> tuple[str, str]:
+        try:
+            pair = (topics.uav_state_topic(uav_id), topics.uav_fix_topic(uav_id))
+        except ValueError as exc:
+            raise LogWriteError(self.path, str(exc)) from None
+        self._uav_topics[uav_id] = pair
+        return pair
+
+    def _add_channel(self, topic: str, kind: TopicKind) -> _Channel:
+        if self._file.closed:
+            raise LogWriteError(self.path, "write after close")
+        schema_id = self._schema_ids.get(kind)
+        if schema_id is None:
+            message_class = MESSAGE_CLASSES[kind]
+            schema_id = self._file.add_schema(
+                message_class.DESCRIPTOR.full_name,
+                SchemaEncoding.Protobuf,
+                build_file_descriptor_set(message_class).SerializeToString(),
+            )
+            self._schema_ids[kind] = schema_id
+        channel_id = self._file.add_channel(topic, MessageEncoding.Protobuf, schema_id, None)
+        channel = self._channels[topic] = _Channel(channel_id)
+        return channel
+
+
+class _Channel:
+    """A channel of the log: its id and the sequence number of its last message."""
+
+    __slots__ = ("id", "sequence")
+
+    def __init__(self, channel_id: int) -> None:
+        self.id = channel_id
+        self.sequence = 0
+
+
+_TYPED_METHODS: dict[type, Any] = {
+    UavState: MissionWriter.write_uav_state,
+    DetectionSet: MissionWriter.write_detections,
+    TruthSet: MissionWriter.write_truth,
+    TrackSet: MissionWriter.write_tracks,
+    ProbabilityGrid: MissionWriter.write_grid,
+    NvpSet: MissionWriter.write_nvp,
+    Plan: MissionWriter.write_plan,
+    Event: MissionWriter.write_event,
+}

@@ -1,0 +1,99 @@
+"""Mission metrics: the score H (5.35) and the mean position uncertainty tr(P_pos) (Fig. 3.6).
+
+H counts, at each sample, the objects whose estimate error is inside the FOV radius; an object
+never detected (no track) counts 0 (5.35; ERRATA). Samples are the times at which both truth and
+tracks are known: every estimate time of the mission (1 Hz by default, ``estimate_rate_hz``; set
+it to 1/dt for the thesis's every-step count). The error uses the periodic distance when the
+area wraps (5.7.1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import polars as pl
+
+from sat_replay.types import Area, TrackSet, TruthSet
+
+
+def observed_flags(truth: TruthSet, tracks: TrackSet, fov_radius_m: float, area: Area | None):
+    """h_i(k) of (5.35b) for every true target: 1 when its estimate is within the FOV radius."""
+    by_id = {t.target_id: t for t in tracks.tracks}
+    flags = np.zeros(len(truth.targets), dtype=bool)
+    for i, target in enumerate(truth.targets):
+        track = by_id.get(target.target_id)
+        if track is None:
+            continue
+        dx, dy = track.mean[0] - target.x_m, track.mean[1] - target.y_m
+        if area is not None and area.wrap:
+            dx -= area.width_m * round(dx / area.width_m)
+            dy -= area.height_m * round(dy / area.height_m)
+        flags[i] = dx * dx + dy * dy <= fov_radius_m**2
+    return flags
+
+
+def mean_position_uncertainty_m2(tracks: TrackSet) -> float:
+    """Mean of sigma = tr(P_pos) (3.11) over the tracks (nan when there is none)."""
+    if not tracks.tracks:
+        return float("nan")
+    return float(np.mean([t.position_uncertainty_m2 for t in tracks.tracks]))
+
+
+@dataclass
+class MetricsAccumulator:
+    """Collects one row per sample; :meth:`frame` gives the per-sample polars frame."""
+
+    fov_radius_m: float
+    area: Area | None
+
+    def __post_init__(self) -> None:
+        self._t: list[float] = []
+        self._observed: list[int] = []
+        self._objects: list[int] = []
+        self._uncertainty: list[float] = []
+
+    def add(self, truth: TruthSet, tracks: TrackSet) -> None:
+        flags = observed_flags(truth, tracks, self.fov_radius_m, self.area)
+        self._t.append(tracks.t_s)
+        self._observed.append(int(flags.sum()))
+        self._objects.append(len(truth.targets))
+        self._uncertainty.append(mean_position_uncertainty_m2(tracks))
+
+    def frame(self) -> pl.DataFrame:
+        return pl.DataFrame(
+            {
+                "t_s": self._t,
+                "observed": self._observed,
+                "objects": self._objects,
+                "mean_position_uncertainty_m2": self._uncertainty,
+            },
+            schema={
+                "t_s": pl.Float64,
+                "observed": pl.Int64,
+                "objects": pl.Int64,
+                "mean_position_uncertainty_m2": pl.Float64,
+            },
+        )
+
+
+def score_h(samples: pl.DataFrame) -> float:
+    """H = 1/(n_object n_sim) sum_i sum_k h_i(k) (5.35a), over the samples of ``samples``."""
+    total = int(samples["objects"].sum()) if samples.height else 0
+    return float(samples["observed"].sum()) / total if total else float("nan")
+
+
+def mean_uncertainty(samples: pl.DataFrame) -> float:
+    """Time-average of the mean position uncertainty (samples without tracks left out)."""
+    col = samples["mean_position_uncertainty_m2"].drop_nans().drop_nulls()
+    return float(col.mean()) if col.len() else float("nan")  # type: ignore[arg-type]
+
+
+def metrics_from_pairs(
+    pairs: Iterable[tuple[TruthSet, TrackSet]], fov_radius_m: float, area: Area | None
+) -> pl.DataFrame:
+    acc = MetricsAccumulator(fov_radius_m, area)
+    for truth, tracks in pairs:
+        acc.add(truth, tracks)
+    return acc.frame()

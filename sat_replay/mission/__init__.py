@@ -1,0 +1,1 @@
+"""The one mission loop: source -> observers -> planner -> actuation, with sinks."""

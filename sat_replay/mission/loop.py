@@ -1,0 +1,246 @@
+"""The mission loop, written once: a source feeds the observers; at replanning times the planner
+gets a snapshot and its plan goes to actuation; everything goes to the sinks.
+
+Simulation, closed-loop replay and open-loop replay are this loop with different sources.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, score_h
+from sat_replay.mission.estimator import Estimator
+from sat_replay.scenarios.base import World
+from sat_replay.sim.simulator import StepData
+from sat_replay.types import (
+    DetectionSet,
+    Event,
+    NvpSet,
+    Plan,
+    ProbabilityGrid,
+    SolverStats,
+    TrackSet,
+    TruthSet,
+    UavState,
+    WorldSnapshot,
+)
+
+
+class Source(Protocol):
+    has_truth: bool
+
+    def initial(self) -> StepData: ...
+    def step(self) -> StepData | None: ...
+    def actuate(self, plan: Plan) -> None: ...
+    def idle_uavs(self) -> list[int]: ...
+
+
+class Sink(Protocol):
+    def uav_state(self, state: UavState) -> None: ...
+    def scan(self, scan: DetectionSet) -> None: ...
+    def truth(self, truth: TruthSet) -> None: ...
+    def estimates(
+        self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet
+    ) -> None: ...
+    def plan(self, plan: Plan) -> None: ...
+    def event(self, event: Event) -> None: ...
+
+
+@dataclass
+class MissionResult:
+    duration_s: float
+    replans: int
+    fallbacks: int
+    planner_wall_s: list[float]
+    samples: Any  # polars frame of per-sample metrics
+    score_h: float
+    mean_position_uncertainty_m2: float
+    plans: list[Plan] = field(default_factory=list)
+
+    def summary(self) -> dict[str, Any]:
+        walls = sorted(self.planner_wall_s)
+        return {
+            "score_H": self.score_h,
+            "mean_position_uncertainty_m2": self.mean_position_uncertainty_m2,
+            "duration_s": self.duration_s,
+            "replans": self.replans,
+            "fallbacks": self.fallbacks,
+            "planner_wall_s_median": _quantile(walls, 0.5),
+            "planner_wall_s_p95": _quantile(walls, 0.95),
+        }
+
+
+def _quantile(sorted_values: Sequence[float], q: float) -> float:
+    if not sorted_values:
+        return float("nan")
+    idx = min(len(sorted_values) - 1, max(0, math.ceil(q * len(sorted_values)) - 1))
+    return float(sorted_values[idx])
+
+
+class MissionLoop:
+    def __init__(
+        self,
+        world: World,
+        source: Source,
+        planner: Any,
+        sinks: Sequence[Sink],
+        planner_name: str,
+        planner_version: str,
+        oracle: bool = False,
+    ) -> None:
+        self.world = world
+        self.source = source
+        self.planner = planner
+        self.sinks = list(sinks)
+        self.planner_name = planner_name
+        self.planner_version = planner_version
+        self.oracle = oracle
+        n_objects = len(world.target_ids) + len(world.late_targets)
+        self.estimator = Estimator(world, n_objects)
+        self.metrics = MetricsAccumulator(world.fov_radius_m, world.area)
+        self._plan: Plan | None = None
+        self._events: list[Event] = []
+        self._walls: list[float] = []
+        self._plans: list[Plan] = []
+        self._fallbacks = 0
+
+    # -- sinks ---------------------------------------------------------------------------------
+    def _emit(self, event: Event) -> None:
+        self._events.append(event)
+        for sink in self.sinks:
+            sink.event(event)
+
+    def _record_step(self, data: StepData) -> None:
+        for sink in self.sinks:
+            for state in data.uavs:
+                sink.uav_state(state)
+            for scan in data.scans:
+                sink.scan(scan)
+            if data.truth is not None:
+                sink.truth(data.truth)
+
+    def _record_estimates(self, t_s: float, truth: TruthSet | None) -> TrackSet:
+        tracks = self.estimator.tracks(t_s)
+        grid = self.estimator.grid(t_s)
+        nvp = self.estimator.nvp(t_s, tracks)
+        for sink in self.sinks:
+            sink.estimates(tracks, grid, nvp)
+        if truth is not None:
+            self.metrics.add(truth, tracks)
+        return tracks
+
+    # -- planning ------------------------------------------------------------------------------
+    def _snapshot(self, data: StepData) -> WorldSnapshot:
+        tracks = self.estimator.tracks(data.t_s)
+        params = dict(self.world.planner_params)
+        params.update(
+            speed_mps=self.world.speed_mps,
+            max_turn_rate_rps=self.world.max_turn_rate_rps,
+            fov_radius_m=self.world.fov_radius_m,
+            n_objects=self.estimator.n_objects,
+        )
+        return WorldSnapshot(
+            t_s=data.t_s,
+            uavs=data.uavs,
+            tracks=tracks.tracks,
+            nvp=self.estimator.nvp(data.t_s, tracks).windows,
+            grid=self.estimator.grid(data.t_s),
+            area=self.world.area,
+            params=params,
+            events=tuple(self._events),
+            truth=data.truth.targets if (self.oracle and data.truth is not None) else None,
+            previous_plan=self._plan,
+        )
+
+    def _replan(self, data: StepData, reason: str) -> None:
+        snapshot = self._snapshot(data)
+        self._events.clear()
+        start = time.perf_counter()
+        try:
+            plan = self.planner.plan(snapshot)
+        except Exception as exc:  # a plug-in's failure must not end the mission (DESIGN.md)
+            plan = self._fallback_plan(data.t_s, f"{type(exc).__name__}: {exc}")
+            self._emit(Event(data.t_s, "planner_failed", plan.stats.message, "error"))
+        wall = time.perf_counter() - start
+        if plan.stats.status == "fallback":
+            self._fallbacks += 1
+        self._walls.append(wall)
+        self._plan = plan
+        self._plans.append(plan)
+        self.source.actuate(plan)
+        for sink in self.sinks:
+            sink.plan(plan)
+        self._emit(Event(data.t_s, "replan", f"{reason}; status {plan.stats.status}"))
+
+    def _fallback_plan(self, t_s: float, why: str) -> Plan:
+        previous = self._plan
+        uavs = previous.uavs if previous is not None else ()
+        return Plan(
+            t_s,
+            self.planner_name,
+            self.planner_version,
+            uavs,
+            SolverStats("fallback", message=f"previous plan kept: {why}"),
+        )
+
+    # -- the loop ------------------------------------------------------------------------------
+    def run(self, on_progress: Callable[[float], None] | None = None) -> MissionResult:
+        world = self.world
+        dt = world.dt_s
+        steps = round(world.duration_s / dt)
+        estimate_every = max(1, round(1.0 / (world.estimate_rate_hz * dt)))
+        period = float(getattr(self.planner, "replan_period_s", math.inf))
+        period_steps = round(period / dt) if math.isfinite(period) and period > 0 else 0
+        triggers = frozenset(getattr(self.planner, "replan_on", frozenset()))
+
+        data = self.source.initial()
+        self._record_step(data)
+        self._record_estimates(0.0, data.truth)
+        self._replan(data, "start")
+        last_replan = 0
+        t_s = 0.0
+        for k in range(1, steps + 1):
+            step = self.source.step()
+            if step is None:
+                break
+            data = step
+            t_s = data.t_s
+            for late in data.new_targets:
+                if late.known_covariance is not None:
+                    self.estimator.add_known_track(
+                        late.target_id, late.state, late.known_covariance, t_s
+                    )
+                self._emit(Event(t_s, "target_added", f"target {late.target_id}"))
+            self.estimator.step(t_s, data.uavs, data.scans)
+            self._record_step(data)
+            triggered = ""
+            for ev in data.events:
+                self._emit(
+                    Event(t_s, ev.name, f"uav {ev.uav_id} waypoint {ev.index} target {ev.target_id}")
+                )
+                if ev.name in triggers or ev.name == "plan_exhausted":
+                    triggered = triggered or ev.name
+            if k % estimate_every == 0:
+                self._record_estimates(t_s, data.truth)
+            if period_steps and k - last_replan >= period_steps:
+                triggered = triggered or "period"
+            if triggered:
+                self._replan(data, triggered)
+                last_replan = k
+            if on_progress is not None and k % 100 == 0:
+                on_progress(t_s)
+        samples = self.metrics.frame()
+        return MissionResult(
+            duration_s=t_s,
+            replans=len(self._plans),
+            fallbacks=self._fallbacks,
+            planner_wall_s=self._walls,
+            samples=samples,
+            score_h=score_h(samples),
+            mean_position_uncertainty_m2=mean_uncertainty(samples),
+            plans=self._plans,
+        )

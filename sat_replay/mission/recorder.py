@@ -1,0 +1,47 @@
+"""The MCAP sink: records everything the loop sees on the topics of the mission log format."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from sat_replay.log.writer import MissionWriter
+from sat_replay.types import (
+    DetectionSet,
+    Event,
+    MissionConfig,
+    NvpSet,
+    Plan,
+    ProbabilityGrid,
+    TrackSet,
+    TruthSet,
+    UavState,
+)
+
+
+class McapSink:
+    def __init__(self, path: Path, config: MissionConfig) -> None:
+        self.writer = MissionWriter(path, config)
+
+    def uav_state(self, state: UavState) -> None:
+        self.writer.write_uav_state(state)
+
+    def scan(self, scan: DetectionSet) -> None:
+        self.writer.write_detections(scan)
+
+    def truth(self, truth: TruthSet) -> None:
+        self.writer.write_truth(truth)
+
+    def estimates(self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet) -> None:
+        self.writer.write_tracks(tracks)
+        if grid is not None:
+            self.writer.write_grid(grid)
+        self.writer.write_nvp(nvp)
+
+    def plan(self, plan: Plan) -> None:
+        self.writer.write_plan(plan)
+
+    def event(self, event: Event) -> None:
+        self.writer.write_event(event)
+
+    def close(self) -> None:
+        self.writer.close()

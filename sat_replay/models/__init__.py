@@ -1,0 +1,1 @@
+"""Models of the world: near-constant-velocity targets, the Dubins UAV, the FOV sensor."""

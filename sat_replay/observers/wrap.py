@@ -1,0 +1,83 @@
+"""Periodic-boundary helpers for the cylindrical / toroidal area of thesis 5.7.1.
+
+When ``Area.wrap`` is true, objects leaving one side of the rectangle reappear on the other and
+the sensor sees across the edges. Positions are then points of a torus with periods
+``(width_m, height_m)``: differences are taken as the shortest periodic difference, and
+positions are mapped back into ``[x_min, x_max) x [y_min, y_max)``.
+
+All functions accept arrays whose last axis has length 2 (x, y), in metres, and broadcast over
+the leading axes. With ``area`` None or ``area.wrap`` false they are the plain Euclidean
+operations, so callers need not branch. Hot loops build a :class:`Torus` once instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sat_replay.types import Area
+
+
+def is_periodic(area: Area | None) -> bool:
+    """True when ``area`` has the periodic boundary of 5.7.1."""
+    return area is not None and area.wrap
+
+
+@dataclass(frozen=True, eq=False)
+class Torus:
+    """The periodic area: lower-left corner ``lower_m`` and periods ``period_m`` (2,), metres."""
+
+    lower_m: np.ndarray
+    period_m: np.ndarray
+
+    @classmethod
+    def from_area(cls, area: Area) -> Torus:
+        period = np.array([area.width_m, area.height_m], dtype=float)
+        if not np.all(period > 0.0):
+            raise ValueError(
+                f"area must have positive width and height to wrap, got {period[0]} x {period[1]} m"
+            )
+        return cls(np.array([area.x_min_m, area.y_min_m], dtype=float), period)
+
+    def delta(self, delta_m: np.ndarray) -> np.ndarray:
+        """Shortest periodic representative of a difference, each component in
+        [-period/2, period/2)."""
+        return delta_m - self.period_m * np.floor(delta_m / self.period_m + 0.5)
+
+    def wrap(self, position_m: np.ndarray) -> np.ndarray:
+        """Positions mapped into [x_min, x_max) x [y_min, y_max)."""
+        offset = np.mod(position_m - self.lower_m, self.period_m)
+        # np.mod of a tiny negative number can round to exactly the period: fold that back.
+        offset = np.where(offset < self.period_m, offset, 0.0)
+        return self.lower_m + offset
+
+
+def periodic_delta(delta_m: np.ndarray, area: Area | None) -> np.ndarray:
+    """Shortest periodic representative of the difference ``delta_m`` (..., 2), in metres.
+
+    Each component is mapped into ``[-period/2, period/2)``; a non-wrapping area returns the
+    difference unchanged (as a float array).
+    """
+    delta = np.asarray(delta_m, dtype=float)
+    if area is None or not area.wrap:
+        return delta
+    return Torus.from_area(area).delta(delta)
+
+
+def wrap_position(position_m: np.ndarray, area: Area | None) -> np.ndarray:
+    """Map positions (..., 2), in metres, into ``[x_min, x_max) x [y_min, y_max)``.
+
+    A non-wrapping area returns the positions unchanged (as a float array).
+    """
+    position = np.asarray(position_m, dtype=float)
+    if area is None or not area.wrap:
+        return position
+    return Torus.from_area(area).wrap(position)
+
+
+def periodic_distance_m(a_m: np.ndarray, b_m: np.ndarray, area: Area | None) -> np.ndarray:
+    """Distance between points ``a_m`` and ``b_m`` (..., 2), shortest across the edges when the
+    area wraps, in metres."""
+    diff = periodic_delta(np.asarray(a_m, dtype=float) - np.asarray(b_m, dtype=float), area)
+    return np.hypot(diff[..., 0], diff[..., 1])

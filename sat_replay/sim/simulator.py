@@ -1,0 +1,116 @@
+"""The simulated mission source: truth targets, Dubins UAVs under a LOS autopilot, FOV sensors.
+
+Each named random stream (target noise, sensor noise) has its own generator seeded from the
+mission seed, and every step draws the same amount from each whatever the UAVs do, so the same
+seed gives the same world under any planner (closed-loop replay relies on this).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sat_replay.models.sensor import FovSensor
+from sat_replay.models.target import NcvTargets
+from sat_replay.models.uav import DubinsUav
+from sat_replay.scenarios.base import LateTarget, World, rng_stream
+from sat_replay.sim.autopilot import AutopilotEvent, LosAutopilot
+from sat_replay.types import DetectionSet, Plan, TruthSet, UavState
+
+
+@dataclass
+class StepData:
+    """What a source yields for one step: the UAVs, the sensor scans made at this step (possibly
+    none), the truth (simulation only) and what happened."""
+
+    t_s: float
+    uavs: tuple[UavState, ...]
+    scans: tuple[DetectionSet, ...] = ()
+    truth: TruthSet | None = None
+    events: list[AutopilotEvent] = field(default_factory=list)
+    new_targets: tuple[LateTarget, ...] = ()
+
+
+class SimulatedSource:
+    """Steps the world by ``world.dt_s``; ``actuate`` hands a plan to the autopilots."""
+
+    has_truth = True
+
+    def __init__(self, world: World, seed: int) -> None:
+        self.world = world
+        self.area = world.area
+        self.targets = NcvTargets(list(world.target_ids), world.target_states, world.q_truth)
+        self.uavs = [
+            DubinsUav(i, u.x_m, u.y_m, u.heading_rad, world.speed_mps, world.max_turn_rate_rps)
+            for i, u in enumerate(world.uavs)
+        ]
+        r_min = world.speed_mps / world.max_turn_rate_rps
+        self.autopilots = [
+            LosAutopilot(
+                i,
+                lookahead_m=1.5 * r_min,
+                acceptance_m=0.5 * r_min,
+                loiter_radius_m=world.loiter_radius_m,
+                speed_mps=world.speed_mps,
+            )
+            for i in range(len(self.uavs))
+        ]
+        self.sensor = FovSensor(world.fov_radius_m, world.r, world.area)
+        self._target_rng = rng_stream(seed, "target_noise")
+        self._sensor_rng = rng_stream(seed, "sensor_noise")
+        self._sensor_every = max(1, round(world.sensor_period_s / world.dt_s))
+        self._pending = sorted(world.late_targets, key=lambda lt: lt.t_s)
+        self._step = 0
+
+    def initial(self) -> StepData:
+        return StepData(0.0, tuple(u.state(0.0) for u in self.uavs), truth=self._truth(0.0))
+
+    def _truth(self, t_s: float) -> TruthSet:
+        return TruthSet(t_s, self.targets.truth())
+
+    def step(self) -> StepData:
+        world = self.world
+        self._step += 1
+        t_s = self._step * world.dt_s
+        events: list[AutopilotEvent] = []
+        for uav, pilot in zip(self.uavs, self.autopilots, strict=True):
+            u, ev = pilot.command(t_s, uav.x_m, uav.y_m, uav.heading_rad)
+            events.extend(ev)
+            uav.step(world.dt_s, u)
+        self.targets.step(world.dt_s, self._target_rng, world.area)
+        new = []
+        while self._pending and self._pending[0].t_s <= t_s + 1e-9:
+            late = self._pending.pop(0)
+            self.targets.add(late.target_id, late.state)
+            new.append(late)
+        scans: tuple[DetectionSet, ...] = ()
+        if self._step % self._sensor_every == 0:
+            xy = self.targets.states[:, :2]
+            scans = tuple(
+                DetectionSet(
+                    t_s,
+                    uav.uav_id,
+                    self.sensor.measure(
+                        np.array([uav.x_m, uav.y_m]), self.targets.ids, xy, self._sensor_rng
+                    ),
+                )
+                for uav in self.uavs
+            )
+        return StepData(
+            t_s,
+            tuple(u.state(t_s) for u in self.uavs),
+            scans,
+            self._truth(t_s),
+            events,
+            tuple(new),
+        )
+
+    def actuate(self, plan: Plan) -> None:
+        for uav, pilot in zip(self.uavs, self.autopilots, strict=True):
+            uav_plan = plan.for_uav(uav.uav_id)
+            if uav_plan is not None:
+                pilot.set_plan(uav_plan, uav.x_m, uav.y_m)
+
+    def idle_uavs(self) -> list[int]:
+        return [p.uav_id for p in self.autopilots if p.idle]

@@ -1,0 +1,143 @@
+"""What every layer of a mission recording shares: the stream, the mission, its paths and area,
+and the columnar helpers (times, flattened truth) computed once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import rerun as rr
+
+from sat_replay.types import Area
+from sat_replay.views.entities import TIMELINE, MissionPaths
+from sat_replay.views.mission_data import MissionData, fov_radius_m
+
+TRUTH_MATCH_S = 0.5
+"""A track set is compared with the last truth at most this long before it (s)."""
+
+
+def time_column(t_s: np.ndarray) -> rr.TimeColumn:
+    """The ``mission_time`` column of times ``t_s`` (s), exact to the nanosecond (the log's own
+    resolution: rounded, where Rerun would truncate t * 1e9)."""
+    ns = np.round(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64)
+    return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+
+
+def last_at_or_before(times_s: np.ndarray, t_s: np.ndarray | float) -> np.ndarray:
+    """Index of the last entry of the sorted ``times_s`` at or before each ``t_s`` (-1: none);
+    1 ns of tolerance for times that went through float seconds."""
+    return np.searchsorted(times_s, np.asarray(t_s, dtype=float) + 1e-9, side="right") - 1
+
+
+@dataclass(frozen=True)
+class FlatSets:
+    """Sets of objects over time, flattened: row k holds ``counts[k]`` objects."""
+
+    t_s: np.ndarray
+    counts: np.ndarray
+    rows: np.ndarray
+    ids: np.ndarray
+    values: np.ndarray
+
+
+@dataclass
+class LogContext:
+    rec: rr.RecordingStream
+    data: MissionData
+    paths: MissionPaths
+    area: Area
+    fov_radius_m: float | None = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.fov_radius_m = fov_radius_m(self.data)
+
+    @property
+    def max_jump_m(self) -> tuple[float, float] | None:
+        """Steps longer than half the area in x or y are wraps over a periodic edge."""
+        a = self.area
+        return (a.width_m / 2, a.height_m / 2) if a.wrap else None
+
+    # --- logging ------------------------------------------------------------------------------
+
+    def static(self, path: str, *archetypes: rr.AsComponents) -> None:
+        self.rec.log(path, *archetypes, static=True)
+
+    def columns(self, path: str, t_s: np.ndarray, columns: rr.ComponentColumnList) -> None:
+        """One ``send_columns`` over the timeline (nothing for no rows)."""
+        if len(t_s):
+            self.rec.send_columns(path, indexes=[time_column(t_s)], columns=columns)
+
+    def at(self, t_s: float) -> None:
+        self.rec.set_time(TIMELINE, duration=np.timedelta64(round(t_s * 1e9), "ns"))
+
+    def name(self, series: str) -> str:
+        """A series name, prefixed with the mission's root in a comparison."""
+        root = self.paths.root.lstrip("/")
+        return f"{root}: {series}" if root else series
+
+    # --- shared columns -----------------------------------------------------------------------
+
+    @cached_property
+    def truth(self) -> FlatSets:
+        """Truth positions, ``values`` (m, 4): x, y, vx, vy."""
+        sets = self.data.truth
+        counts = np.fromiter((len(s.targets) for s in sets), np.int64, len(sets))
+        targets = [t for s in sets for t in s.targets]
+        values = np.array([(t.x_m, t.y_m, t.vx_mps, t.vy_mps) for t in targets], dtype=float)
+        return FlatSets(
+            np.fromiter((s.t_s for s in sets), float, len(sets)),
+            counts,
+            np.repeat(np.arange(len(sets)), counts),
+            np.fromiter((t.target_id for t in targets), np.int64, len(targets)),
+            values.reshape(-1, 4),
+        )
+
+    @cached_property
+    def tracks(self) -> FlatSets:
+        """Track estimates, ``values`` (m, 20): the mean (4) then the covariance (16)."""
+        sets = self.data.tracks
+        counts = np.fromiter((len(s.tracks) for s in sets), np.int64, len(sets))
+        tracks = [t for s in sets for t in s.tracks]
+        values = np.array([t.mean + t.covariance for t in tracks], dtype=float)
+        return FlatSets(
+            np.fromiter((s.t_s for s in sets), float, len(sets)),
+            counts,
+            np.repeat(np.arange(len(sets)), counts),
+            np.fromiter((t.target_id for t in tracks), np.int64, len(tracks)),
+            values.reshape(-1, 20),
+        )
+
+    @cached_property
+    def target_ids(self) -> list[int]:
+        """Every target id in truth, tracks, detections or NVP windows, sorted."""
+        ids = set(np.unique(self.truth.ids).tolist()) | set(np.unique(self.tracks.ids).tolist())
+        for scan in self.data.detections:
+            ids.update(d.target_id for d in scan.detections)
+        for nvp in self.data.nvp:
+            ids.update(w.target_id for w in nvp.windows)
+        return sorted(ids)
+
+    def truth_rows_at(self, t_s: np.ndarray) -> np.ndarray:
+        """For each time, the truth row to compare with (-1: no truth within TRUTH_MATCH_S)."""
+        t = np.asarray(t_s, dtype=float)
+        k = last_at_or_before(self.truth.t_s, t)
+        ok = k >= 0
+        ok[ok] = t[ok] - self.truth.t_s[k[ok]] <= TRUTH_MATCH_S
+        return np.where(ok, k, -1)
+
+    def truth_xy_for(self, truth_rows: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        """Truth position (m, 2) of target ``ids[i]`` in truth row ``truth_rows[i]``; NaN where
+        the row is -1 or lacks the target."""
+        flat = self.truth
+        out = np.full((len(ids), 2), np.nan)
+        if not len(flat.ids) or not len(ids):
+            return out
+        span = int(max(flat.ids.max(), ids.max())) + 1
+        keys = flat.rows * span + flat.ids
+        order = np.argsort(keys, kind="stable")
+        wanted = truth_rows * span + ids
+        pos = np.clip(np.searchsorted(keys[order], wanted), 0, len(keys) - 1)
+        hit = (truth_rows >= 0) & (ids >= 0) & (keys[order][pos] == wanted)
+        out[hit] = flat.values[order[pos[hit]], :2]
+        return out

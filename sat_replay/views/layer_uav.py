@@ -1,0 +1,131 @@
+"""The UAVs: position, heading arrow, FOV circle, recent path, detections, and the geodetic fix
+on the map. One ``send_columns`` per entity over all of a UAV's states."""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+
+from sat_replay.log.geodesy import LocalTangentPlane
+from sat_replay.types import DetectionSet
+from sat_replay.views import geometry as geo
+from sat_replay.views import style
+from sat_replay.views.context import LogContext
+from sat_replay.views.mission_data import UavSeries, geodetic_plane
+
+
+def lat_lon_deg(plane: LocalTangentPlane, xy_m: np.ndarray) -> np.ndarray:
+    """(n, 2) latitude and longitude (degrees) of local points (n, 2), vectorised.
+
+    The plane's mapping is affine in x and y (geodesy.py: equirectangular about the origin), so
+    its two scale factors are read off the plane once, through its public ``to_geodetic``."""
+    lat0, lon0, _ = plane.to_geodetic(0.0, 0.0)
+    ref_m = 1000.0
+    deg_per_m_north = (plane.to_geodetic(0.0, ref_m)[0] - lat0) / ref_m
+    dlon = plane.to_geodetic(ref_m, 0.0)[1] - lon0
+    deg_per_m_east = ((dlon + 180.0) % 360.0 - 180.0) / ref_m
+    xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
+    lat = lat0 + xy[:, 1] * deg_per_m_north
+    lon = (lon0 + xy[:, 0] * deg_per_m_east + 180.0) % 360.0 - 180.0
+    return np.column_stack([lat, lon])
+
+
+def log_uavs(ctx: LogContext) -> None:
+    plane = geodetic_plane(ctx.data)
+    for series in ctx.data.uavs.values():
+        _log_pose(ctx, series)
+        _log_fov(ctx, series)
+        _log_trail(ctx, series)
+        if plane is not None:
+            path = ctx.paths.geo_uav(series.uav_id)
+            ctx.static(
+                path,
+                rr.GeoPoints.from_fields(colors=[style.uav_colour(series.uav_id)], radii=-4.0),
+            )
+            lat_lon = lat_lon_deg(plane, series.xy_m)
+            ctx.columns(path, series.t_s, rr.GeoPoints.columns(positions=lat_lon))
+    _log_detections(ctx)
+
+
+def _log_pose(ctx: LogContext, s: UavSeries) -> None:
+    colour = [style.uav_colour(s.uav_id)]
+    position = ctx.paths.uav(s.uav_id, "position")
+    ctx.static(
+        position,
+        rr.Points2D.from_fields(
+            radii=style.UAV_RADIUS_M,
+            colors=colour,
+            labels=[f"UAV {s.uav_id}"],
+            draw_order=style.DRAW_UAV,
+        ),
+    )
+    ctx.columns(position, s.t_s, rr.Points2D.columns(positions=s.xy_m))
+    heading = ctx.paths.uav(s.uav_id, "heading")
+    ctx.static(
+        heading,
+        rr.Arrows2D.from_fields(colors=colour, radii=style.LINE_M, draw_order=style.DRAW_UAV),
+    )
+    arrow = style.ARROW_LENGTH_M * np.column_stack([np.cos(s.heading_rad), np.sin(s.heading_rad)])
+    ctx.columns(heading, s.t_s, rr.Arrows2D.columns(origins=s.xy_m, vectors=arrow))
+
+
+def _log_fov(ctx: LogContext, s: UavSeries) -> None:
+    """The FOV circle, repeated across the edges of a periodic area (geometry.fov_centres)."""
+    radius = ctx.fov_radius_m
+    if radius is None:
+        return
+    path = ctx.paths.uav(s.uav_id, "fov")
+    centres, counts = geo.fov_centres(s.xy_m, radius, ctx.area)
+    ctx.static(
+        path,
+        rr.Ellipses2D.from_fields(
+            half_sizes=[[radius, radius]],
+            colors=[style.FOV_COLOUR],
+            line_radii=style.THIN_LINE_M,
+            draw_order=style.DRAW_UAV - 1,
+        ),
+    )
+    ctx.columns(path, s.t_s, rr.Ellipses2D.columns(centers=centres).partition(counts))
+
+
+def _log_trail(ctx: LogContext, s: UavSeries) -> None:
+    """One segment per step; the blueprint shows the recent ones as the path flown."""
+    n = len(s.t_s)
+    segments, _, counts = geo.trail_segments(
+        np.arange(n), np.zeros(n, dtype=np.int64), s.xy_m, n, ctx.max_jump_m
+    )
+    path = ctx.paths.uav(s.uav_id, "trail")
+    ctx.static(
+        path,
+        rr.LineStrips2D.from_fields(
+            colors=[style.uav_colour(s.uav_id)],
+            radii=style.THIN_LINE_M,
+            draw_order=style.DRAW_TRAILS,
+        ),
+    )
+    ctx.columns(path, s.t_s, rr.LineStrips2D.columns(strips=segments).partition(counts))
+
+
+def _log_detections(ctx: LogContext) -> None:
+    """Each scan's detections (possibly none), coloured by target id, per UAV."""
+    by_uav: dict[int, list[DetectionSet]] = {}
+    for scan in ctx.data.detections:
+        by_uav.setdefault(scan.uav_id, []).append(scan)
+    for uav_id, scans in by_uav.items():
+        path = ctx.paths.uav(uav_id, "detections")
+        found = [d for s in scans for d in s.detections]
+        counts = np.fromiter((len(s.detections) for s in scans), np.int64, len(scans))
+        ids = np.fromiter((d.target_id for d in found), np.int64, len(found))
+        xy = np.array([(d.x_m, d.y_m) for d in found], dtype=float).reshape(-1, 2)
+        ctx.static(
+            path,
+            rr.Points2D.from_fields(
+                radii=style.DETECTION_RADIUS_M,
+                show_labels=False,
+                draw_order=style.DRAW_DETECTIONS,
+            ),
+        )
+        t_s = np.fromiter((s.t_s for s in scans), float, len(scans))
+        ctx.columns(
+            path, t_s, rr.Points2D.columns(positions=xy, class_ids=ids).partition(counts)
+        )

@@ -1,0 +1,201 @@
+"""Benchmark the mission log: write and read back a 30-minute mission's worth of messages.
+
+    .venv/bin/python tools/bench_log.py [--duration-s 1800] [--repeat 3] [--out DIR]
+
+The mission: 10 Hz telemetry of one UAV (state + fix), 10 Hz detection sets of 0-10 targets,
+10 Hz truth of 10 targets, 1 Hz tracks of 10 targets with covariances, an 80-cell grid (plus its
+foxglove.Grid view) and an NVP set, a plan every 40 s with a 200-point path and an event. The
+domain objects are built first (seeded), then timed: writing them (per message), reading them
+back decoded into domain types (primary topics, and with the views), the cost of a reader
+opening the file, and the file size. Prints one JSON object per line; the best of ``--repeat``
+runs is reported (the machine is shared, so the minimum is the least disturbed figure).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sat_replay.log import MissionReader, MissionWriter
+from sat_replay.types import (
+    Detection,
+    DetectionSet,
+    Event,
+    GeoOrigin,
+    MissionConfig,
+    NvpSet,
+    NvpWindow,
+    Plan,
+    PlanStage,
+    ProbabilityGrid,
+    SolverStats,
+    TargetTruth,
+    TrackEstimate,
+    TrackSet,
+    TruthSet,
+    UavPlan,
+    UavState,
+    Waypoint,
+)
+
+TELEMETRY_HZ = 10
+TARGETS = 10
+GRID_NX, GRID_NY = 10, 8
+
+
+def mission_config(duration_s: float) -> MissionConfig:
+    return MissionConfig(
+        scenario="bench",
+        seed=7,
+        duration_s=duration_s,
+        planner="bench",
+        planner_version="0",
+        origin=GeoOrigin(63.44, 10.40, 0.0),
+        params={"area_x_m": 2000.0, "fov_radius_m": 200.0},
+    )
+
+
+def mission_objects(duration_s: float, seed: int = 7) -> list[Any]:
+    """The domain objects of a mission, in time order (typed-method order)."""
+    rng = np.random.default_rng(seed)
+    steps = round(duration_s * TELEMETRY_HZ)
+    pos = rng.uniform(0, 2000, size=(TARGETS, 2))
+    vel = rng.uniform(-0.5, 0.5, size=(TARGETS, 2))
+    out: list[Any] = []
+    for k in range(steps):
+        t_s = k / TELEMETRY_HZ
+        heading = 0.01 * k
+        x, y = 1000 + 500 * math.cos(heading), 800 + 500 * math.sin(heading)
+        out.append(UavState(0, t_s, x, y, heading + math.pi / 2, 22.0, 0.044))
+        seen = rng.permutation(TARGETS)[: rng.integers(0, TARGETS + 1)]
+        noise = rng.normal(0, 5, size=(TARGETS, 2))
+        dets = tuple(
+            Detection(int(i), float(pos[i, 0] + noise[i, 0]), float(pos[i, 1] + noise[i, 1]))
+            for i in seen
+        )
+        out.append(DetectionSet(t_s, 0, dets))
+        out.append(
+            TruthSet(
+                t_s,
+                tuple(
+                    TargetTruth(i, *map(float, pos[i]), *map(float, vel[i])) for i in range(TARGETS)
+                ),
+            )
+        )
+        pos += vel / TELEMETRY_HZ
+        if k % TELEMETRY_HZ == 0:
+            out.extend(_estimates(t_s, pos, vel, rng))
+        if k % (40 * TELEMETRY_HZ) == 0:
+            out.append(_plan(t_s, rng))
+            out.append(Event(t_s, "replan", f"plan {k // 400}", "info"))
+    return out
+
+
+def _estimates(t_s: float, pos: np.ndarray, vel: np.ndarray, rng: np.random.Generator) -> list:
+    tracks = []
+    for i in range(TARGETS):
+        a = rng.normal(size=(4, 4))
+        cov = a @ a.T + np.eye(4)
+        mean = (float(pos[i, 0]), float(pos[i, 1]), float(vel[i, 0]), float(vel[i, 1]))
+        tracks.append(TrackEstimate(i, mean, tuple(map(float, cov.ravel())), float(i)))
+    grid = ProbabilityGrid(
+        t_s, 0.0, 0.0, 200.0, GRID_NX, GRID_NY, tuple(map(float, rng.random(GRID_NX * GRID_NY)))
+    )
+    nvp = NvpSet(t_s, tuple(NvpWindow(i, 100.0 + i, t_s + 100.0 + i, 0.85) for i in range(TARGETS)))
+    return [TrackSet(t_s, tuple(tracks)), grid, nvp]
+
+
+def _plan(t_s: float, rng: np.random.Generator) -> Plan:
+    path = tuple((float(x), float(y)) for x, y in rng.uniform(0, 2000, size=(200, 2)))
+    order = tuple(int(i) for i in rng.permutation(TARGETS))
+    uav = UavPlan(0, tuple(Waypoint(x, y, 0.0, -1) for x, y in path[::20]), path, order)
+    stats = SolverStats("optimal", float(rng.random()), 0.5, 120, 0.0, "")
+    stage = PlanStage("mpctsp", path[:50], order, SolverStats("time_limit", math.nan, 1.0))
+    return Plan(t_s, "bench", "0", (uav,), stats, (stage,), (("F1", 1.0), ("F2", 2.0)))
+
+
+def bench_once(objects: list[Any], config: MissionConfig, path: Path) -> dict[str, float]:
+    """Wall-clock (perf_counter) and CPU (process_time) seconds of each step."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    with MissionWriter(path, config) as writer:
+        writer.write_all(objects)
+        messages = writer.message_count
+    w1, c1 = time.perf_counter(), time.process_time()
+    with MissionReader(path) as reader:
+        w_open = time.perf_counter()
+        read = sum(1 for _ in reader.messages())
+    w2, c2 = time.perf_counter(), time.process_time()
+    with MissionReader(path) as reader:
+        read_all = sum(1 for _ in reader.messages(include_views=True))
+    w3 = time.perf_counter()
+    return {
+        "messages": messages,
+        "write_s": w1 - w0,
+        "write_cpu_s": c1 - c0,
+        "open_s": w_open - w1,
+        "read_s": w2 - w1,
+        "read_cpu_s": c2 - c1,
+        "read_messages": read,
+        "read_with_views_s": w3 - w2,
+        "read_with_views_messages": read_all,
+        "file_bytes": path.stat().st_size,
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration-s", type=float, default=1800.0)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--out", type=Path, default=None, help="directory for the log")
+    args = parser.parse_args(argv)
+    config = mission_config(args.duration_s)
+    objects = mission_objects(args.duration_s)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = (args.out or Path(tmp)) / "bench_mission.mcap"
+        runs = [bench_once(objects, config, path) for _ in range(args.repeat)]
+    best = {key: min(r[key] for r in runs) for key in runs[0]}
+    n = best["messages"]
+    sim_messages = 40_000
+    print(
+        json.dumps(
+            {
+                "bench": "log_write",
+                "duration_s": args.duration_s,
+                "messages": n,
+                "write_s": round(best["write_s"], 4),
+                "write_cpu_s": round(best["write_cpu_s"], 4),
+                "write_us_per_message": round(1e6 * best["write_s"] / n, 2),
+                "write_s_per_40k_messages": round(best["write_s"] * sim_messages / n, 4),
+                "share_of_3s_simulation": round(best["write_s"] * sim_messages / n / 3.0, 4),
+                "file_bytes": best["file_bytes"],
+                "bytes_per_message": round(best["file_bytes"] / n, 1),
+                "runs": args.repeat,
+            }
+        )
+    )
+    print(
+        json.dumps(
+            {
+                "bench": "log_read",
+                "messages": best["read_messages"],
+                "read_s": round(best["read_s"], 4),
+                "read_cpu_s": round(best["read_cpu_s"], 4),
+                "read_us_per_message": round(1e6 * best["read_s"] / best["read_messages"], 2),
+                "open_s": round(best["open_s"], 4),
+                "with_views_messages": best["read_with_views_messages"],
+                "with_views_read_s": round(best["read_with_views_s"], 4),
+                "runs": args.repeat,
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
