@@ -15,12 +15,20 @@ two for pose-to-point paths) that :func:`sample_path` turns into dense (x, y, he
 
 Numerics. All geometry is done in the start frame scaled by 1/ρ (start at the origin, heading
 along +x, turning circles of radius 1 centred at (0, ±1)), so the formulas are scale-free and tiny
-radii only make the normalised distances large. Three floating-point edges are treated on purpose:
-tangencies (a square root of a quantity that is zero in exact arithmetic) are accepted within
-``_LENGTH_TOL`` of the normalised scale and clamped to zero; arcs computed as 2π − ε with
-ε < ``_ANGLE_TOL`` are the rounding image of a zero arc and are set to 0; and inverse cosines are
-replaced by ``atan2`` of factored expressions, which keep full relative accuracy near the domain
-ends (the geometry itself is ill-conditioned at tangencies, no formula can remove that).
+radii only make the normalised distances large. The precision of the input is about
+``_POSITION_TOL`` times the problem's scale (its largest coordinate over ρ), and the
+floating-point edges are treated with that in mind:
+
+* tangencies (a square root of a quantity that is zero in exact arithmetic) are accepted when the
+  circles miss tangency by less than that, and the square root is clamped to zero;
+* an arc computed as 2π − ε with ε < ``_ANGLE_TOL`` is the rounding image of a zero arc: 0;
+* the Dubins distance jumps by 2πρ where a first or last arc of LSL / RSR goes through zero; when
+  the straight is short its direction is poorly known, so an arc that is zero up to the input's
+  precision (the straight re-aimed along the start or goal heading misses the goal by less than
+  the tolerance) is made exactly zero, and the short side of the jump is returned;
+* inverse cosines are replaced by ``atan2`` of factored expressions, which keep full relative
+  accuracy near the domain ends (the geometry itself is ill-conditioned at tangencies, no formula
+  can remove that).
 
 References: L. E. Dubins, Amer. J. Math. 79 (1957); A. M. Shkel, V. Lumelsky, Comput. Aided Des.
 33 (2001); X.-N. Bui, P. Souères, J.-D. Boissonnat, J.-P. Laumond, ICRA 1994.
@@ -41,15 +49,15 @@ Point = tuple[float, float]
 _Solution = tuple[float, ...]  # segment lengths in units of the radius
 
 TWO_PI = 2.0 * math.pi
-# Normalised lengths (units of ρ) within this (relative to the problem's scale) of a tangency are
-# taken as the tangency itself: about 1e4 ulps, far below any distance a UAV cares about.
-_LENGTH_TOL = 1e-12
+# Position tolerance in units of ρ, relative to the problem's scale (its largest coordinate over
+# ρ, at least 1): about 1e4 ulps, far below any distance a UAV cares about.
+_POSITION_TOL = 1e-12
 # An arc of 2π − ε with ε below this is the rounding image of a zero arc (its end point differs
 # from the zero arc's by ε·ρ), so it is reported as 0.
 _ANGLE_TOL = 1e-11
 _MAX_SAMPLES = 10_000_000
 
-POSE_WORDS = ("LSL", "LSR", "RSL", "RSR")  # tie-break order (Walker's library)
+POSE_WORDS = ("LSL", "LSR", "RSL", "RSR", "RLR", "LRL")  # tie-break order (Walker's library)
 POINT_WORDS = ("LS", "RS", "LR", "RL")
 _CURVATURE_SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
 
@@ -148,6 +156,17 @@ def _mod2pi(angle_rad: float) -> float:
     return 0.0 if wrapped > TWO_PI - _ANGLE_TOL else wrapped
 
 
+def _is_zero_turn(angle_rad: float, slack_rad: float) -> bool:
+    """Whether ``angle_rad`` is within ``slack_rad`` of a multiple of 2π."""
+    wrapped = angle_rad % TWO_PI
+    return min(wrapped, TWO_PI - wrapped) <= slack_rad
+
+
+def _scale(start: Pose, x_m: float, y_m: float, radius: float) -> float:
+    """The problem's size in units of ρ, which sets the precision of its normalised coordinates."""
+    return max(1.0, (abs(start[0]) + abs(start[1]) + abs(x_m) + abs(y_m)) / radius)
+
+
 def _to_start_frame(start: Pose, x_m: float, y_m: float, radius: float) -> Point:
     """(x_m, y_m) in the frame of ``start`` (origin there, +x along its heading), divided by ρ."""
     dx, dy = (x_m - start[0]) / radius, (y_m - start[1]) / radius
@@ -176,29 +195,36 @@ def _advance(pose: Pose, letter: str, seg_m: float, radius: float) -> Pose:
 # (gx, −gy, −gh), with the same segment lengths.
 
 
-def _lsl(gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
+def _lsl(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
     # Outer tangent between the start and goal left circles: it runs parallel to v = c1 − c0.
     vx, vy = gx - math.sin(gh), gy + math.cos(gh) - 1.0
     p = math.hypot(vx, vy)
+    tol = _POSITION_TOL * scale
     if p <= tol:  # same circle: one left arc (the tangent direction is undefined)
         return (_mod2pi(gh), 0.0, 0.0)
     h = math.atan2(vy, vx)
+    # A straight re-aimed by δ misses the goal by p·δ: within tol it is aimed along the start
+    # (first arc 0) or goal (last arc 0) heading, the short side of the 2π jump.
+    if _is_zero_turn(h, tol / p):
+        h = 0.0
+    elif _is_zero_turn(gh - h, tol / p):
+        h = gh
     return (_mod2pi(h), p, _mod2pi(gh - h))
 
 
-def _lsr(gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
+def _lsr(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
     # Inner tangent from the start left circle c0 to the goal right circle c1. With h the heading
     # of the straight, c1 − c0 = Rot(h)·(p, −2), so |c1 − c0| ≥ 2 and p = √(|c1 − c0|² − 4).
     vx, vy = gx + math.sin(gh), gy - math.cos(gh) - 1.0
     dist = math.hypot(vx, vy)
-    if dist < 2.0 - tol:
+    if dist < 2.0 - _POSITION_TOL * scale:
         return None
     p = math.sqrt(max(0.0, (dist - 2.0) * (dist + 2.0)))
     h = math.atan2(vy, vx) - math.atan2(-2.0, p)
     return (_mod2pi(h), p, _mod2pi(h - gh))
 
 
-def _lrl(gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
+def _lrl(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
     # Left circles c0, c1 and a right circle m tangent to both: |m − c0| = |m − c1| = 2, so
     # D = |c1 − c0| ≤ 4. The triangle (c0, m, c1) has apex angle γ with sin(γ/2) = D/4; Dubins
     # showed the middle arc of an optimal CCC exceeds π, which picks the m with middle arc 2π − γ:
@@ -206,7 +232,7 @@ def _lrl(gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
     # The first switch point is c0 + (m − c0)/2, where the heading is that angle + π/2.
     vx, vy = gx - math.sin(gh), gy + math.cos(gh) - 1.0
     dist = math.hypot(vx, vy)
-    if dist > 4.0 + tol:
+    if dist > 4.0 + _POSITION_TOL * scale:
         return None
     half_gamma = math.atan2(dist, math.sqrt(max(0.0, (4.0 - dist) * (4.0 + dist))))
     phi = math.atan2(vy, vx)
@@ -223,10 +249,10 @@ _LEFT_FIRST: dict[str, Callable[[float, float, float, float], _Solution | None]]
 _MIRROR = str.maketrans("LR", "RL")
 
 
-def _pose_solution(word: str, gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
+def _pose_solution(word: str, gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
     if word in _LEFT_FIRST:
-        return _LEFT_FIRST[word](gx, gy, gh, tol)
-    return _LEFT_FIRST[word.translate(_MIRROR)](gx, -gy, -gh, tol)
+        return _LEFT_FIRST[word](gx, gy, gh, scale)
+    return _LEFT_FIRST[word.translate(_MIRROR)](gx, -gy, -gh, scale)
 
 
 def _make_path(word: str, solution: _Solution, start: Pose, radius: float) -> DubinsPath:
@@ -242,10 +268,10 @@ def _make_path(word: str, solution: _Solution, start: Pose, radius: float) -> Du
 def _pose_candidates(start: Pose, goal: Pose, radius: float) -> list[tuple[str, _Solution]]:
     gx, gy = _to_start_frame(start, goal[0], goal[1], radius)
     gh = goal[2] - start[2]
-    tol = _LENGTH_TOL * max(1.0, abs(gx) + abs(gy))
+    scale = _scale(start, goal[0], goal[1], radius)
     candidates = []
     for word in POSE_WORDS:
-        solution = _pose_solution(word, gx, gy, gh, tol)
+        solution = _pose_solution(word, gx, gy, gh, scale)
         if solution is not None:
             candidates.append((word, solution))
     return candidates
@@ -343,7 +369,7 @@ def _point_solutions(word: str, px: float, py: float, tol: float) -> list[_Solut
 
 def _point_candidates(start: Pose, point: Point, radius: float) -> list[tuple[str, _Solution]]:
     px, py = _to_start_frame(start, point[0], point[1], radius)
-    tol = _LENGTH_TOL * max(1.0, abs(px) + abs(py))
+    tol = _POSITION_TOL * _scale(start, point[0], point[1], radius)
     return [
         (word, solution) for word in POINT_WORDS for solution in _point_solutions(word, px, py, tol)
     ]

@@ -98,10 +98,16 @@ def distance_matrix(points_or_distances: np.ndarray, input_kind: InputKind = "au
     return d
 
 
-def _start_tour(d: np.ndarray, warm_start: np.ndarray | list[int] | None) -> np.ndarray:
+def _start_tour(
+    d: np.ndarray, warm_start: np.ndarray | list[int] | None, method: Method
+) -> np.ndarray:
+    """``warm_start`` (checked), else a heuristic tour: for DFJ greedy + 2-opt/Or-opt only (the
+    branch-and-cut improves it from its LP solutions at once, an iterated local search costs more
+    than it saves), for MTZ with an iterated local search as well (its bound is weak, so the
+    returned tour under a time cap is mostly the incumbent)."""
     n = d.shape[0]
     if warm_start is None:
-        return heuristic_tour(d)
+        return heuristic_tour(d, n_kicks=0 if method == "dfj" else None)
     tour = np.asarray(warm_start, dtype=np.int64).reshape(-1)
     if tour.size != n or not np.array_equal(np.sort(tour), np.arange(n)):
         raise ValueError(f"warm_start must be a permutation of 0..{n - 1}")
@@ -144,7 +150,7 @@ def solve_tsp(
     if d.shape[0] <= 3:
         return _trivial(d, t0)
     deadline = t0 + (math.inf if time_limit_s is None else time_limit_s)
-    start = _start_tour(d, warm_start)
+    start = _start_tour(d, warm_start, method)
     rule = ProofRule.for_matrix(d)
     fallback_bound = one_tree_bound(d)
     if method == "dfj":

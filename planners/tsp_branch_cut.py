@@ -39,6 +39,7 @@ _FIX_MARGIN = 1e-6  # reduced-cost fixing must clear its target by this (relativ
 _TAIL_ROUNDS = 3  # blossom rounds stop when the bound rose less than _TAIL_REL over these
 _TAIL_REL = 1e-5
 _MAX_CUT_ROUNDS = 50
+STRONG_CANDIDATES = 5
 
 
 @dataclass
@@ -215,14 +216,50 @@ class BranchAndCut:
                 continue
             if self.nodes % 10 == 1:
                 self._lp_tour(lp)
-            col = int(np.argmin(np.abs(x - 0.5)))
+            col, child_bounds = self._branch_column(lp, node.decisions)
             depth = -node.neg_depth + 1
             for value in (1.0, 0.0):
+                if child_bounds[value] >= self._target():
+                    continue
                 child = (*node.decisions, (col, value))
-                heapq.heappush(heap, _Node(lp.objective, -depth, seq, child))
+                heapq.heappush(heap, _Node(child_bounds[value], -depth, seq, child))
                 seq += 1
         open_bound = min((nd.bound for nd in heap), default=math.inf)
         return self._outcome(min(open_bound, self.best_len) if heap else self.best_len, bound)
+
+    def _branch_column(
+        self, lp: LpOutcome, decisions: tuple[tuple[int, float], ...]
+    ) -> tuple[int, dict[float, float]]:
+        """Strong branching: among the ``STRONG_CANDIDATES`` most fractional columns, the one
+        whose two child LPs (re-solved warm, no new cuts) raise the bound most
+        (score (5/6)·min + (1/6)·max of the two rises, after Achterberg et al. 2005). Returns the
+        column and the two child bounds (valid: each child LP is the parent LP plus a bound)."""
+        assert lp.x is not None
+        x = lp.x
+        fractional = np.flatnonzero(np.abs(x - np.round(x)) >= _INTEGRAL_TOL)
+        order = fractional[np.argsort(np.abs(x[fractional] - 0.5), kind="stable")]
+        candidates = order[:STRONG_CANDIDATES]
+        z = lp.objective
+        best = (-math.inf, int(order[0]), {0.0: z, 1.0: z})
+        if candidates.size == 1:
+            return best[1], best[2]
+        for col in candidates.tolist():
+            bounds = {}
+            for value in (0.0, 1.0):
+                self.relax.model.set_col_bounds(np.array([col]), np.array([value]), np.array([value]))
+                probe = self.relax.model.solve_lp(self._remaining_s())
+                self.rounds += 1
+                bounds[value] = probe.objective if probe.status == "optimal" else math.inf
+            self.relax.model.set_col_bounds(
+                np.array([col]), self._lo[col : col + 1], self._hi[col : col + 1]
+            )
+            rise = sorted(b - z for b in bounds.values())
+            score = 5.0 / 6.0 * rise[0] + 1.0 / 6.0 * rise[1]
+            if score > best[0]:
+                best = (score, col, bounds)
+            if min(bounds.values()) >= self._target():
+                break  # both children pruned: nothing better here
+        return best[1], best[2]
 
     def _outcome(self, bound: float, root_bound: float = -math.inf) -> SearchOutcome:
         bound = max(bound, root_bound) if math.isfinite(root_bound) else bound

@@ -262,16 +262,15 @@ def iterated_local_search(
 
 
 def heuristic_tour(d: np.ndarray, n_kicks: int | None = None, seed: int = 0) -> np.ndarray:
-    """A good tour starting at node 0: the better of greedy-edge and nearest-neighbour after local
-    search, improved by an iterated local search (``n_kicks`` kicks, default min(2n, 400))."""
+    """A good tour starting at node 0: greedy-edge, 2-opt/Or-opt, then an iterated local search
+    of ``n_kicks`` double-bridge kicks (default min(2n, 400); 0 for none)."""
     n = d.shape[0]
     if n <= 3:
         return np.arange(n, dtype=np.int64)
-    starts = [greedy_edge_tour(d), nearest_neighbour_tour(d, 0)]
-    improved = [local_search(d, t) for t in starts]
-    best = min(improved, key=lambda t: tour_length(d, t))
+    best = local_search(d, greedy_edge_tour(d))
     kicks = min(2 * n, 400) if n_kicks is None else n_kicks
-    best = iterated_local_search(d, best, kicks, np.random.default_rng(seed))
+    if kicks > 0:
+        best = iterated_local_search(d, best, kicks, np.random.default_rng(seed))
     return rotate_to_start(best, 0)
 
 

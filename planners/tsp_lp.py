@@ -193,6 +193,8 @@ class HighsModel:
 
     def solve_lp(self, time_limit_s: float) -> LpOutcome:
         self._set_integrality(False)
+        # Re-solves start from the last basis; presolve would only cost time (about a third).
+        self._h.setOptionValue("presolve", "off")
         self._h.setOptionValue("time_limit", max(time_limit_s, 1e-3))
         self._h.run()
         status = _model_status(self._h.getModelStatus())
@@ -216,6 +218,7 @@ class HighsModel:
     ) -> MipOutcome:
         self._set_integrality(True)
         h = self._h
+        h.setOptionValue("presolve", "choose")
         h.setOptionValue("time_limit", max(time_limit_s, 1e-3))
         h.setOptionValue("mip_abs_gap", abs_gap)
         if start is not None:

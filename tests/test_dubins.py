@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -152,7 +152,9 @@ def test_straight_ahead_is_the_euclidean_distance() -> None:
         dist_m = 10.0 ** rng.uniform(-3, 3)
         goal = (x0 + dist_m * math.cos(th), y0 + dist_m * math.sin(th), th)
         assert math.isclose(dubins_distance((x0, y0, th), goal, rho), dist_m, rel_tol=REL)
-        assert math.isclose(dubins_distance_to_point((x0, y0, th), goal[:2], rho), dist_m, rel_tol=REL)
+        assert math.isclose(
+            dubins_distance_to_point((x0, y0, th), goal[:2], rho), dist_m, rel_tol=REL
+        )
 
 
 def test_tiny_radius_tends_to_euclidean() -> None:
@@ -164,7 +166,9 @@ def test_tiny_radius_tends_to_euclidean() -> None:
         euclid = math.hypot(b[0] - a[0], b[1] - a[1])
         length = dubins_distance(a, b, rho)
         assert euclid - 1e-12 <= length <= euclid + (4.0 * math.pi + 2.0) * rho
-        assert euclid - 1e-12 <= dubins_distance_to_point(a, b[:2], rho) <= euclid + 2 * math.pi * rho
+        assert (
+            euclid - 1e-12 <= dubins_distance_to_point(a, b[:2], rho) <= euclid + 2 * math.pi * rho
+        )
 
 
 # Hand-built tangencies, in units of ρ from a start pose (0, 0, 0), moved by random rigid motions
@@ -269,13 +273,14 @@ def _inside_point(start, side: int, r_frac: float, angle: float, rho: float):
     return (cx + r_frac * rho * math.cos(angle), cy + r_frac * rho * math.sin(angle))
 
 
-poses = st.tuples(
-    st.floats(-500, 500), st.floats(-500, 500), st.floats(-7, 7, allow_nan=False)
-)
+poses = st.tuples(st.floats(-500, 500), st.floats(-500, 500), st.floats(-7, 7, allow_nan=False))
 radii = st.sampled_from([1.0, 105.8])
+# A sweep costs 3600 distance calls, so shrinking a failure would take many minutes: report the
+# failing example as found instead.
+SWEEP_PHASES = (Phase.explicit, Phase.reuse, Phase.generate)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, phases=SWEEP_PHASES)
 @given(
     start=poses,
     side=st.sampled_from([1, -1]),
@@ -290,7 +295,7 @@ def test_free_heading_inside_turning_circle_equals_sweep(start, side, r_frac, an
     _check_against_sweep(dubins_distance, start, point, rho)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15, deadline=None, phases=SWEEP_PHASES)
 @given(start=poses, dx=st.floats(-6, 6), dy=st.floats(-6, 6), rho=radii)
 def test_free_heading_outside_equals_sweep(start, dx, dy, rho) -> None:
     point = (start[0] + dx * rho, start[1] + dy * rho)
@@ -303,10 +308,14 @@ def test_free_heading_equals_ompl_sweep() -> None:
     rng = np.random.default_rng(6)
     start = (12.0, -30.0, 0.9)
     rho = 105.8
-    points = [_inside_point(start, side, 0.9 * rng.random(), rng.uniform(0, 6.3), rho)
-              for side in (1, -1) for _ in range(3)]
-    points += [(start[0] + rng.uniform(-4, 4) * rho, start[1] + rng.uniform(-4, 4) * rho)
-               for _ in range(3)]
+    points = [
+        _inside_point(start, side, 0.9 * rng.random(), rng.uniform(0, 6.3), rho)
+        for side in (1, -1)
+        for _ in range(3)
+    ]
+    points += [
+        (start[0] + rng.uniform(-4, 4) * rho, start[1] + rng.uniform(-4, 4) * rho) for _ in range(3)
+    ]
     for point in points:
         _check_against_sweep(ompl_distance, start, point, rho)
 
@@ -402,7 +411,9 @@ def _sample_cases():
             goal = (*(np.array(start[:2]) + rng.uniform(-5, 5, 2) * rho), rng.uniform(-7, 7))
             cases.append((dubins_path(start, goal, rho), goal))
         else:
-            point = _inside_point(start, int(rng.choice([1, -1])), rng.random(), rng.uniform(0, 7), rho)
+            point = _inside_point(
+                start, int(rng.choice([1, -1])), rng.random(), rng.uniform(0, 7), rho
+            )
             if i % 4 == 2:
                 point = tuple(np.array(start[:2]) + rng.uniform(-5, 5, 2) * rho)
             cases.append((dubins_path_to_point(start, point, rho), (*point, math.nan)))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import itertools
 import math
 import tempfile
 from pathlib import Path
@@ -53,7 +54,7 @@ def raw_bin_fixes(path: Path) -> np.ndarray:
 def raw_tlog_fixes(path: Path) -> np.ndarray:
     """(boot_s, lat, lon) of GPS_RAW_INT with a 3D fix, one per fix time, in time order."""
     log = mavutil.mavlink_connection(str(path))
-    by_time = {}
+    by_time: dict[int, tuple[float, float, float]] = {}
     while (m := log.recv_match(type="GPS_RAW_INT")) is not None:
         if m.fix_type >= 3 and not (m.lat == 0 and m.lon == 0):
             by_time.setdefault(m.time_usec, (m.time_usec * 1e-6, m.lat * 1e-7, m.lon * 1e-7))
@@ -108,8 +109,14 @@ def test_counts_of_each_flight(shared_data: Path) -> None:
     copter, *_ = imported(shared_data / BIN)
     vtol, *_ = imported(shared_data / TLOG)
     assert plane.duration_s == pytest.approx(681.0, abs=0.5)
-    distance = np.sum(GEOD.inv(plane.fixes.longitude_deg[:-1], plane.fixes.latitude_deg[:-1],
-                               plane.fixes.longitude_deg[1:], plane.fixes.latitude_deg[1:])[2])
+    distance = np.sum(
+        GEOD.inv(
+            plane.fixes.longitude_deg[:-1],
+            plane.fixes.latitude_deg[:-1],
+            plane.fixes.longitude_deg[1:],
+            plane.fixes.latitude_deg[1:],
+        )[2]
+    )
     assert 9000 < distance < 10000
     assert copter.dropped["no_3d_fix"] == 161 and copter.dropped_total == 161
     assert copter.duration_s == pytest.approx(209.0, abs=0.5)
@@ -122,6 +129,7 @@ def test_heading_and_turn_rate(shared_data: Path) -> None:
     the non-uniform central difference, written here with wrapped steps (no unwrap)."""
     for name, source in ((BIN, "yaw"), (CSV_GPS, "course")):
         flight, states, _, _ = imported(shared_data / name)
+        assert (flight.attitude is not None) == (source == "yaw")
         h = np.array([s.heading_rad for s in states])
         t = np.array([s.t_s for s in states])
         w = np.array([s.turn_rate_rps for s in states])
@@ -149,7 +157,7 @@ def test_modes_and_mission_items_become_events(shared_data: Path) -> None:
     assert modes == ["QLOITER", "CIRCLE", "GUIDED", "QLAND"]
     items = [e for e in events if e.name == "mission_item"]
     assert any("NAV_WAYPOINT" in e.message for e in items)
-    assert all(a.t_s <= b.t_s for a, b in zip(events, events[1:], strict=False))
+    assert all(a.t_s <= b.t_s for a, b in itertools.pairwise(events))
     gps_time = next(e for e in events if e.name == "gps_time")
     assert "2018-08-08" in gps_time.message  # SYSTEM_TIME of the SITL run
 
@@ -171,7 +179,9 @@ def test_csv_and_tlog_navigation_source(shared_data: Path) -> None:
 
 
 @pytest.mark.parametrize("fraction", [0.2, 0.5, 0.83])
-def test_truncated_bin_imports_what_it_can(shared_data: Path, tmp_path: Path, fraction: float) -> None:
+def test_truncated_bin_imports_what_it_can(
+    shared_data: Path, tmp_path: Path, fraction: float
+) -> None:
     data = (shared_data / BIN).read_bytes()
     cut = int(len(data) * fraction) + 7  # mid-record
     path = tmp_path / "cut.bin"
@@ -188,7 +198,9 @@ def test_truncated_bin_imports_what_it_can(shared_data: Path, tmp_path: Path, fr
 
 
 @pytest.mark.parametrize("fraction", [0.3, 0.6, 0.9])
-def test_truncated_tlog_imports_what_it_can(shared_data: Path, tmp_path: Path, fraction: float) -> None:
+def test_truncated_tlog_imports_what_it_can(
+    shared_data: Path, tmp_path: Path, fraction: float
+) -> None:
     data = (shared_data / TLOG).read_bytes()
     cut = int(len(data) * fraction) + 5
     path = tmp_path / "cut.tlog"
@@ -224,6 +236,8 @@ def test_files_that_are_not_ardupilot_logs(shared_data: Path, tmp_path: Path) ->
     with pytest.raises(UnreadableFlightLogError, match="no column"):
         read_flight("ardupilot", bad_csv)
     only_pos = tmp_path / "a_POS.csv"
-    only_pos.write_text((shared_data / "flights/arduplane_p23_csv/bin_parser_POS.csv").read_text()[:5000])
+    only_pos.write_text(
+        (shared_data / "flights/arduplane_p23_csv/bin_parser_POS.csv").read_text()[:5000]
+    )
     with pytest.raises(NoPositionError, match="--position nav"):
         read_flight("ardupilot", only_pos)

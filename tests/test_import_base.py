@@ -28,8 +28,9 @@ GEOD = Geod(ellps="WGS84")
 
 def _walk(n: int, lat0: float = 78.92, lon0: float = 11.90, step_m: float = 4.0) -> np.ndarray:
     """n fixes 0.2 s apart flying north-east at step_m per fix (a 20 m/s UAV)."""
-    lons, lats, _ = GEOD.fwd(np.full(n, lon0), np.full(n, lat0), np.full(n, 45.0),
-                             step_m * np.arange(n))
+    lons, lats, _ = GEOD.fwd(
+        np.full(n, lon0), np.full(n, lat0), np.full(n, 45.0), step_m * np.arange(n)
+    )
     return np.column_stack([np.arange(n) * 0.2, lats, lons])
 
 
@@ -85,11 +86,17 @@ def test_kept_fixes_respect_the_speed_limit_by_a_geodesic() -> None:
     rows = _walk(200)
     spikes = rng.choice(np.arange(5, 195), 12, replace=False)
     for i in spikes:
-        lons, lats, _ = GEOD.fwd(rows[i, 2], rows[i, 1], rng.uniform(0, 360), rng.uniform(300, 3000))
+        lons, lats, _ = GEOD.fwd(
+            rows[i, 2], rows[i, 1], rng.uniform(0, 360), rng.uniform(300, 3000)
+        )
         rows[i, 1:] = (lats, lons)
     kept, dropped = clean_fixes(_records(rows), max_speed_mps=120.0)
-    _, _, d = GEOD.inv(kept.longitude_deg[:-1], kept.latitude_deg[:-1],
-                       kept.longitude_deg[1:], kept.latitude_deg[1:])
+    _, _, d = GEOD.inv(
+        kept.longitude_deg[:-1],
+        kept.latitude_deg[:-1],
+        kept.longitude_deg[1:],
+        kept.latitude_deg[1:],
+    )
     assert np.all(d / np.diff(kept.boot_s) <= 120.0)
     assert dropped["jump"] == len(spikes)
     assert len(kept) + sum(dropped.values()) == 200
@@ -112,8 +119,9 @@ def test_projected_distances_match_geodesics(lat0: float) -> None:
     """x, y distances against pyproj.Geod inverse (the ellipsoid's exact geodesics)."""
     rng = np.random.default_rng(int(lat0 * 100) % 1000)
     proj = LocalProjection(GeoOrigin(lat0, 10.0))
-    lons, lats, _ = GEOD.fwd(np.full(300, 10.0), np.full(300, lat0), rng.uniform(0, 360, 300),
-                             rng.uniform(0, 3000, 300))
+    lons, lats, _ = GEOD.fwd(
+        np.full(300, 10.0), np.full(300, lat0), rng.uniform(0, 360, 300), rng.uniform(0, 3000, 300)
+    )
     x, y = proj.to_local(lats, lons)
     _, _, d = GEOD.inv(lons[:-1], lats[:-1], lons[1:], lats[1:])
     assert np.allclose(np.hypot(np.diff(x), np.diff(y)), d, rtol=2e-7, atol=1e-6)
@@ -125,8 +133,9 @@ def test_headings_follow_geodesic_bearings_in_the_grid() -> None:
     """A true bearing b at a point -> the grid direction of a 1 m step along b."""
     rng = np.random.default_rng(1)
     proj = LocalProjection(GeoOrigin(78.92, 11.90))
-    lons, lats, _ = GEOD.fwd(np.full(50, 11.90), np.full(50, 78.92), rng.uniform(0, 360, 50),
-                             rng.uniform(0, 4000, 50))
+    lons, lats, _ = GEOD.fwd(
+        np.full(50, 11.90), np.full(50, 78.92), rng.uniform(0, 360, 50), rng.uniform(0, 4000, 50)
+    )
     bearing = rng.uniform(0, 2 * math.pi, 50)
     lon1, lat1, _ = GEOD.fwd(lons, lats, np.degrees(bearing), np.ones(50))
     x0, y0 = proj.to_local(lats, lons)
@@ -136,8 +145,9 @@ def test_headings_follow_geodesic_bearings_in_the_grid() -> None:
     assert np.allclose(wrap_pi(got - expected), 0.0, atol=2e-6)
     # the convergence is PROJ's meridian convergence with the opposite sign
     factors = Proj(proj.proj4).get_factors(lons, lats)
-    assert np.allclose(proj.grid_convergence_rad(lats, lons),
-                       -np.radians(factors.meridian_convergence), atol=1e-7)
+    assert np.allclose(
+        proj.grid_convergence_rad(lats, lons), -np.radians(factors.meridian_convergence), atol=1e-7
+    )
 
 
 def test_parse_origin() -> None:
@@ -152,7 +162,12 @@ def test_crop_retimes_and_keeps_the_mode_in_force() -> None:
     rows = _walk(100)
     kept, dropped = clean_fixes(_records(rows))
     flight = ImportedFlight(
-        "ardupilot", "dataflash-bin", __import__("pathlib").Path("x.bin"), kept, 100, dropped,
+        "ardupilot",
+        "dataflash-bin",
+        __import__("pathlib").Path("x.bin"),
+        kept,
+        100,
+        dropped,
         modes=(ModeChange(-1.0, "MANUAL"), ModeChange(3.0, "AUTO"), ModeChange(12.0, "RTL")),
     )
     part = crop(flight, 5.0, 10.0)

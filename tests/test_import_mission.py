@@ -58,8 +58,9 @@ def test_provenance_and_gps_time(shared_data: Path) -> None:
 
 def _uav_at(states: list, t: np.ndarray) -> np.ndarray:
     ts = np.array([s.t_s for s in states])
-    return np.column_stack([np.interp(t, ts, [s.x_m for s in states]),
-                            np.interp(t, ts, [s.y_m for s in states])])
+    return np.column_stack(
+        [np.interp(t, ts, [s.x_m for s in states]), np.interp(t, ts, [s.y_m for s in states])]
+    )
 
 
 def test_icebergs_are_table_3_3_placed_under_the_flight(shared_data: Path) -> None:
@@ -82,8 +83,9 @@ def test_icebergs_are_table_3_3_placed_under_the_flight(shared_data: Path) -> No
         assert min(x) <= tx <= max(x) and min(y) <= ty <= max(y)
     # the fifth iceberg enters at 100 s, as in the trial
     assert all(len(t.targets) == 4 for t in log["/truth/targets"] if t.t_s < 100.0 - 1e-9)
-    first_seen_4 = min(s.t_s for s in log["/detections"] if any(d.target_id == 4
-                                                                   for d in s.detections))
+    first_seen_4 = min(
+        s.t_s for s in log["/detections"] if any(d.target_id == 4 for d in s.detections)
+    )
     assert first_seen_4 >= 100.0
 
 
@@ -136,9 +138,16 @@ def test_target_file_csv_and_json(shared_data: Path, tmp_path: Path) -> None:
     csv_file = tmp_path / "targets.csv"
     csv_file.write_text("id,x,y,vx,vy\n3,-100,120,1.5,-0.5\n9,50,200,0,0\n")
     json_file = tmp_path / "targets.json"
-    json_file.write_text(json.dumps({"targets": [
-        {"target_id": 3, "x_m": -100, "y_m": 120, "vx_mps": 1.5, "vy_mps": -0.5},
-        {"id": 9, "x": 50, "y": 200}]}))
+    json_file.write_text(
+        json.dumps(
+            {
+                "targets": [
+                    {"target_id": 3, "x_m": -100, "y_m": 120, "vx_mps": 1.5, "vy_mps": -0.5},
+                    {"id": 9, "x": 50, "y": 200},
+                ]
+            }
+        )
+    )
     logs = []
     for spec in (csv_file, json_file):
         out = tmp_path / (spec.suffix[1:] + ".mcap")
@@ -148,8 +157,9 @@ def test_target_file_csv_and_json(shared_data: Path, tmp_path: Path) -> None:
     assert logs[0]["config"][0].params["fov_radius_m"] == 80.0
     for truth in logs[0]["/truth/targets"]:  # constant velocity, no process noise
         moving = next(t for t in truth.targets if t.target_id == 3)
-        assert (moving.x_m, moving.y_m) == pytest.approx((-100 + 1.5 * truth.t_s,
-                                                          120 - 0.5 * truth.t_s), abs=1e-9)
+        assert (moving.x_m, moving.y_m) == pytest.approx(
+            (-100 + 1.5 * truth.t_s, 120 - 0.5 * truth.t_s), abs=1e-9
+        )
     uav = _uav_at(logs[0]["/uav/0/state"], np.array([s.t_s for s in logs[0]["/detections"]]))
     for scan, p in zip(logs[0]["/detections"], uav, strict=True):
         for d in scan.detections:  # inside 80 m (plus the noise, 5 sigma)

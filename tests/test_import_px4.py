@@ -41,7 +41,11 @@ def test_ulog_fixes_are_the_raw_3d_fixes(shared_data: Path) -> None:
 def test_ulog_modes_and_texts(shared_data: Path) -> None:
     flight = read_flight("px4", shared_data / EVENTS_ULG)
     assert [m.name for m in flight.modes] == [
-        "AUTO_LOITER", "AUTO_TAKEOFF", "AUTO_LOITER", "AUTO_RTL", "AUTO_LOITER"
+        "AUTO_LOITER",
+        "AUTO_TAKEOFF",
+        "AUTO_LOITER",
+        "AUTO_RTL",
+        "AUTO_LOITER",
     ]
     assert any("Takeoff detected" in t.text for t in flight.texts)
     assert flight.attitude is not None and len(flight.attitude) == 622

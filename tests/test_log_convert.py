@@ -225,7 +225,9 @@ def test_foxglove_grid_lays_cells_out_as_the_probability_grid(grid: ProbabilityG
     np.testing.assert_array_equal(cells, grid.array)
     assert (fox.pose.position.x, fox.pose.position.y) == (grid.origin_x_m, grid.origin_y_m)
     assert fox.cell_size.x == fox.cell_size.y == grid.cell_size_m
-    assert fox.fields[0].name == "probability"
+    assert [(f.name, f.offset, f.type) for f in fox.fields] == [("probability", 0, 8)]  # FLOAT64
+    assert (fox.frame_id, fox.cell_stride, fox.column_count) == ("map", 8, grid.nx)
+    assert fox.row_stride == 8 * grid.nx and fox.pose.orientation.w == 1.0
     assert_identical(decode_grid_foxglove(data), grid)
 
 

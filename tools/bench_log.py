@@ -149,6 +149,15 @@ def bench_once(objects: list[Any], config: MissionConfig, path: Path) -> dict[st
     }
 
 
+def reference_us() -> float:
+    """µs to build one small frozen dataclass: a yardstick of this machine's Python speed at
+    the time of the run (the machine is shared), to compare runs made under different load."""
+    t0 = time.perf_counter()
+    for k in range(100_000):
+        UavState(0, 0.1, 1.0, 2.0, 3.0, float(k))
+    return (time.perf_counter() - t0) * 10.0
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration-s", type=float, default=1800.0)
@@ -160,6 +169,7 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = (args.out or Path(tmp)) / "bench_mission.mcap"
         runs = [bench_once(objects, config, path) for _ in range(args.repeat)]
+    reference = min(reference_us() for _ in range(args.repeat))
     best = {key: min(r[key] for r in runs) for key in runs[0]}
     n = best["messages"]
     sim_messages = 40_000
@@ -177,6 +187,7 @@ def main(argv: list[str] | None = None) -> None:
                 "file_bytes": best["file_bytes"],
                 "bytes_per_message": round(best["file_bytes"] / n, 1),
                 "runs": args.repeat,
+                "reference_us_per_dataclass": round(reference, 3),
             }
         )
     )

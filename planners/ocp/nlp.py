@@ -33,7 +33,7 @@ class TranscribedNlp:
     transcription: str
     model: OcpModel
     n_intervals: int
-    nlp: dict[str, ca.SX]
+    nlp: dict[str, ca.SX | ca.MX]
     extract: ca.Function
     z_index: np.ndarray
     z_frac: np.ndarray
@@ -44,6 +44,9 @@ class TranscribedNlp:
     stage_sizes: tuple[tuple[int, int, int], ...] = field(default=())
     """(nx, nu, ng) per stage when w and g are ordered stage by stage (for structure-exploiting
     solvers); empty otherwise."""
+    oracle: dict[str, ca.Function] = field(default_factory=dict)
+    """Hand-made derivative functions (``grad_f``, ``jac_g``, ``hess_lag``) given to nlpsol in
+    place of the ones it would derive; empty to let CasADi derive them."""
 
     @property
     def n_w(self) -> int:

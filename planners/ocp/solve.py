@@ -16,6 +16,7 @@ from planners.ocp.nlp import TranscribedNlp
 from planners.ocp.problem import OcpInstance, OcpModel
 from planners.ocp.result import OcpSolution, SolveStats, Trajectory
 from planners.ocp.shooting import transcribe_multiple_shooting
+from planners.ocp.structured import transcribe_structured
 
 Transcribe = Callable[[OcpModel, int], TranscribedNlp]
 
@@ -24,6 +25,13 @@ IPOPT_QUIET: dict[str, Any] = {
     "ipopt.sb": "yes",
     "print_time": False,
     "ipopt.linear_solver": "mumps",
+}
+
+
+FATROP_QUIET: dict[str, Any] = {
+    "structure_detection": "auto",
+    "fatrop.print_level": 0,
+    "print_time": False,
 }
 
 
@@ -98,6 +106,10 @@ def solver_for(tn: TranscribedNlp, solver: str, options: Mapping[str, Any]) -> t
     opts = dict(options)
     if solver == "ipopt":
         opts = {**IPOPT_QUIET, **opts}
+    if tn.oracle:
+        opts = {**opts, **tn.oracle, "calc_lam_p": False, "calc_lam_x": False}
+    if solver == "fatrop":
+        opts = {**FATROP_QUIET, "equality": [True] * tn.n_g, **opts}
     fn = ca.nlpsol("ocp_" + tn.transcription.replace("-", "_"), solver, tn.nlp, opts)
     _SOLVERS[key] = fn
     return fn, time.perf_counter() - t0

@@ -21,7 +21,13 @@ app = typer.Typer(
 
 def _register_commands() -> None:
     # Imported for their side effect of adding commands to `app`.
-    from sat_replay.cli import log_commands, planner_commands, sim_commands  # noqa: F401
+    from sat_replay.cli import (  # noqa: F401
+        import_commands,
+        log_commands,
+        planner_commands,
+        replay_commands,
+        sim_commands,
+    )
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 
@@ -18,42 +18,58 @@ from sat_replay.importers.projection import parse_origin
 
 @app.command("import")
 def import_command(
-    kind: str = typer.Argument(..., help=f"Log kind: {', '.join(KINDS)}."),
-    file: Path = typer.Argument(
-        ...,
-        help="The log: ArduPilot .bin, .tlog or mavlogdump GPS .csv (the POS .csv beside it is "
-        "found), or a PX4 .ulg.",
-    ),
-    out: Path = typer.Option(..., "--out", help="Mission log to write (.mcap)."),
-    origin: str | None = typer.Option(
-        None, "--origin", help="Local frame origin LAT,LON[,ALT] (default: the first valid fix)."
-    ),
-    targets: str | None = typer.Option(
-        None,
-        "--targets",
-        help="Virtual targets: a scenario name (e.g. ny-alesund) or a CSV/JSON file of "
-        "id,x,y,vx,vy in the local frame.",
-    ),
-    fov: float | None = typer.Option(
-        None, "--fov", help="FOV radius of the simulated sensor, m (default: the target set's)."
-    ),
-    seed: int = typer.Option(0, "--seed", help="Seed of the targets and the sensor noise."),
-    position: str = typer.Option(
-        "gps",
-        "--position",
-        help="Position source: gps (receiver fixes) or nav (the autopilot's estimate: POS, "
-        "GLOBAL_POSITION_INT, vehicle_global_position).",
-    ),
-    max_speed: float = typer.Option(
-        DEFAULT_MAX_SPEED_MPS, "--max-speed", help="Fix-to-fix speed above which a fix is a jump."
-    ),
-    start: float = typer.Option(
-        0.0, "--start", help="Import from this many s after the first valid fix."
-    ),
-    end: float | None = typer.Option(
-        None, "--end", help="Import up to this many s after the first valid fix."
-    ),
-    as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+    kind: Annotated[str, typer.Argument(help=f"Log kind: {', '.join(KINDS)}.")],
+    file: Annotated[
+        Path,
+        typer.Argument(
+            help="The log: ArduPilot .bin, .tlog or mavlogdump GPS .csv (the POS .csv beside "
+            "it is found), or a PX4 .ulg."
+        ),
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Mission log to write (.mcap).")],
+    origin: Annotated[
+        str | None,
+        typer.Option(
+            "--origin", help="Local frame origin LAT,LON[,ALT] (default: the first valid fix)."
+        ),
+    ] = None,
+    targets: Annotated[
+        str | None,
+        typer.Option(
+            "--targets",
+            help="Virtual targets: a scenario name (e.g. ny-alesund) or a CSV/JSON file of "
+            "id,x,y,vx,vy in the local frame.",
+        ),
+    ] = None,
+    fov: Annotated[
+        float | None,
+        typer.Option(
+            "--fov", help="FOV radius of the simulated sensor, m (default: the target set's)."
+        ),
+    ] = None,
+    seed: Annotated[
+        int, typer.Option("--seed", help="Seed of the targets and the sensor noise.")
+    ] = 0,
+    position: Annotated[
+        str,
+        typer.Option(
+            "--position",
+            help="Position source: gps (receiver fixes) or nav (the autopilot's estimate: POS, "
+            "GLOBAL_POSITION_INT, vehicle_global_position).",
+        ),
+    ] = "gps",
+    max_speed: Annotated[
+        float,
+        typer.Option("--max-speed", help="Fix-to-fix speed (m/s) above which a fix is a jump."),
+    ] = DEFAULT_MAX_SPEED_MPS,
+    start: Annotated[
+        float, typer.Option("--start", help="Import from this many s after the first valid fix.")
+    ] = 0.0,
+    end: Annotated[
+        float | None,
+        typer.Option("--end", help="Import up to this many s after the first valid fix."),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
     """Import a real flight into a mission log (UAV track, modes, mission items) and optionally
     fly virtual targets under it, as the Ny-Ålesund trial did (3.7)."""

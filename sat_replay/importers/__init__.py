@@ -41,7 +41,9 @@ def read_flight(
             "--position", f"must be one of {', '.join(POSITION_SOURCES)}, got {position_source!r}"
         )
     if not (max_speed_mps > 0 and max_speed_mps < float("inf")):
-        raise ImportOptionError("--max-speed", f"must be a positive speed in m/s, got {max_speed_mps}")
+        raise ImportOptionError(
+            "--max-speed", f"must be a positive speed in m/s, got {max_speed_mps}"
+        )
     if kind == "ardupilot":
         from sat_replay.importers.ardupilot import read_ardupilot
 

@@ -69,8 +69,10 @@ from sat_replay.importers.errors import (
 KIND = "ardupilot"
 POSITION_SOURCES = ("gps", "nav")
 DATAFLASH_MAGIC = b"\xa3\x95"
-_VEHICLE_TEXT = re.compile(r"(ArduPlane|ArduCopter|APM:Copter|APM:Plane|ArduRover|APM:Rover|"
-                           r"ArduSub|Rover|Blimp|AntennaTracker)\S*\s+V?\S+")
+_VEHICLE_TEXT = re.compile(
+    r"(ArduPlane|ArduCopter|APM:Copter|APM:Plane|ArduRover|APM:Rover|"
+    r"ArduSub|Rover|Blimp|AntennaTracker)\S*\s+V?\S+"
+)
 _MAV_AUTOPILOT_INVALID = 8
 _MAV_TYPE_GCS = 6
 _UINT16_UNKNOWN = 65535
@@ -88,7 +90,8 @@ def detect_format(path: Path) -> str:
         return "dataflash-csv"
     if _starts_with(path, DATAFLASH_MAGIC):
         return "dataflash-bin"
-    head = path.read_bytes()[:9]
+    with open(path, "rb") as f:
+        head = f.read(9)
     if len(head) == 9 and head[8] in (0xFE, 0xFD):
         return "mavlink-tlog"
     raise UnreadableFlightLogError(
@@ -149,8 +152,9 @@ def _quiet() -> Iterator[None]:
         with open(os.devnull, "wb") as sink:
             os.dup2(sink.fileno(), 1)
             os.dup2(sink.fileno(), 2)
-            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(
-                io.StringIO()
+            with (
+                contextlib.redirect_stdout(io.StringIO()),
+                contextlib.redirect_stderr(io.StringIO()),
             ):
                 yield
     finally:
@@ -263,8 +267,9 @@ def _read_dataflash_bin(path: Path, position_source: str, max_speed_mps: float) 
                 mode_names.append(str(getattr(reader, "flightmode", "") or ""))
     texts = [
         LogText(t, str(m.Message))
-        for t, m in zip(fill_times([t for t, _ in rows["MSG"]]), (m for _, m in rows["MSG"]),
-                        strict=True)
+        for t, m in zip(
+            fill_times([t for t, _ in rows["MSG"]]), (m for _, m in rows["MSG"]), strict=True
+        )
     ]
     gps, notes = _dataflash_gps(rows["GPS"], fields.get("GPS", ()))
     if position_source == "nav":
@@ -482,8 +487,10 @@ def _read_tlog(path: Path, position_source: str, max_speed_mps: float) -> Import
         modes=_fill_mode_times(_tlog_modes(by_type.get("HEARTBEAT", []))),
         mission_items=dedupe_mission_items(_fill_item_times(items)),
         mission_progress=_tlog_progress(by_type),
-        texts=tuple(LogText(t, x.text, x.level) for t, x in
-                    zip(fill_times([x.boot_s for x in texts]), texts, strict=True)),
+        texts=tuple(
+            LogText(t, x.text, x.level)
+            for t, x in zip(fill_times([x.boot_s for x in texts]), texts, strict=True)
+        ),
         skipped=tuple(skipped),
         input_files=(path,),
         notes=(f"vehicle MAVLink system {vehicle_id}",),
@@ -616,7 +623,8 @@ def _tlog_progress(by_type: dict[str, list[tuple[float, Any]]]) -> tuple[Mission
             progress.append(MissionProgress(t, "current", int(m.seq)))
             current = m.seq
     progress.extend(
-        MissionProgress(t, "reached", int(m.seq)) for t, m in by_type.get("MISSION_ITEM_REACHED", [])
+        MissionProgress(t, "reached", int(m.seq))
+        for t, m in by_type.get("MISSION_ITEM_REACHED", [])
     )
     progress.sort(key=lambda p: p.boot_s if math.isfinite(p.boot_s) else -math.inf)
     times = fill_times([p.boot_s for p in progress])
@@ -636,7 +644,7 @@ def sibling_csv(path: Path, want: str) -> Path | None:
     for have in ("GPS", "POS"):
         at = name.rfind(have)
         if at >= 0:
-            candidate = path.with_name(name[:at] + want + name[at + len(have):])
+            candidate = path.with_name(name[:at] + want + name[at + len(have) :])
             return candidate if candidate != path and candidate.is_file() else None
     return None
 
@@ -645,9 +653,7 @@ def _read_csv_columns(path: Path, required: tuple[str, ...]) -> tuple[pl.DataFra
     """The dump's columns as floats (unparsable cells are NaN) and the count of rows that had
     an unparsable or missing required cell."""
     try:
-        frame = pl.read_csv(
-            path, infer_schema=False, truncate_ragged_lines=True
-        )
+        frame = pl.read_csv(path, infer_schema=False, truncate_ragged_lines=True)
     except (pl.exceptions.PolarsError, OSError, UnicodeDecodeError) as exc:
         raise UnreadableFlightLogError(path, f"not a readable CSV dump ({exc})") from None
     missing = [c for c in required if c not in frame.columns]
@@ -662,11 +668,7 @@ def _read_csv_columns(path: Path, required: tuple[str, ...]) -> tuple[pl.DataFra
         for c in frame.columns
         if c in required or c in ("I", "GMS", "GWk", "U")
     )
-    bad = int(
-        numeric.select(
-            pl.any_horizontal(pl.col(c).is_nan() for c in required).sum()
-        ).item()
-    )
+    bad = int(numeric.select(pl.any_horizontal(pl.col(c).is_nan() for c in required).sum()).item())
     return numeric, bad
 
 

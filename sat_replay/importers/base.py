@@ -429,8 +429,11 @@ def fill_motion_from(records: PositionRecords, gps: PositionRecords | None) -> P
             out[inside] = np.interp(t[inside], t_g[good], v[good])
         return out
 
-    speed = np.where(np.isfinite(records.ground_speed_mps), records.ground_speed_mps,
-                     interp(gps.ground_speed_mps))
+    speed = np.where(
+        np.isfinite(records.ground_speed_mps),
+        records.ground_speed_mps,
+        interp(gps.ground_speed_mps),
+    )
     east, north = interp(np.sin(gps.course_rad)), interp(np.cos(gps.course_rad))
     course_g = np.mod(np.arctan2(east, north), 2.0 * math.pi)
     course = np.where(np.isfinite(records.course_rad), records.course_rad, course_g)
@@ -509,8 +512,9 @@ def crop(flight: ImportedFlight, start_s: float = 0.0, end_s: float = math.inf) 
     fix, both included), re-timed so that its first fix is t = 0.
 
     Fixes outside are left out (``outside_window`` in the notes, not a drop reason: they were
-    valid; the drop counts stay those of the whole log). Of the flight modes the one in force at the start is kept with those inside; mission
-    items are all kept (the mission as loaded); texts and mission progress inside only.
+    valid; the drop counts stay those of the whole log). Of the flight modes the one in force at
+    the start is kept with those inside; mission items are all kept (the mission as loaded);
+    texts and mission progress inside only.
     Raises ValueError for an empty window or one with fewer than 2 fixes.
     """
     if not start_s <= end_s:

@@ -121,9 +121,7 @@ def read_px4(
             f"the file ends inside a ULog message ({cut} bytes missing): that message is skipped"
         )
     info = ulog.msg_info_dict
-    vehicle = " ".join(
-        str(info[k]) for k in ("sys_name", "ver_hw", "ver_sw_release") if k in info
-    )
+    vehicle = " ".join(str(info[k]) for k in ("sys_name", "ver_hw", "ver_sw_release") if k in info)
     return build_flight(
         kind=KIND,
         log_format="ulog",
@@ -197,7 +195,9 @@ def _gps_records(d: dict[str, np.ndarray]) -> PositionRecords:
         alt,
         fix_ok=np.asarray(d["fix_type"]) >= 3,
         ground_speed_mps=_column(d, "vel_m_s"),
-        course_rad=np.mod(_column(d, "cog_rad"), 2.0 * math.pi) if "cog_rad" in d else None,
+        course_rad=np.mod(np.asarray(d["cog_rad"], dtype=float), 2.0 * math.pi)
+        if "cog_rad" in d
+        else None,
         gps_unix_s=np.where(utc > 0, utc, math.nan),
     )
 
@@ -246,8 +246,9 @@ def _modes(d: dict[str, np.ndarray] | None) -> tuple[ModeChange, ...]:
     t = np.asarray(d["timestamp"], dtype=float) * 1e-6
     changes = np.flatnonzero(np.concatenate([[True], states[1:] != states[:-1]]))
     return tuple(
-        ModeChange(float(t[i]), NAV_STATES.get(int(states[i]), f"NAV_STATE_{states[i]}"),
-                   int(states[i]))
+        ModeChange(
+            float(t[i]), NAV_STATES.get(int(states[i]), f"NAV_STATE_{states[i]}"), int(states[i])
+        )
         for i in changes
     )
 
@@ -256,7 +257,7 @@ def _progress(d: dict[str, np.ndarray] | None) -> tuple[MissionProgress, ...]:
     if d is None:
         return ()
     t = np.asarray(d["timestamp"], dtype=float) * 1e-6
-    out = []
+    out: list[MissionProgress] = []
     for field, what in (("seq_current", "current"), ("seq_reached", "reached")):
         if field not in d:
             continue

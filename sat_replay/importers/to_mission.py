@@ -22,6 +22,7 @@ Records timed before the first fix (a mode set at boot) are written at t = 0 and
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 from collections import Counter
@@ -217,8 +218,7 @@ class ImportSummary:
             "dropped_by_reason": {k: v for k, v in self.dropped.items() if v},
             "duration_s": round(self.duration_s, 3),
             "distance_m": round(self.distance_m, 1),
-            "origin": [self.origin.latitude_deg, self.origin.longitude_deg,
-                       self.origin.altitude_m],
+            "origin": [self.origin.latitude_deg, self.origin.longitude_deg, self.origin.altitude_m],
             "heading_sources": self.heading_sources,
             "events": self.events,
             "messages": self.messages,
@@ -363,8 +363,11 @@ def _events(flight: ImportedFlight, projection: LocalProjection, track: UavTrack
             0.0,
             "gps_time",
             f"t = 0 is autopilot boot time {flight.boot_t0_s:.6f} s"
-            + (f", GPS time {utc_text(float(utc0))} UTC" if math.isfinite(utc0) else
-               ", GPS time unknown"),
+            + (
+                f", GPS time {utc_text(float(utc0))} UTC"
+                if math.isfinite(utc0)
+                else ", GPS time unknown"
+            ),
         )
     )
     for mode in flight.modes:
@@ -438,10 +441,8 @@ def _software() -> dict[str, str]:
 
     out = {"sat_replay": sat_replay.__version__, "importer": IMPORTER_VERSION}
     for dist in ("pymavlink", "pyulog", "pyproj", "numpy"):
-        try:
+        with contextlib.suppress(PackageNotFoundError):
             out[dist] = version(dist)
-        except PackageNotFoundError:
-            pass
     return out
 
 

@@ -167,10 +167,14 @@ def _scenario_targets(name: str, track_xy_m: np.ndarray, seed: int) -> TargetSet
     scenario = SCENARIOS[name]
     params = scenario.resolve({})
     world = scenario.build(params, rng_stream(seed, "world"))
-    states = [(tid, np.asarray(s, dtype=float), 0.0)
-              for tid, s in zip(world.target_ids, world.target_states, strict=True)]
-    states += [(late.target_id, np.asarray(late.state, dtype=float), late.t_s)
-               for late in world.late_targets]
+    states = [
+        (tid, np.asarray(s, dtype=float), 0.0)
+        for tid, s in zip(world.target_ids, world.target_states, strict=True)
+    ]
+    states += [
+        (late.target_id, np.asarray(late.state, dtype=float), late.t_s)
+        for late in world.late_targets
+    ]
     if not states:
         raise TargetSpecError(f"--targets {name!r}: the scenario has no targets")
     points = np.array([s[:2] for _, s, _ in states])
@@ -219,7 +223,7 @@ def _file_targets(path: Path) -> TargetSetup:
             rows = doc.get("targets") if isinstance(doc, dict) else doc
             if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
                 raise TargetSpecError(
-                    f"{path}: expected a JSON list of targets (or {{\"targets\": [...]}})"
+                    f'{path}: expected a JSON list of targets (or {{"targets": [...]}})'
                 )
         else:
             with open(path, newline="", encoding="utf-8") as f:
@@ -248,14 +252,14 @@ def _target_row(path: Path, line: int, row: Mapping[str, object]) -> VirtualTarg
         raw = next((row[k] for k in _KEYS[key] if k in row and row[k] not in ("", None)), None)
         if raw is None:
             if default is None:
-                raise TargetSpecError(
-                    f"{path}: target {line} has no {' or '.join(_KEYS[key])}"
-                )
+                raise TargetSpecError(f"{path}: target {line} has no {' or '.join(_KEYS[key])}")
             return default
         try:
             number = float(raw)  # type: ignore[arg-type]
         except (TypeError, ValueError):
-            raise TargetSpecError(f"{path}: target {line}: {key} is not a number: {raw!r}") from None
+            raise TargetSpecError(
+                f"{path}: target {line}: {key} is not a number: {raw!r}"
+            ) from None
         if not math.isfinite(number):
             raise TargetSpecError(f"{path}: target {line}: {key} must be finite")
         return number
@@ -267,7 +271,11 @@ def _target_row(path: Path, line: int, row: Mapping[str, object]) -> VirtualTarg
     if appears_s < 0:
         raise TargetSpecError(f"{path}: target {line}: appears_s must be >= 0")
     return VirtualTarget(
-        int(target_id), value("x", None), value("y", None), value("vx", 0.0), value("vy", 0.0),
+        int(target_id),
+        value("x", None),
+        value("y", None),
+        value("vx", 0.0),
+        value("vy", 0.0),
         appears_s,
     )
 
@@ -295,7 +303,7 @@ def simulate_sensor(
     ``fix_xy_m`` (n, 2)), from t = 0 to the last fix, on the grid k * sensor_period_s."""
     dt_s = setup.dt_s
     every = max(1, round(setup.sensor_period_s / dt_s))
-    steps = int(math.floor(fix_t_s[-1] / dt_s + 1e-9))
+    steps = math.floor(fix_t_s[-1] / dt_s + 1e-9)
     pending = sorted(setup.targets, key=lambda t: (t.appears_s, t.target_id))
     active = [t for t in pending if t.appears_s <= 0.0]
     pending = [t for t in pending if t.appears_s > 0.0]

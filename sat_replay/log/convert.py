@@ -56,8 +56,8 @@ from sat_replay.types import (
     Waypoint,
 )
 
-FRAME_ID = "map"
-"""Foxglove frame of the local planar frame (x east, y north)."""
+FRAME_ID = wire.GRID_FRAME_ID
+"""Foxglove frame of the local planar frame (x east, y north): "map"."""
 NS_PER_S = 1_000_000_000
 
 MESSAGE_CLASSES: dict[TopicKind, type[Message]] = {
@@ -128,7 +128,7 @@ class Encoder:
         """The bytes of ``obj`` on a topic of ``kind`` (type checked by the caller)."""
         return _ENCODERS[kind](self, obj)
 
-    # The 10 Hz messages go through sat_replay.log.wire (struct-built wire format, ~3x faster).
+    # Frequent messages go through sat_replay.log.wire (struct-built wire format, 2-5x faster).
 
     def uav_state(self, s: UavState) -> bytes:
         return wire.uav_state(
@@ -170,54 +170,19 @@ class Encoder:
         return wire.truth_set(t.t_s, t.targets)
 
     def tracks(self, t: TrackSet) -> bytes:
-        m = estimate_pb2.TrackSet(t_s=t.t_s)
-        add = m.tracks.add
-        for tr in t.tracks:
-            add(target_id=tr.target_id, mean=tr.mean, covariance=tr.covariance, age_s=tr.age_s)
-        return m.SerializeToString()
+        return wire.track_set(t.t_s, t.tracks)
 
     def grid(self, g: ProbabilityGrid) -> bytes:
-        return estimate_pb2.ProbabilityGrid(
-            t_s=g.t_s,
-            origin_x_m=g.origin_x_m,
-            origin_y_m=g.origin_y_m,
-            cell_size_m=g.cell_size_m,
-            nx=g.nx,
-            ny=g.ny,
-            values=g.values,
-        ).SerializeToString()
+        return wire.probability_grid(
+            g.t_s, g.origin_x_m, g.origin_y_m, g.cell_size_m, g.nx, g.ny, g.values
+        )
 
     def grid_foxglove(self, g: ProbabilityGrid) -> bytes:
         """A foxglove.Grid of float64 cells named ``probability``, row-major from (0, 0)."""
-        m = FoxGrid(
-            frame_id=FRAME_ID,
-            column_count=g.nx,
-            row_stride=8 * g.nx,
-            cell_stride=8,
-            fields=[
-                PackedElementField(name="probability", offset=0, type=PackedElementField.FLOAT64)
-            ],
-            data=struct.pack(f"<{len(g.values)}d", *g.values),
-        )
-        _set_stamp(m.timestamp, g.t_s)
-        m.pose.position.x = g.origin_x_m
-        m.pose.position.y = g.origin_y_m
-        m.pose.orientation.w = 1.0
-        m.cell_size.x = g.cell_size_m
-        m.cell_size.y = g.cell_size_m
-        return m.SerializeToString() + self._trailer_bytes(g.t_s)
+        return wire.foxglove_grid(g.t_s, g.origin_x_m, g.origin_y_m, g.cell_size_m, g.nx, g.values)
 
     def nvp(self, n: NvpSet) -> bytes:
-        m = estimate_pb2.NvpSet(t_s=n.t_s)
-        add = m.windows.add
-        for w in n.windows:
-            add(
-                target_id=w.target_id,
-                nvp_s=w.nvp_s,
-                deadline_s=w.deadline_s,
-                probability=w.probability,
-            )
-        return m.SerializeToString()
+        return wire.nvp_set(n.t_s, n.windows)
 
     def plan(self, p: Plan) -> bytes:
         m = plan_pb2.Plan(t_s=p.t_s, planner=p.planner, version=p.version)
@@ -515,7 +480,7 @@ def config_from_json(text: str) -> MissionConfig:
     )
 
 
-_JSON_NAMES = {dict: "object", str: "string"}
+_JSON_NAMES: dict[type, str] = {dict: "object", str: "string"}
 
 
 def _is_int(value: object) -> bool:

@@ -20,6 +20,7 @@ indexes, goes to the OS in one ``write`` call on an unbuffered file (optionally 
 
 from __future__ import annotations
 
+import operator
 import os
 import struct
 import zlib
@@ -48,6 +49,7 @@ Compression = Literal["zstd", "none"]
 
 _MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, times
 _MESSAGE_FIXED_BYTES = 2 + 4 + 8 + 8
+_MESSAGE_RECORD_OVERHEAD = 9 + _MESSAGE_FIXED_BYTES
 _OP_MESSAGE = int(Opcode.MESSAGE)
 _INDEX_HEADER = struct.Struct("<BQHI")  # opcode, record length, channel, records byte length
 _FOOTER_PREFIX = struct.Struct("<BQQQ")
@@ -92,14 +94,15 @@ class McapFileWriter:
         self._metadata_indexes: list[MetadataIndex] = []
         self._chunk_indexes: list[ChunkIndex] = []
         self._counts: dict[int, int] = {}
+        self._sequences: dict[int, int] = {}
         self._start_ns: int | None = None
         self._end_ns = 0
         self._closed = False
-        self._buf = bytearray()
-        self._index: dict[int, list[tuple[int, int]]] = {}
-        self._chunk_max_ns = self._chunk_first_ns = 0
-        self._chunk_sorted = True
-        self._reset_chunk()
+        self._pending: list[tuple[int, int, int, int, bytes]] = []
+        """The chunk in progress: (log_ns, channel_id, sequence, publish_ns, data) per message;
+        its records are built when it is finished (one pass, cheaper than one per message)."""
+        self._pending_bytes = 0
+        self._chunk_first_ns = 0
         self._emit(MAGIC)
         self._emit_record(Header(profile=profile, library=library))
 
@@ -131,55 +134,45 @@ class McapFileWriter:
         )
         self._channels.append(channel)
         self._counts[channel.id] = 0
+        self._sequences[channel.id] = 0
         self._emit_record(channel)
         return channel.id
 
     # --- messages -------------------------------------------------------------------------
 
     def add_message(
-        self, channel_id: int, log_ns: int, data: bytes, publish_ns: int, sequence: int
+        self, channel_id: int, log_ns: int, data: bytes, publish_ns: int, sequence: int = -1
     ) -> None:
-        """Append a message record to the chunk in progress (times: ns, unsigned 64-bit)."""
+        """Add a message to the chunk in progress (times: ns, unsigned 64-bit). ``sequence``
+        -1: the next number of the channel (1, 2, ...), assigned when the chunk is built."""
         if self._closed:
             raise ValueError(f"{self.path}: write after close")
-        buf = self._buf
-        if not buf:
+        pending = self._pending
+        if not pending:
             self._chunk_first_ns = log_ns
         elif log_ns - self._chunk_first_ns >= self._chunk_span_ns:
             self.finish_chunk()  # a chunk spans less than chunk_span_ns of log time
-            buf = self._buf
+            pending = self._pending
             self._chunk_first_ns = log_ns
-        index = self._index.get(channel_id)
-        if index is None:
-            index = self._index[channel_id] = []
-        index.append((log_ns, len(buf)))
-        buf += _MESSAGE_HEADER.pack(
-            _OP_MESSAGE,
-            _MESSAGE_FIXED_BYTES + len(data),
-            channel_id,
-            sequence,
-            log_ns,
-            publish_ns,
-        )
-        buf += data
-        if log_ns >= self._chunk_max_ns:
-            self._chunk_max_ns = log_ns
-        else:
-            self._chunk_sorted = False
-        if len(buf) >= self._chunk_size:
+        pending.append((log_ns, channel_id, sequence, publish_ns, data))
+        self._pending_bytes += len(data)
+        if self._pending_bytes + _MESSAGE_RECORD_OVERHEAD * len(pending) >= self._chunk_size:
             self.finish_chunk()
 
     def finish_chunk(self) -> None:
-        """Compress the chunk in progress, write it with its indexes, flush to the OS.
+        """Build, compress and write the chunk in progress with its message indexes, then hand
+        it to the OS (and fsync it if asked).
 
-        Messages added out of log-time order within the chunk are put in order first (viewers
-        such as Rerun flag chunks whose rows are out of order); ties keep their order.
+        Messages added out of log-time order are put in order first (viewers such as Rerun flag
+        chunks whose rows are out of order); messages of equal time keep their order.
         """
-        if not self._buf:
+        pending = self._pending
+        if not pending:
             return
-        if not self._chunk_sorted:
-            self._sort_chunk()
-        raw = bytes(self._buf)
+        times = [m[0] for m in pending]
+        if not all(map(operator.le, times, times[1:])):
+            pending.sort(key=operator.itemgetter(0))  # stable
+        raw, index = _chunk_records(pending, self._sequences)
         if self._compression == "zstd":
             compression, data = "zstd", self._compress(raw)
         else:
@@ -187,8 +180,8 @@ class McapFileWriter:
         chunk = Chunk(
             compression=compression,
             data=data,
-            message_start_time=min(entries[0][0] for entries in self._index.values()),
-            message_end_time=self._chunk_max_ns,
+            message_start_time=pending[0][0],
+            message_end_time=pending[-1][0],
             uncompressed_crc=zlib.crc32(raw),
             uncompressed_size=len(raw),
         )
@@ -198,12 +191,12 @@ class McapFileWriter:
         parts = [builder.end()]
         offsets: dict[int, int] = {}
         at = self._pos + chunk_length
-        for channel_id, entries in self._index.items():
+        for channel_id, entries in index.items():
             offsets[channel_id] = at
             part = _message_index_bytes(channel_id, entries)
             parts.append(part)
             at += len(part)
-            self._counts[channel_id] += len(entries)
+            self._counts[channel_id] += len(entries) // 2
         self._chunk_indexes.append(
             ChunkIndex(
                 message_start_time=chunk.message_start_time,
@@ -220,10 +213,11 @@ class McapFileWriter:
         if self._start_ns is None or chunk.message_start_time < self._start_ns:
             self._start_ns = chunk.message_start_time
         self._end_ns = max(self._end_ns, chunk.message_end_time)
+        self._pending = []
+        self._pending_bytes = 0
         self._emit(b"".join(parts))
         if self._fsync:
             os.fsync(self._file.fileno())
-        self._reset_chunk()
 
     # --- finishing ------------------------------------------------------------------------
 
@@ -239,7 +233,7 @@ class McapFileWriter:
     @property
     def pending_messages(self) -> int:
         """Messages of the chunk in progress (not yet handed to the OS)."""
-        return sum(len(v) for v in self._index.values())
+        return len(self._pending)
 
     def close(self) -> None:
         """Finish the last chunk, write DataEnd, the summary, the footer; fsync; close."""
@@ -303,28 +297,6 @@ class McapFileWriter:
 
     # --- internals ------------------------------------------------------------------------
 
-    def _reset_chunk(self) -> None:
-        self._buf = bytearray()
-        self._index = {}
-        self._chunk_max_ns = -1
-        self._chunk_first_ns = -1
-        self._chunk_sorted = True
-
-    def _sort_chunk(self) -> None:
-        """Rebuild the chunk's records and indexes in (log time, arrival) order."""
-        old = self._buf
-        records = sorted(
-            (log_ns, offset, channel_id)
-            for channel_id, entries in self._index.items()
-            for log_ns, offset in entries
-        )
-        self._buf = bytearray()
-        self._index = {}
-        for log_ns, offset, channel_id in records:
-            (length,) = struct.unpack_from("<Q", old, offset + 1)
-            self._index.setdefault(channel_id, []).append((log_ns, len(self._buf)))
-            self._buf += old[offset : offset + 9 + length]
-
     def _compress(self, raw: bytes) -> bytes:
         compressor = self._zstd.compressobj(size=len(raw))
         parts = []
@@ -355,10 +327,41 @@ class McapFileWriter:
         self._data_crc = zlib.crc32(data, self._data_crc)
 
 
-def _message_index_bytes(channel_id: int, entries: list[tuple[int, int]]) -> bytes:
-    """A MessageIndex record: (log time, offset in the chunk's records) per message."""
-    flat = [value for entry in entries for value in entry]
-    body_length = 16 * len(entries)
+def _chunk_records(
+    pending: list[tuple[int, int, int, int, bytes]], sequences: dict[int, int]
+) -> tuple[bytes, dict[int, list[int]]]:
+    """The chunk's message records, and per channel the flat list (log_ns, offset, ...) of
+    its messages for the message index. Sequence numbers -1 become the channel's next one
+    (``sequences`` holds each channel's last)."""
+    parts = []
+    index: dict[int, list[int]] = {}
+    offset = 0
+    pack = _MESSAGE_HEADER.pack
+    for log_ns, channel_id, sequence, publish_ns, data in pending:
+        if sequence < 0:
+            sequence = sequences[channel_id] = (sequences[channel_id] + 1) & 0xFFFFFFFF
+        parts.append(
+            pack(
+                _OP_MESSAGE,
+                _MESSAGE_FIXED_BYTES + len(data),
+                channel_id,
+                sequence,
+                log_ns,
+                publish_ns,
+            )
+        )
+        parts.append(data)
+        entries = index.get(channel_id)
+        if entries is None:
+            entries = index[channel_id] = []
+        entries += (log_ns, offset)
+        offset += _MESSAGE_RECORD_OVERHEAD + len(data)
+    return b"".join(parts), index
+
+
+def _message_index_bytes(channel_id: int, flat: list[int]) -> bytes:
+    """A MessageIndex record from (log time, offset in the chunk's records) pairs, flattened."""
+    body_length = 8 * len(flat)
     return _INDEX_HEADER.pack(
         Opcode.MESSAGE_INDEX, 2 + 4 + body_length, channel_id, body_length
     ) + struct.pack(f"<{len(flat)}Q", *flat)

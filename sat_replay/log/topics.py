@@ -12,6 +12,8 @@ topic                       protobuf schema                      domain type whe
 ``/estimate/grid/foxglove`` ``foxglove.Grid``                    ``ProbabilityGrid``
 ``/estimate/nvp``           ``sat_replay.NvpSet``                ``NvpSet``
 ``/plan``                   ``sat_replay.Plan``                  ``Plan``
+``/replay/recorded_plan``   ``sat_replay.Plan``                  ``Plan`` (open-loop replays: the
+                                                                 recorded plan beside each new one)
 ``/events``                 ``foxglove.Log``                     ``Event``
 =========================== ==================================== =============================
 
@@ -31,6 +33,7 @@ GRID = "/estimate/grid"
 GRID_FOXGLOVE = "/estimate/grid/foxglove"
 NVP = "/estimate/nvp"
 PLAN = "/plan"
+RECORDED_PLAN = "/replay/recorded_plan"
 EVENTS = "/events"
 
 _UAV_TOPIC = re.compile(r"^/uav/(0|[1-9][0-9]{0,9})/(state|fix)$")
@@ -68,6 +71,7 @@ _FIXED_TOPICS = {
     GRID_FOXGLOVE: TopicKind.GRID_FOXGLOVE,
     NVP: TopicKind.NVP,
     PLAN: TopicKind.PLAN,
+    RECORDED_PLAN: TopicKind.PLAN,
     EVENTS: TopicKind.EVENTS,
 }
 

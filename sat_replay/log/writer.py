@@ -17,7 +17,7 @@ process), for a few ms per chunk.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -26,7 +26,7 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
 import sat_replay
-from sat_replay.log import topics
+from sat_replay.log import topics, wire
 from sat_replay.log.convert import (
     DOMAIN_TYPES,
     MESSAGE_CLASSES,
@@ -56,6 +56,7 @@ from sat_replay.types import (
 MAX_T_S = 1.8e10
 """Log times are unsigned 64-bit nanoseconds: t_s below 1.8e10 s (570 years) fit."""
 DEFAULT_CHUNK_SIZE_BYTES = 256 * 1024
+_ENCODE_ERRORS = (ValueError, TypeError, OverflowError)
 DEFAULT_CHUNK_SPAN_S = 10.0
 LIBRARY = f"sat_replay/{sat_replay.__version__}"
 
@@ -104,12 +105,14 @@ class MissionWriter:
         except ValueError as exc:
             raise LogWriteError(self.path, str(exc)) from None
         self._file.add_metadata(MISSION_METADATA_NAME, {MISSION_METADATA_KEY: mission_json})
+        self._add_message: Callable[[int, int, bytes, int], None] = self._file.add_message
+        """McapFileWriter.add_message(channel_id, log_ns, data, publish_ns) while open."""
         self._encoder = Encoder()
         self._write_fix = write_fix
         self._write_foxglove_grid = write_foxglove_grid
         self._schema_ids: dict[TopicKind, int] = {}
         self._channels: dict[str, _Channel] = {}
-        self._uav_topics: dict[int, tuple[str, str]] = {}
+        self._uav_channels: dict[int, tuple[_Channel, _Channel]] = {}
 
     # --- context manager ------------------------------------------------------------------
 
@@ -126,6 +129,7 @@ class MissionWriter:
 
     def close(self) -> None:
         """Finish the log: last chunk, summary, footer. Idempotent."""
+        self._add_message = self._refuse_write
         self._file.close()
 
     @property
@@ -159,21 +163,62 @@ class MissionWriter:
             raise LogWriteError(self.path, f"topic {topic} got a message of UAV {uav_id}")
         self._write(topic, kind, t_s, obj)
 
+    # The three methods below run for every simulation step: each is written out flat (one
+    # call into the file writer per message), which halves their cost against _write().
+
     def write_uav_state(self, state: UavState) -> None:
         """``/uav/<id>/state`` and (unless disabled) its geodetic ``/uav/<id>/fix``."""
-        pair = self._uav_topics.get(state.uav_id)
+        pair = self._uav_channels.get(state.uav_id)
         if pair is None:
-            pair = self._uav_topic_pair(state.uav_id)
-        self._write(pair[0], TopicKind.UAV_STATE, state.t_s, state)
+            pair = self._uav_channel_pair(state.uav_id)
+        t_s = state.t_s
+        if not 0.0 <= t_s < MAX_T_S:  # also refuses NaN
+            raise self._time_error(pair[0].topic, t_s)
+        t_ns = round(t_s * NS_PER_S)
+        try:
+            data = wire.uav_state(
+                state.uav_id,
+                t_s,
+                state.x_m,
+                state.y_m,
+                state.heading_rad,
+                state.speed_mps,
+                state.turn_rate_rps,
+            )
+        except _ENCODE_ERRORS as exc:
+            raise LogWriteError(self.path, f"{pair[0].topic} at t={t_s!r} s: {exc}") from None
+        add = self._add_message
+        add(pair[0].id, t_ns, data, t_ns)
         if self._write_fix:
-            data = self._encoder.fix_of_state(state, self._plane)
-            self._write_data(pair[1], TopicKind.UAV_FIX, state.t_s, data)
+            add(pair[1].id, t_ns, self._encoder.fix_of_state(state, self._plane), t_ns)
 
     def write_detections(self, detections: DetectionSet) -> None:
-        self._write(topics.DETECTIONS, TopicKind.DETECTIONS, detections.t_s, detections)
+        t_s = detections.t_s
+        if not 0.0 <= t_s < MAX_T_S:
+            raise self._time_error(topics.DETECTIONS, t_s)
+        try:
+            data = wire.detection_set(t_s, detections.uav_id, detections.detections)
+        except _ENCODE_ERRORS as exc:
+            raise LogWriteError(self.path, f"{topics.DETECTIONS} at t={t_s!r} s: {exc}") from None
+        channel = self._channels.get(topics.DETECTIONS)
+        if channel is None:
+            channel = self._add_channel(topics.DETECTIONS, TopicKind.DETECTIONS)
+        t_ns = round(t_s * NS_PER_S)
+        self._add_message(channel.id, t_ns, data, t_ns)
 
     def write_truth(self, truth: TruthSet) -> None:
-        self._write(topics.TRUTH, TopicKind.TRUTH, truth.t_s, truth)
+        t_s = truth.t_s
+        if not 0.0 <= t_s < MAX_T_S:
+            raise self._time_error(topics.TRUTH, t_s)
+        try:
+            data = wire.truth_set(t_s, truth.targets)
+        except _ENCODE_ERRORS as exc:
+            raise LogWriteError(self.path, f"{topics.TRUTH} at t={t_s!r} s: {exc}") from None
+        channel = self._channels.get(topics.TRUTH)
+        if channel is None:
+            channel = self._add_channel(topics.TRUTH, TopicKind.TRUTH)
+        t_ns = round(t_s * NS_PER_S)
+        self._add_message(channel.id, t_ns, data, t_ns)
 
     def write_tracks(self, tracks: TrackSet) -> None:
         self._write(topics.TRACKS, TopicKind.TRACKS, tracks.t_s, tracks)
@@ -204,35 +249,39 @@ class MissionWriter:
     # --- internals ------------------------------------------------------------------------
 
     def _write(self, topic: str, kind: TopicKind, t_s: float, obj: Any) -> None:
+        if not 0.0 <= t_s < MAX_T_S:  # also refuses NaN
+            raise self._time_error(topic, t_s)
         try:
             data = self._encoder.encode(kind, obj)
-        except (ValueError, TypeError, OverflowError) as exc:
+        except _ENCODE_ERRORS as exc:
             raise LogWriteError(self.path, f"{topic} at t={t_s!r} s: {exc}") from None
-        self._write_data(topic, kind, t_s, data)
-
-    def _write_data(self, topic: str, kind: TopicKind, t_s: float, data: bytes) -> None:
         channel = self._channels.get(topic)
         if channel is None:
             channel = self._add_channel(topic, kind)
-        if not 0.0 <= t_s < MAX_T_S:  # also refuses NaN
-            raise LogWriteError(
-                self.path,
-                f"{topic}: t_s must be finite and >= 0 (log times count ns from mission start), "
-                f"got {t_s!r}",
-            )
-        channel.sequence = sequence = (channel.sequence + 1) & 0xFFFFFFFF
-        t_ns = round(t_s * NS_PER_S)  # time_ns(), inlined: this runs for every message
-        try:
-            self._file.add_message(channel.id, t_ns, data, t_ns, sequence)
-        except ValueError:
-            raise LogWriteError(self.path, "write after close") from None
+        t_ns = round(t_s * NS_PER_S)  # the MCAP log time: ns since mission start
+        self._add_message(channel.id, t_ns, data, t_ns)
 
-    def _uav_topic_pair(self, uav_id: int) -> tuple[str, str]:
+    def _time_error(self, topic: str, t_s: float) -> LogWriteError:
+        return LogWriteError(
+            self.path,
+            f"{topic}: t_s must be finite and >= 0 (log times count ns from mission start), "
+            f"got {t_s!r}",
+        )
+
+    def _refuse_write(self, channel_id: int, t_ns: int, data: bytes, publish_ns: int) -> None:
+        """What ``_add_message`` becomes once the log is closed."""
+        raise LogWriteError(self.path, "write after close")
+
+    def _uav_channel_pair(self, uav_id: int) -> tuple[_Channel, _Channel]:
         try:
-            pair = (topics.uav_state_topic(uav_id), topics.uav_fix_topic(uav_id))
+            state_topic, fix_topic = topics.uav_state_topic(uav_id), topics.uav_fix_topic(uav_id)
         except ValueError as exc:
             raise LogWriteError(self.path, str(exc)) from None
-        self._uav_topics[uav_id] = pair
+        pair = (
+            self._channels.get(state_topic) or self._add_channel(state_topic, TopicKind.UAV_STATE),
+            self._channels.get(fix_topic) or self._add_channel(fix_topic, TopicKind.UAV_FIX),
+        )
+        self._uav_channels[uav_id] = pair
         return pair
 
     def _add_channel(self, topic: str, kind: TopicKind) -> _Channel:
@@ -248,18 +297,18 @@ class MissionWriter:
             )
             self._schema_ids[kind] = schema_id
         channel_id = self._file.add_channel(topic, MessageEncoding.Protobuf, schema_id, None)
-        channel = self._channels[topic] = _Channel(channel_id)
+        channel = self._channels[topic] = _Channel(channel_id, topic)
         return channel
 
 
 class _Channel:
-    """A channel of the log: its id and the sequence number of its last message."""
+    """A channel of the log: its id and topic."""
 
-    __slots__ = ("id", "sequence")
+    __slots__ = ("id", "topic")
 
-    def __init__(self, channel_id: int) -> None:
+    def __init__(self, channel_id: int, topic: str) -> None:
         self.id = channel_id
-        self.sequence = 0
+        self.topic = topic
 
 
 _TYPED_METHODS: dict[type, Any] = {

@@ -22,6 +22,8 @@ class Estimator:
         for known in world.known_tracks:
             self.bank.add_track(known.target_id, known.mean, known.covariance, 0.0)
         self.map: ProbabilityMap | None = None
+        self._map_every = max(1, round(world.map_step_s / world.dt_s))
+        self._steps = 0
         if world.use_probability_map:
             self.map = ProbabilityMap(
                 world.area,
@@ -39,10 +41,11 @@ class Estimator:
         (5.7) under the UAVs' positions."""
         detections = [d for scan in scans for d in scan.detections]
         self.bank.step(t_s, detections)
-        if self.map is not None:
+        self._steps += 1
+        if self.map is not None and self._steps % self._map_every == 0:
             xy = np.array([[u.x_m, u.y_m] for u in uavs])
-            n_unknown = max(0, self.n_objects - len(self.bank.target_ids))
-            self.map.step(self.world.dt_s, xy, n_unknown)
+            n_unknown = max(0, self.n_objects - len(self.bank))
+            self.map.step(self._map_every * self.world.dt_s, xy, n_unknown)
 
     def tracks(self, t_s: float) -> TrackSet:
         return TrackSet(t_s, self.bank.tracks())

@@ -39,6 +39,36 @@ class Source(Protocol):
     def idle_uavs(self) -> list[int]: ...
 
 
+class ReplanPolicy(Protocol):
+    """When to ask the planner: ``due`` returns the reason, or "" for no replan this step."""
+
+    def due(self, step: int, t_s: float, event_names: Sequence[str]) -> str: ...
+
+
+@dataclass
+class PlannerPolicy:
+    """The planner's own rule: every ``replan_period_s``, on the events it names in
+    ``replan_on``, and whenever a UAV runs out of plan."""
+
+    period_steps: int
+    triggers: frozenset[str]
+    last_step: int = 0
+
+    @classmethod
+    def of(cls, planner: Any, dt_s: float) -> PlannerPolicy:
+        period = float(getattr(planner, "replan_period_s", math.inf))
+        steps = round(period / dt_s) if math.isfinite(period) and period > 0 else 0
+        return cls(steps, frozenset(getattr(planner, "replan_on", frozenset())))
+
+    def due(self, step: int, t_s: float, event_names: Sequence[str]) -> str:
+        reason = next((n for n in event_names if n in self.triggers or n == "plan_exhausted"), "")
+        if not reason and self.period_steps and step - self.last_step >= self.period_steps:
+            reason = "period"
+        if reason:
+            self.last_step = step
+        return reason
+
+
 class Sink(Protocol):
     def uav_state(self, state: UavState) -> None: ...
     def scan(self, scan: DetectionSet) -> None: ...
@@ -91,6 +121,7 @@ class MissionLoop:
         planner_name: str,
         planner_version: str,
         oracle: bool = False,
+        policy: ReplanPolicy | None = None,
     ) -> None:
         self.world = world
         self.source = source
@@ -99,6 +130,7 @@ class MissionLoop:
         self.planner_name = planner_name
         self.planner_version = planner_version
         self.oracle = oracle
+        self.policy = policy or PlannerPolicy.of(planner, world.dt_s)
         n_objects = len(world.target_ids) + len(world.late_targets)
         self.estimator = Estimator(world, n_objects)
         self.metrics = MetricsAccumulator(world.fov_radius_m, world.area)
@@ -193,15 +225,11 @@ class MissionLoop:
         dt = world.dt_s
         steps = round(world.duration_s / dt)
         estimate_every = max(1, round(1.0 / (world.estimate_rate_hz * dt)))
-        period = float(getattr(self.planner, "replan_period_s", math.inf))
-        period_steps = round(period / dt) if math.isfinite(period) and period > 0 else 0
-        triggers = frozenset(getattr(self.planner, "replan_on", frozenset()))
 
         data = self.source.initial()
         self._record_step(data)
         self._record_estimates(0.0, data.truth)
         self._replan(data, "start")
-        last_replan = 0
         t_s = 0.0
         for k in range(1, steps + 1):
             step = self.source.step()
@@ -217,20 +245,15 @@ class MissionLoop:
                 self._emit(Event(t_s, "target_added", f"target {late.target_id}"))
             self.estimator.step(t_s, data.uavs, data.scans)
             self._record_step(data)
-            triggered = ""
             for ev in data.events:
                 self._emit(
                     Event(t_s, ev.name, f"uav {ev.uav_id} waypoint {ev.index} target {ev.target_id}")
                 )
-                if ev.name in triggers or ev.name == "plan_exhausted":
-                    triggered = triggered or ev.name
             if k % estimate_every == 0:
                 self._record_estimates(t_s, data.truth)
-            if period_steps and k - last_replan >= period_steps:
-                triggered = triggered or "period"
-            if triggered:
-                self._replan(data, triggered)
-                last_replan = k
+            reason = self.policy.due(k, t_s, [ev.name for ev in data.events])
+            if reason:
+                self._replan(data, reason)
             if on_progress is not None and k % 100 == 0:
                 on_progress(t_s)
         samples = self.metrics.frame()

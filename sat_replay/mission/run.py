@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import platform
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -56,26 +56,48 @@ def prepare(
             raise ParameterError(f"--duration must be positive, got {duration_s}")
         params["duration_s"] = float(duration_s)
     world = spec.build(params, rng_stream(seed, "world"))
-    try:
-        info, factory = registry.get(planner_ref or spec.default_planner)
-    except registry.UnknownPlannerError as exc:
-        raise PlannerError(str(exc)) from None
-    # the scenario's suggestions for the keys this planner takes, the user's values over them
-    known = getattr(factory, "defaults", {})
-    pparams = {k: v for k, v in world.planner_params.items() if k in known}
-    pparams.update(_parse_planner_params(planner_params or {}))
-    try:
-        planner = factory(pparams, rng_stream(seed, "planner"))
-    except ValueError as exc:
-        raise ParameterError(str(exc)) from None
     config = MissionConfig(
         scenario=scenario,
         seed=seed,
         duration_s=world.duration_s,
-        planner=info.name,
-        planner_version=info.version,
+        planner="",
+        planner_version="",
         origin=world.origin,
         params=params,
+        software=software_versions(),
+        source=source,
+        provenance=dict(provenance or {}),
+    )
+    return prepare_planner(
+        config, world, planner_ref or spec.default_planner, planner_params, source, provenance
+    )
+
+
+def prepare_planner(
+    config: MissionConfig,
+    world: World,
+    planner_ref: str,
+    planner_params: Mapping[str, str | ParamValue] | None,
+    source: str,
+    provenance: Mapping[str, str] | None,
+) -> PreparedMission:
+    """The planner ``planner_ref`` for ``world``: the scenario's suggestions for the keys the
+    planner takes, the user's parameters over them; ``config`` updated to name it."""
+    try:
+        info, factory = registry.get(planner_ref)
+    except registry.UnknownPlannerError as exc:
+        raise PlannerError(str(exc)) from None
+    known = getattr(factory, "defaults", {})
+    pparams = {k: v for k, v in world.planner_params.items() if k in known}
+    pparams.update(_parse_planner_params(planner_params or {}))
+    try:
+        planner = factory(pparams, rng_stream(config.seed, "planner"))
+    except ValueError as exc:
+        raise ParameterError(str(exc)) from None
+    config = replace(
+        config,
+        planner=info.name,
+        planner_version=info.version,
         planner_params=pparams,
         software=software_versions(),
         source=source,

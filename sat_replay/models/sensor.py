@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from sat_replay.models.noise import BlockNoise
 from sat_replay.types import Area, Detection
 
 
 class FovSensor:
     def __init__(self, fov_radius_m: float, r: np.ndarray, area: Area | None) -> None:
         self.fov_radius_m = float(fov_radius_m)
-        r = np.asarray(r, dtype=float)
-        self._r_factor = np.linalg.cholesky(r)
+        self._noise = BlockNoise(np.linalg.cholesky(np.asarray(r, dtype=float)))
         self.area = area
 
     def visible(self, uav_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
@@ -39,7 +39,7 @@ class FovSensor:
 
         One noise draw per target in the area is made whether or not it is seen, so the noise
         stream does not depend on the flight (keeping worlds equal across planners)."""
-        noise = rng.standard_normal((len(target_ids), 2)) @ self._r_factor.T
+        noise = self._noise.draw(rng, len(target_ids))
         seen = self.visible(uav_xy, target_xy)
         if not seen.any():
             return ()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sat_replay.models.noise import BlockNoise
 from sat_replay.types import Area, TargetTruth
 
 
@@ -31,17 +32,16 @@ class NcvTargets:
         self.ids = list(ids)
         self.states = np.array(states, dtype=float).reshape(len(ids), 4)
         self.q_continuous = np.asarray(q_continuous, dtype=float)
-        self._chol_cache: dict[float, np.ndarray] = {}
+        self._noise: dict[float, BlockNoise] = {}
 
-    def _noise_factor(self, dt_s: float) -> np.ndarray:
-        factor = self._chol_cache.get(dt_s)
-        if factor is None:
+    def _noise_for(self, dt_s: float) -> BlockNoise:
+        noise = self._noise.get(dt_s)
+        if noise is None:
             qk = dt_s * self.q_continuous  # (5.4b): Q_k = dt Q
             # A symmetric square root, not Cholesky: Table 3.2's Q is singular (no position noise).
             w, v = np.linalg.eigh(qk)
-            factor = v * np.sqrt(np.clip(w, 0.0, None))
-            self._chol_cache[dt_s] = factor
-        return factor
+            noise = self._noise[dt_s] = BlockNoise(v * np.sqrt(np.clip(w, 0.0, None)))
+        return noise
 
     def step(self, dt_s: float, rng: np.random.Generator, area: Area | None) -> None:
         """xi_{k+1} = A xi_k + w_k (5.4), then wrap positions when the area is periodic."""
@@ -49,7 +49,7 @@ class NcvTargets:
         s[:, 0] += dt_s * s[:, 2]
         s[:, 1] += dt_s * s[:, 3]
         if len(self.ids):
-            s += rng.standard_normal((len(self.ids), 4)) @ self._noise_factor(dt_s).T
+            s += self._noise_for(dt_s).draw(rng, len(self.ids))
         if area is not None and area.wrap:
             s[:, 0] = area.x_min_m + np.mod(s[:, 0] - area.x_min_m, area.width_m)
             s[:, 1] = area.y_min_m + np.mod(s[:, 1] - area.y_min_m, area.height_m)

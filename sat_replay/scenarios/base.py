@@ -66,6 +66,10 @@ class World:
     use_probability_map: bool = True
     k0_per_m2: float = 5e-4
     map_q: float = 0.01
+    map_step_s: float = 0.5
+    """The map (5.7) is integrated every ``map_step_s`` (a whole number of dt steps) with the
+    UAV where it is then: its exponential-Euler step is exact for frozen coefficients, the UAV
+    moves 11 m in 0.5 s against 200 m cells, and the map is 5x cheaper than at every dt."""
     nvp_probability: float = 0.85
     estimate_rate_hz: float = 1.0
     loiter_radius_m: float = 130.0

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import rerun as rr
 import rerun.blueprint as rrb
@@ -58,7 +59,8 @@ def _bounds(area: Area) -> rrb.VisualBounds2D:
 
 def area_view(m: MissionLayout, name: str | None = None) -> rrb.Spatial2DView:
     p = m.paths
-    overrides: dict[str, rrb.VisibleTimeRanges] = {p.truth_trails: _window(style.TRAIL_WINDOW_S)}
+    # keyed by entity path (Any: the SDK's Mapping is invariant in its key type)
+    overrides: dict[Any, rrb.VisibleTimeRanges] = {p.truth_trails: _window(style.TRAIL_WINDOW_S)}
     for uav_id in m.uav_ids:
         overrides[p.uav(uav_id, "trail")] = _window(style.TRAIL_WINDOW_S)
         overrides[p.uav(uav_id, "detections")] = _window(style.DETECTION_WINDOW_S)
@@ -67,7 +69,7 @@ def area_view(m: MissionLayout, name: str | None = None) -> rrb.Spatial2DView:
         origin=p.view_origin,
         contents=[f"{p.world}/**"],
         visual_bounds=_bounds(m.area),
-        overrides=overrides,  # type: ignore[arg-type]
+        overrides=overrides,
     )
 
 
@@ -77,7 +79,7 @@ def map_view(m: MissionLayout) -> rrb.MapView:
         name=f"{m.label} map",
         origin=p.geo,
         zoom=MAP_ZOOM,
-        overrides={p.geo_uav(u): _window(style.TRAIL_WINDOW_S) for u in m.uav_ids},  # type: ignore[arg-type]
+        overrides={p.geo_uav(u): _window(style.TRAIL_WINDOW_S) for u in m.uav_ids},
     )
 
 
@@ -104,6 +106,7 @@ def _time_series_tabs(missions: Sequence[MissionLayout]) -> rrb.Tabs:
         _series("targets observed", [p.metric(ent.OBSERVED) for p in ps]),
         _series("mean uncertainty, m2", [p.metric(ent.MEAN_UNCERTAINTY) for p in ps]),
         _series("planner wall time, s", [f"{p.metrics}/planner/**" for p in ps]),
+        _series("plan objective terms", [f"{p.metrics}/plan/**" for p in ps]),
     ]
     return rrb.Tabs(*views, active_tab=0)
 
@@ -130,7 +133,9 @@ def build_blueprint(missions: Sequence[MissionLayout]) -> rrb.Blueprint:
         )
     return rrb.Blueprint(
         layout,
-        rrb.TimePanel(timeline=TIMELINE, expanded=True),
+        rrb.TimePanel(timeline=TIMELINE, state="expanded"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
         auto_layout=False,
         auto_views=False,
     )

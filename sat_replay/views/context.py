@@ -8,10 +8,12 @@ from functools import cached_property
 
 import numpy as np
 import rerun as rr
+from numpy.typing import ArrayLike
 
-from sat_replay.types import Area
+from sat_replay.types import Area, TrackEstimate
 from sat_replay.views.entities import TIMELINE, MissionPaths
-from sat_replay.views.mission_data import MissionData, fov_radius_m
+from sat_replay.views.mission_data import MissionData, fov_radius_m, uav_speed_mps
+from sat_replay.views.visits import planned_visits
 
 TRUTH_MATCH_S = 0.5
 """A track set is compared with the last truth at most this long before it (s)."""
@@ -24,7 +26,7 @@ def time_column(t_s: np.ndarray) -> rr.TimeColumn:
     return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
 
 
-def last_at_or_before(times_s: np.ndarray, t_s: np.ndarray | float) -> np.ndarray:
+def last_at_or_before(times_s: np.ndarray, t_s: ArrayLike) -> np.ndarray:
     """Index of the last entry of the sorted ``times_s`` at or before each ``t_s`` (-1: none);
     1 ns of tolerance for times that went through float seconds."""
     return np.searchsorted(times_s, np.asarray(t_s, dtype=float) + 1e-9, side="right") - 1
@@ -140,4 +142,25 @@ class LogContext:
         pos = np.clip(np.searchsorted(keys[order], wanted), 0, len(keys) - 1)
         hit = (truth_rows >= 0) & (ids >= 0) & (keys[order][pos] == wanted)
         out[hit] = flat.values[order[pos[hit]], :2]
+        return out
+
+    @cached_property
+    def plan_visits(self) -> list[dict[int, float]]:
+        """For each plan, the mission time (s) it visits each target it names
+        (:func:`visits.planned_visits`, from the UAVs' states and the tracks at the plan time)."""
+        d = self.data
+        track_rows = last_at_or_before(self.tracks.t_s, [plan.t_s for plan in d.plans])
+        out = []
+        for plan, j in zip(d.plans, track_rows, strict=True):
+            xy, speed = {}, {}
+            for uav_id, series in d.uavs.items():
+                k = series.at(plan.t_s)
+                v = uav_speed_mps(d, uav_id, plan.t_s)
+                if k is not None and v is not None:
+                    xy[uav_id] = (float(series.x_m[k]), float(series.y_m[k]))
+                    speed[uav_id] = v
+            tracks: dict[int, TrackEstimate] = (
+                {t.target_id: t for t in d.tracks[j].tracks} if j >= 0 else {}
+            )
+            out.append(planned_visits(plan, xy, speed, tracks))
         return out

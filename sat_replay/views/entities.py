@@ -179,4 +179,4 @@ def stage_wall_metric(stage: str) -> str:
 
 
 def plan_term_metric(term: str) -> str:
-    return f"planner/terms/{safe_part(term)}"
+    return f"plan/terms/{safe_part(term)}"

@@ -47,7 +47,7 @@ def covariance_ellipses(
     theta = np.linspace(0.0, 2.0 * np.pi, samples + 1)
     unit = np.stack([np.cos(theta), np.sin(theta)], axis=-1)  # (s, 2)
     scaled = unit[None, :, :] * semi_axes[:, None, :]  # (n, s, 2)
-    points = means[:, None, :] + np.einsum("nij,nsj->nsi", eigenvectors, scaled)
+    points = means[:, None, :] + scaled @ np.swapaxes(eigenvectors, 1, 2)  # V @ (scaled)^T
     points[:, -1] = points[:, 0]  # exactly closed
     return points
 

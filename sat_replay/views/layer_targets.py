@@ -60,7 +60,11 @@ def log_tracks(ctx: LogContext) -> None:
     xy = mean[:, :2]
     ctx.static(
         p.track_estimates,
-        rr.Points2D.from_fields(radii=style.TRACK_RADIUS_M, draw_order=style.DRAW_TRACKS),
+        rr.Points2D.from_fields(
+            radii=style.TRACK_RADIUS_M,
+            show_labels=not len(ctx.truth.t_s),  # the truth carries the labels when known
+            draw_order=style.DRAW_TRACKS,
+        ),
     )
     ctx.columns(
         p.track_estimates,

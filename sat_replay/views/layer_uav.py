@@ -126,6 +126,4 @@ def _log_detections(ctx: LogContext) -> None:
             ),
         )
         t_s = np.fromiter((s.t_s for s in scans), float, len(scans))
-        ctx.columns(
-            path, t_s, rr.Points2D.columns(positions=xy, class_ids=ids).partition(counts)
-        )
+        ctx.columns(path, t_s, rr.Points2D.columns(positions=xy, class_ids=ids).partition(counts))

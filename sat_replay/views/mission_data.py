@@ -128,9 +128,9 @@ def geodetic_plane(data: MissionData) -> LocalTangentPlane | None:
 def _param(params: Mapping[str, ParamValue], *names: str) -> float | None:
     for name in names:
         value = params.get(name)
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            if math.isfinite(value):
-                return float(value)
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if number and math.isfinite(value):  # type: ignore[arg-type]
+            return float(value)  # type: ignore[arg-type]
     return None
 
 

@@ -106,7 +106,7 @@ def write_sample_log(path: str | Path, mission: SampleMission | None = None) -> 
     """Write the synthetic mission log to ``path``; returns the parameters used."""
     m = mission or SampleMission()
     rng = np.random.default_rng(m.seed)
-    steps = int(round(m.duration_s / m.dt_s)) + 1
+    steps = round(m.duration_s / m.dt_s) + 1
     times = np.round(np.arange(steps) * m.dt_s, 9)
     uav = _uav_states(m, times)
     start = np.column_stack(
@@ -118,8 +118,8 @@ def write_sample_log(path: str | Path, mission: SampleMission | None = None) -> 
     grid = np.full((ny, nx), 0.5)
     centres = (np.stack(np.meshgrid(np.arange(nx), np.arange(ny)), -1) + 0.5) * m.cell_size_m
     last_seen = np.full(m.objects, -np.inf)
-    every_estimate = int(round(m.estimate_period_s / m.dt_s))
-    every_plan = int(round(m.replan_s / m.dt_s))
+    every_estimate = round(m.estimate_period_s / m.dt_s)
+    every_plan = round(m.replan_s / m.dt_s)
     with MissionWriter(path, m.config(), write_foxglove_grid=False) as writer:
         for k, t in enumerate(times):
             t = float(t)

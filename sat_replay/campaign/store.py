@@ -1,0 +1,231 @@
+"""Campaign results on disk: a Parquet dataset folder that grows one part file at a time.
+
+Layout of ``OUT`` (e.g. ``results.parquet/``)::
+
+    campaign.json                      what the campaign is (scenario, seed, axes, ...)
+    part-000001-3f2a9c1e.parquet       finished runs, one row each
+    part-000002-77b0d4aa.parquet
+    ...
+
+Why a folder of parts: Parquet has its footer at the end, so a single file cannot be appended
+to safely; a process killed while rewriting it would lose every finished run. Here each batch of
+finished runs is written to a hidden temporary file, flushed to disk and then renamed into place
+(``os.replace``, atomic on POSIX), so a part is either complete or absent, and an interrupted
+campaign keeps every part it renamed. ``polars.read_parquet("OUT/part-*.parquet")`` and
+``pyarrow.dataset.dataset("OUT")`` read the folder directly; :func:`load_results` also removes
+rows superseded by a ``--retry-failed`` resume.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import uuid
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from sat_replay.campaign.execute import COMMON_PARAMS, METRIC_COLUMNS
+from sat_replay.campaign.spec import CampaignSpec
+from sat_replay.errors import ParameterError, SatReplayError
+from sat_replay.scenarios import get_scenario
+
+MANIFEST = "campaign.json"
+FORMAT = "sat_replay.campaign/1"
+KEY = ("planner", "setting", "run")
+"""A run's identity: planner, canonical setting text, run index."""
+
+_INT_METRICS = ("replans", "fallbacks")
+
+
+class CampaignStoreError(SatReplayError):
+    """The output folder is not a campaign, or is another campaign than the one asked for."""
+
+
+def _dtype(value: Any) -> pl.DataType:
+    if isinstance(value, bool):
+        return pl.Boolean()
+    if isinstance(value, int):
+        return pl.Int64()
+    if isinstance(value, float):
+        return pl.Float64()
+    return pl.String()
+
+
+def result_schema(scenario: str, axis_keys: Sequence[str]) -> dict[str, pl.DataType]:
+    """Column name -> type of a campaign's rows; grid columns take the scenario default's type."""
+    defaults = get_scenario(scenario).defaults
+    schema: dict[str, pl.DataType] = {
+        "planner": pl.String(),
+        "planner_version": pl.String(),
+        "setting": pl.String(),
+        "run": pl.Int64(),
+        "seed": pl.Int64(),
+        "area_x": pl.Float64(),
+        "objects": pl.Int64(),
+    }
+    for key in (*COMMON_PARAMS, *axis_keys):
+        if key in defaults:
+            schema[key] = _dtype(defaults[key])
+    for key in METRIC_COLUMNS:
+        schema[key] = pl.Int64() if key in _INT_METRICS else pl.Float64()
+    schema.update(wall_s=pl.Float64(), worker=pl.String(), log=pl.String(), error=pl.String())
+    return schema
+
+
+def manifest_of(spec: CampaignSpec) -> dict[str, Any]:
+    """What must agree between a campaign and its ``--resume`` (planners and axis values may
+    grow: a resumed campaign can add planners, runs or grid values, never change the seeds)."""
+    return {
+        "format": FORMAT,
+        "scenario": spec.scenario,
+        "campaign_seed": spec.campaign_seed,
+        "duration_s": spec.duration_s,
+        "axis_keys": list(spec.axis_keys),
+        "planner_params": {k: dict(v) for k, v in sorted(spec.planner_params.items())},
+    }
+
+
+def open_store(out: Path, spec: CampaignSpec, resume: bool) -> None:
+    """Create ``out`` for a new campaign, or check that it holds this campaign when resuming."""
+    wanted = manifest_of(spec)
+    if out.exists() and not out.is_dir():
+        raise CampaignStoreError(f"--out {out} is a file; a campaign writes a folder of parts")
+    path = out / MANIFEST
+    if not path.exists():
+        if out.exists() and any(out.iterdir()):
+            raise CampaignStoreError(f"--out {out} exists and is not a campaign folder")
+        out.mkdir(parents=True, exist_ok=True)
+        _write_atomic(path, json.dumps(wanted, indent=2).encode())
+        return
+    if not resume:
+        raise CampaignStoreError(
+            f"--out {out} already holds a campaign; pass --resume to continue it"
+            " or choose another --out"
+        )
+    try:
+        found = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise CampaignStoreError(f"{path}: unreadable campaign manifest ({exc})") from None
+    for field, value in wanted.items():
+        if found.get(field) != value:
+            raise ParameterError(
+                f"--resume: {out} was made with {field}={found.get(field)!r},"
+                f" this campaign has {value!r}"
+            )
+
+
+def part_files(out: Path) -> list[Path]:
+    """The finished part files, in the order they were written."""
+    return sorted(out.glob("part-*.parquet"))
+
+
+def load_results(out: Path) -> pl.DataFrame:
+    """Every row of the campaign in ``out``, one per (planner, setting, run): where a key has
+    several rows (a failed run retried with ``--retry-failed``) a successful row wins over a
+    failed one, and among equals the latest part wins."""
+    parts = part_files(out)
+    if not parts:
+        if not (out / MANIFEST).exists():
+            raise CampaignStoreError(f"{out} is not a campaign folder (no {MANIFEST})")
+        return pl.DataFrame()
+    frames = [pl.read_parquet(p).with_columns(pl.lit(i).alias("_part")) for i, p in enumerate(parts)]
+    frame = pl.concat(frames, how="diagonal_relaxed")
+    frame = frame.with_row_index("_order").sort(
+        [pl.col("error").is_null(), pl.col("_part"), pl.col("_order")]
+    )
+    frame = frame.unique(subset=list(KEY), keep="last", maintain_order=True)
+    return frame.sort("_part", "_order").drop("_part", "_order")
+
+
+def finished_keys(out: Path, retry_failed: bool) -> set[tuple[str, str, int]]:
+    """Keys already in ``out``; with ``retry_failed``, only those of successful runs."""
+    frame = load_results(out)
+    if frame.is_empty():
+        return set()
+    if retry_failed:
+        frame = frame.filter(pl.col("error").is_null())
+    return {(str(p), str(s), int(r)) for p, s, r in frame.select(KEY).iter_rows()}
+
+
+class PartWriter:
+    """Buffers finished rows and writes them as one part file per batch.
+
+    A batch is written when it holds ``batch_rows`` rows or its oldest row is ``flush_s``
+    seconds old (checked on each :meth:`add`), and on :meth:`close`.
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        schema: Mapping[str, pl.DataType],
+        batch_rows: int = 10,
+        flush_s: float = 60.0,
+    ) -> None:
+        if batch_rows < 1:
+            raise ParameterError(f"--batch must be at least 1, got {batch_rows}")
+        self.out = out
+        self.schema = dict(schema)
+        self.batch_rows = batch_rows
+        self.flush_s = flush_s
+        self.rows_written = 0
+        self._rows: list[dict[str, Any]] = []
+        self._oldest = 0.0
+        existing = part_files(out)
+        self._next = 1 + max((int(p.name.split("-")[1]) for p in existing), default=0)
+
+    def add(self, row: Mapping[str, Any]) -> None:
+        if not self._rows:
+            self._oldest = time.monotonic()
+        self._rows.append(dict(row))
+        if len(self._rows) >= self.batch_rows or time.monotonic() - self._oldest >= self.flush_s:
+            self.flush()
+
+    def flush(self) -> Path | None:
+        """Write the buffered rows as a new part; None when there was nothing to write."""
+        if not self._rows:
+            return None
+        frame = pl.from_dicts(self._rows, schema=self.schema, strict=False)
+        name = f"part-{self._next:06d}-{uuid.uuid4().hex[:8]}.parquet"
+        tmp = self.out / f".{name}.tmp"
+        frame.write_parquet(tmp, compression="zstd")
+        _fsync(tmp)
+        os.replace(tmp, self.out / name)
+        _fsync_dir(self.out)
+        self._next += 1
+        self.rows_written += len(self._rows)
+        self._rows = []
+        return self.out / name
+
+    def close(self) -> None:
+        self.flush()
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    _fsync(tmp)
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # some platforms cannot open a directory; the rename is still atomic
+        return
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

@@ -1,0 +1,124 @@
+"""``sat-replay replay``, ``compare`` and ``check``."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import polars as pl
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from sat_replay.cli.app import app
+from sat_replay.replay.check import check_baseline
+from sat_replay.replay.compare import compare_missions, per_replan_differences
+from sat_replay.replay.engine import replay
+from sat_replay.scenarios.base import parse_assignments
+
+
+def _frame_table(title: str, frame: pl.DataFrame) -> Table:
+    table = Table(title=title)
+    for col in frame.columns:
+        table.add_column(col)
+    for row in frame.iter_rows():
+        table.add_row(*(f"{v:.4g}" if isinstance(v, float) else str(v) for v in row))
+    return table
+
+
+def _transposed_table(title: str, frame: pl.DataFrame) -> Table:
+    """One column per mission, one row per metric: fits a terminal for any number of metrics."""
+    table = Table(title=title)
+    table.add_column("")
+    for name in frame["log"].to_list():
+        table.add_column(str(name))
+    for col in frame.columns[1:]:
+        values = frame[col].to_list()
+        table.add_row(col, *(f"{v:.4g}" if isinstance(v, float) else str(v) for v in values))
+    return table
+
+
+@app.command("replay")
+def replay_command(
+    log: Path = typer.Argument(..., help="The recorded mission log."),
+    planner: str = typer.Option(..., "--planner", help="Candidate planner NAME[@VERSION]."),
+    mode: str | None = typer.Option(None, "--mode", help="open or closed (default: closed for "
+                                    "simulated logs, open otherwise)."),
+    set_: list[str] = typer.Option([], "--set", help="Candidate planner parameter key=value."),
+    replan: str = typer.Option("auto", "--replan", help="Open loop: replan at the recorded "
+                               "times (recorded), by the candidate's own rule (planner), or "
+                               "auto (recorded when the log has plans)."),
+    horizon: float = typer.Option(100.0, "--horizon", help="Divergence horizon in s."),
+    out: Path = typer.Option(..., "--out", help="The replayed mission log to write."),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+) -> None:
+    """Replay a recorded mission with another planner (open or closed loop)."""
+    result = replay(log, planner, out, mode, parse_assignments(set_), replan, horizon)
+    summary = result.summary()
+    summary["out"] = str(out)
+    if as_json:
+        typer.echo(json.dumps(summary))
+        return
+    for note in result.notes:
+        print(f"sat-replay: note: {note}", file=sys.stderr)
+    table = Table(title=f"{result.mode}-loop replay of {log.name} with {summary['planner']}",
+                  show_header=False)
+    for key, value in summary.items():
+        if key != "notes":
+            table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
+    Console().print(table)
+
+
+@app.command("compare")
+def compare_command(
+    logs: list[Path] = typer.Argument(..., help="Mission logs to compare."),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+    as_csv: bool = typer.Option(False, "--csv", help="Print CSV."),
+) -> None:
+    """A side-by-side table of the missions' metrics, and per-replan differences when the logs
+    fly the same mission."""
+    missions = compare_missions(logs)
+    replans = per_replan_differences(logs)
+    if as_json:
+        out = {"missions": missions.to_dicts(),
+               "replans": replans.to_dicts() if replans is not None else None}
+        typer.echo(json.dumps(out, default=lambda v: None))
+    elif as_csv:
+        typer.echo(missions.write_csv(), nl=False)
+    else:
+        console = Console()
+        console.print(_transposed_table("missions", missions))
+        if replans is not None:
+            console.print(_frame_table("per-replan differences (against the first log)", replans))
+
+
+@app.command("check")
+def check_command(
+    baseline: Path = typer.Option(..., "--baseline", help="Folder of recorded mission logs."),
+    candidate: str = typer.Option(..., "--candidate", help="Candidate planner NAME[@VERSION]."),
+    tolerance: float = typer.Option(0.02, "--tolerance", help="Allowed drop in H (0..1)."),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+) -> None:
+    """Regression gate: exit 1 when the candidate scores worse than the recorded planner by more
+    than the tolerance on any log."""
+    if not baseline.is_dir():
+        print(f"sat-replay: error: {baseline}: not a folder of mission logs", file=sys.stderr)
+        raise typer.Exit(2)
+    rows = check_baseline(baseline, candidate, tolerance)
+    if as_json:
+        typer.echo(json.dumps([asdict(r) for r in rows], default=lambda v: None))
+    else:
+        table = Table("log", "recorded planner", "recorded H", "candidate H", "mode", "result")
+        for r in rows:
+            verdict = "ok" if r.passed else "WORSE"
+            table.add_row(r.log, r.recorded_planner, f"{r.recorded_h:.4f}",
+                          "-" if math.isnan(r.candidate_h) else f"{r.candidate_h:.4f}", r.mode,
+                          verdict + (f" ({r.note})" if r.note else ""))
+        Console().print(table)
+    failed = [r.log for r in rows if not r.passed]
+    if failed:
+        print(f"sat-replay: {candidate} scores worse on: {', '.join(failed)}", file=sys.stderr)
+        raise typer.Exit(1)

@@ -1,0 +1,113 @@
+"""Side-by-side metrics of mission logs, and the per-replan differences of logs that fly the same
+mission (a replay and its original, or two replays of one log)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from sat_replay.errors import ScenarioError
+from sat_replay.log import topics
+from sat_replay.log.reader import MissionReader
+from sat_replay.metrics import mean_uncertainty, metrics_from_pairs, score_h
+from sat_replay.mission.world_of import world_of
+from sat_replay.replay.divergence import first_point, order_agreement
+from sat_replay.types import MissionConfig, Plan, TrackSet, TruthSet
+
+
+def read_mission(path: Path) -> tuple[MissionConfig, list[Plan], pl.DataFrame]:
+    """The log's configuration, its plans, and its per-sample metrics (5.35) from the truth and
+    tracks it holds (empty when it has no truth)."""
+    truth: dict[int, TruthSet] = {}
+    tracks: list[TrackSet] = []
+    plans: list[Plan] = []
+    with MissionReader(path) as reader:
+        config = reader.config
+        for topic, _, obj in reader.messages([topics.TRUTH, topics.TRACKS, topics.PLAN]):
+            if topic == topics.TRUTH:
+                truth[round(obj.t_s * 1e6)] = obj
+            elif topic == topics.TRACKS:
+                tracks.append(obj)
+            else:
+                plans.append(obj)
+    pairs = [(truth[k], t) for t in tracks if (k := round(t.t_s * 1e6)) in truth]
+    fov, area = _fov_and_area(config)
+    return config, plans, metrics_from_pairs(pairs, fov, area)
+
+
+def _fov_and_area(config: MissionConfig) -> tuple[float, Any]:
+    try:
+        world = world_of(config)
+        return world.fov_radius_m, world.area
+    except ScenarioError:  # an imported flight: its parameters say the FOV, the area is open
+        return float(config.params.get("fov_radius_m", 200.0)), None
+
+
+def _quantile(values: list[float], q: float) -> float:
+    return float(np.quantile(values, q)) if values else math.nan
+
+
+def mission_row(path: Path) -> dict[str, Any]:
+    config, plans, samples = read_mission(path)
+    walls = [p.stats.wall_s for p in plans]
+    deviations = [v for p in plans for k, v in p.terms if k.endswith(".path_distance_m")]
+    return {
+        "log": path.name,
+        "source": config.source,
+        "scenario": config.scenario,
+        "seed": config.seed,
+        "planner": f"{config.planner}@{config.planner_version}",
+        "score_H": score_h(samples),
+        "mean_position_uncertainty_m2": mean_uncertainty(samples),
+        "replans": len(plans),
+        "fallbacks": sum(1 for p in plans if p.stats.status == "fallback"),
+        "planner_wall_s_median": _quantile(walls, 0.5),
+        "planner_wall_s_p95": _quantile(walls, 0.95),
+        "plan_divergence_m_mean": float(np.nanmean(deviations)) if deviations else math.nan,
+    }
+
+
+def compare_missions(paths: list[Path]) -> pl.DataFrame:
+    return pl.DataFrame([mission_row(p) for p in paths])
+
+
+def same_mission(a: MissionConfig, b: MissionConfig) -> bool:
+    return (a.scenario, a.seed, dict(a.params)) == (b.scenario, b.seed, dict(b.params))
+
+
+def per_replan_differences(paths: list[Path]) -> pl.DataFrame | None:
+    """For logs of one mission: at every replanning time of the first log, each other log's
+    plan in force then, its first-waypoint distance and order agreement to the first log's."""
+    missions = [read_mission(p)[:2] for p in paths]
+    base_config, base_plans = missions[0]
+    if len(missions) < 2 or not all(same_mission(base_config, c) for c, _ in missions[1:]):
+        return None
+    rows = []
+    for plan in base_plans:
+        for path, (_, other_plans) in zip(paths[1:], missions[1:], strict=True):
+            other = _in_force(other_plans, plan.t_s)
+            for uav_plan in plan.uavs:
+                theirs = other.for_uav(uav_plan.uav_id) if other is not None else None
+                a = first_point(uav_plan)
+                b = first_point(theirs) if theirs is not None else None
+                rows.append(
+                    {
+                        "t_s": plan.t_s,
+                        "uav": uav_plan.uav_id,
+                        "against": path.name,
+                        "first_waypoint_m": math.dist(a, b) if a and b else math.nan,
+                        "order_agreement": order_agreement(uav_plan.order, theirs.order)
+                        if theirs is not None
+                        else math.nan,
+                    }
+                )
+    return pl.DataFrame(rows) if rows else None
+
+
+def _in_force(plans: list[Plan], t_s: float) -> Plan | None:
+    before = [p for p in plans if p.t_s <= t_s + 1e-9]
+    return before[-1] if before else None

@@ -1,0 +1,281 @@
+"""Open-loop and closed-loop replay of a recorded mission with another planner.
+
+Open loop: the recorded telemetry and detections go through fresh observers on a virtual clock;
+at every recorded replanning time (or by the candidate planner's own rule) the candidate gets
+the snapshot it would have had then; its plan is recorded beside the recorded plan, with how far
+the two depart and whether the recorded flight still follows the candidate's plan.
+
+Closed loop: the recorded configuration (scenario, parameters, seed) is simulated again with the
+candidate in the loop. The world's random streams are seeded apart from the planner's, so the
+targets and the noise draws are those of the recorded mission.
+"""
+
+from __future__ import annotations
+
+import bisect
+import hashlib
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sat_replay.errors import ParameterError, PlannerError, SatReplayError
+from sat_replay.log.reader import MissionReader
+from sat_replay.log import topics
+from sat_replay.mission.loop import MissionLoop, MissionResult, PlannerPolicy
+from sat_replay.mission.recorder import McapSink
+from sat_replay.mission.run import prepare, prepare_planner, run_prepared, software_versions
+from sat_replay.mission.world_of import world_of
+from sat_replay.replay.divergence import PlanDivergence, compare_plans, departs
+from sat_replay.replay.log_source import LogSource, RecordedMission
+from sat_replay.types import Event, MissionConfig, ParamValue, Plan
+
+MODES = ("open", "closed")
+
+
+class ReplayError(SatReplayError):
+    pass
+
+
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+@dataclass
+class RecordedTimesPolicy:
+    """Replan exactly when the recorded planner did."""
+
+    steps: frozenset[int]
+
+    def due(self, step: int, t_s: float, event_names: Sequence[str]) -> str:
+        return "recorded" if step in self.steps else ""
+
+
+@dataclass
+class ReplayResult:
+    mode: str
+    config: MissionConfig
+    mission: MissionResult
+    divergences: list[tuple[float, PlanDivergence]] = field(default_factory=list)
+    diverged_at_s: float | None = None
+    notes: list[str] = field(default_factory=list)
+
+    def summary(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"mode": self.mode, **self.mission.summary()}
+        has_truth = not math.isnan(self.mission.score_h)
+        out["score_H"] = self.mission.score_h if has_truth else None
+        out["diverged_at_s"] = self.diverged_at_s
+        out["planner"] = self.config.planner
+        out["planner_version"] = self.config.planner_version
+        out["notes"] = self.notes
+        return out
+
+
+class ReplaySink(McapSink):
+    """Writes the replayed mission, and beside each candidate plan the recorded plan in force
+    at that time (on ``/replay/recorded_plan``) and the divergence terms."""
+
+    def __init__(
+        self,
+        path: Path,
+        config: MissionConfig,
+        recorded: RecordedMission,
+        horizon_s: float,
+        threshold_m: float,
+    ) -> None:
+        super().__init__(path, config)
+        self.recorded_plans = recorded.plans
+        self._plan_times = [p.t_s for p in recorded.plans]
+        self._flown = _flown_by_uav(recorded)
+        self.horizon_s = horizon_s
+        self.threshold_m = threshold_m
+        self.divergences: list[tuple[float, PlanDivergence]] = []
+        self.diverged_at_s: float | None = None
+        self._uavs_at: dict[int, Any] = {}
+
+    def uav_state(self, state: Any) -> None:
+        self._uavs_at[state.uav_id] = state
+        super().uav_state(state)
+
+    def plan(self, plan: Plan) -> None:
+        i = bisect.bisect_right(self._plan_times, plan.t_s + 1e-9) - 1
+        reference = self.recorded_plans[i] if i >= 0 else None
+        if reference is not None and reference.t_s > plan.t_s - 1e-9:
+            self.writer.write(topics.RECORDED_PLAN, reference.t_s, reference)
+        terms = list(plan.terms)
+        for uav_plan in plan.uavs:
+            uav = self._uavs_at.get(uav_plan.uav_id)
+            if uav is None:
+                continue
+            ref = reference.for_uav(uav_plan.uav_id) if reference is not None else None
+            flown = self._flown.get(uav_plan.uav_id, np.zeros((0, 3)))
+            start = np.searchsorted(flown[:, 0], plan.t_s - 1e-9) if len(flown) else 0
+            div = compare_plans(uav_plan, ref, uav, flown[start:], self.horizon_s)
+            self.divergences.append((plan.t_s, div))
+            terms += _terms(div)
+            if self.diverged_at_s is None and departs(div, ref is not None, self.threshold_m):
+                self.diverged_at_s = plan.t_s
+                self.event(
+                    Event(
+                        plan.t_s,
+                        "diverged",
+                        f"uav {div.uav_id}: this plan leaves the flown one (mean "
+                        f"{div.path_distance_m:.0f} m over {self.horizon_s:.0f} s); later plans "
+                        "are conditioned on a flight this planner would not have made",
+                        "warning",
+                    )
+                )
+        super().plan(replace(plan, terms=tuple(terms)))
+
+
+def _terms(div: PlanDivergence) -> list[tuple[str, float]]:
+    u = div.uav_id
+    return [
+        (f"uav{u}.first_waypoint_m", div.first_waypoint_m),
+        (f"uav{u}.order_agreement", div.order_agreement),
+        (f"uav{u}.path_distance_m", div.path_distance_m),
+        (f"uav{u}.flight_deviation_m", div.flight_deviation_m),
+    ]
+
+
+def _flown_by_uav(recorded: RecordedMission) -> dict[int, np.ndarray]:
+    rows: dict[int, list[tuple[float, float, float]]] = {}
+    for s in recorded.uav_states:
+        rows.setdefault(s.uav_id, []).append((s.t_s, s.x_m, s.y_m))
+    return {k: np.array(v) for k, v in rows.items()}
+
+
+def _provenance(in_path: Path, config: MissionConfig) -> dict[str, str]:
+    return {
+        "input_log": in_path.name,
+        "input_sha256": file_sha256(in_path),
+        "input_planner": config.planner,
+        "input_planner_version": config.planner_version,
+    }
+
+
+def replay(
+    in_path: Path,
+    planner_ref: str,
+    out_path: Path,
+    mode: str | None = None,
+    planner_params: Mapping[str, str | ParamValue] | None = None,
+    replan: str = "auto",
+    horizon_s: float = 100.0,
+    on_progress: Callable[[float], None] | None = None,
+) -> ReplayResult:
+    """Replay ``in_path`` with ``planner_ref`` and write the new mission to ``out_path``.
+
+    ``mode``: "open" or "closed"; by default closed for a simulated log (it has the truth and the
+    seeds) and open otherwise. ``replan`` (open loop): "recorded" (at the recorded planner's
+    times), "planner" (the candidate's own period and events), or "auto": recorded when the log
+    has plans (a real flight imported from an autopilot has none), else planner.
+    """
+    if out_path.resolve() == in_path.resolve():
+        raise ReplayError(f"{out_path}: the output must not overwrite the input log")
+    with MissionReader(in_path) as reader:
+        config = reader.config
+        recorded = RecordedMission.read(reader)
+    chosen = mode or ("closed" if config.source == "simulation" and recorded.truth else "open")
+    if chosen not in MODES:
+        raise ParameterError(f"--mode must be open or closed, got {chosen!r}")
+    if replan not in ("auto", "recorded", "planner"):
+        raise ParameterError(f"--replan must be auto, recorded or planner, got {replan!r}")
+    if replan == "auto":
+        replan = "recorded" if recorded.plans else "planner"
+    notes = []
+    if not recorded.complete:
+        notes.append(
+            f"{in_path.name} is incomplete; replayed up to its last complete message at "
+            f"{recorded.end_s:.1f} s"
+        )
+    if chosen == "closed":
+        return _closed(in_path, config, recorded, planner_ref, out_path, planner_params, notes, on_progress)
+    return _open(
+        in_path, config, recorded, planner_ref, out_path, planner_params, replan, horizon_s, notes, on_progress
+    )
+
+
+def _closed(
+    in_path: Path,
+    config: MissionConfig,
+    recorded: RecordedMission,
+    planner_ref: str,
+    out_path: Path,
+    planner_params: Mapping[str, str | ParamValue] | None,
+    notes: list[str],
+    on_progress: Callable[[float], None] | None,
+) -> ReplayResult:
+    if config.source not in ("simulation", "replay-closed") or not recorded.truth:
+        raise ReplayError(
+            f"{in_path}: closed-loop replay needs a simulated log (truth and seeds); "
+            f"this one is {config.source!r}; use --mode open"
+        )
+    duration = config.duration_s if recorded.complete else recorded.end_s
+    mission = prepare(
+        config.scenario,
+        planner_ref,
+        config.seed,
+        dict(config.params),
+        planner_params,
+        duration,
+        source="replay-closed",
+        provenance=_provenance(in_path, config),
+    )
+    result = run_prepared(mission, out_path, on_progress)
+    return ReplayResult("closed", mission.config, result, notes=notes)
+
+
+def _open(
+    in_path: Path,
+    config: MissionConfig,
+    recorded: RecordedMission,
+    planner_ref: str,
+    out_path: Path,
+    planner_params: Mapping[str, str | ParamValue] | None,
+    replan: str,
+    horizon_s: float,
+    notes: list[str],
+    on_progress: Callable[[float], None] | None,
+) -> ReplayResult:
+    world = replace(world_of(config, recorded.uav_states), duration_s=recorded.end_s)
+    mission = prepare_planner(config, world, planner_ref, planner_params, "replay-open",
+                              _provenance(in_path, config))
+    if mission.oracle and not recorded.truth:
+        raise PlannerError(f"planner {mission.config.planner!r} needs the truth, which {in_path} lacks")
+    out_config = replace(mission.config, duration_s=recorded.end_s, software=software_versions())
+    source = LogSource(world, recorded)
+    if replan == "recorded":
+        policy: Any = RecordedTimesPolicy(
+            frozenset(round(p.t_s / world.dt_s) for p in recorded.plans if p.t_s > 0)
+        )
+    else:
+        policy = PlannerPolicy.of(mission.planner, world.dt_s)
+    sink = ReplaySink(out_path, out_config, recorded, horizon_s, world.fov_radius_m)
+    try:
+        loop = MissionLoop(
+            world,
+            source,
+            mission.planner,
+            [sink],
+            out_config.planner,
+            out_config.planner_version,
+            oracle=mission.oracle,
+            policy=policy,
+        )
+        result = loop.run(on_progress)
+    finally:
+        sink.close()
+    return ReplayResult(
+        "open", out_config, result, sink.divergences, sink.diverged_at_s, notes=notes
+    )
+
+
+__all__ = ["MODES", "ReplayError", "ReplayResult", "replay"]

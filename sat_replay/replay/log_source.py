@@ -1,0 +1,127 @@
+"""A recorded mission as a source for the mission loop (open-loop replay).
+
+The log's UAV telemetry and detections are put on a virtual clock of the mission's step dt:
+step k carries, for each UAV, its latest state recorded in (t_{k-1}, t_k] (or the one before,
+when telemetry is sparser than dt), and every detection scan recorded in that window. Truth,
+when the log has it, rides along for the metrics. The recorded plans and their times are kept
+for the replay to compare against. Nothing is actuated: the flight is what was flown.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Generic, TypeVar
+
+from sat_replay.log import topics
+from sat_replay.log.reader import MissionReader
+from sat_replay.scenarios.base import LateTarget, World
+from sat_replay.sim.autopilot import AutopilotEvent
+from sat_replay.sim.simulator import StepData
+from sat_replay.types import DetectionSet, Event, Plan, TruthSet, UavState
+
+_AUTOPILOT_EVENTS = frozenset(
+    {"waypoint_reached", "loiter_started", "loiter_finished", "plan_exhausted"}
+)
+
+
+@dataclass
+class RecordedMission:
+    """The parts of a log the replay needs, read once, in time order."""
+
+    uav_states: list[UavState] = field(default_factory=list)
+    scans: list[DetectionSet] = field(default_factory=list)
+    truth: list[TruthSet] = field(default_factory=list)
+    plans: list[Plan] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    problems: tuple[str, ...] = ()
+    complete: bool = True
+
+    @classmethod
+    def read(cls, reader: MissionReader) -> RecordedMission:
+        out = cls()
+        summary = reader.summary
+        out.complete, out.problems = summary.complete, summary.problems
+        for topic, _, obj in reader.messages():
+            if topic == topics.DETECTIONS:
+                out.scans.append(obj)
+            elif topic == topics.TRUTH:
+                out.truth.append(obj)
+            elif topic == topics.PLAN:
+                out.plans.append(obj)
+            elif topic == topics.EVENTS:
+                out.events.append(obj)
+            elif topics.kind_of(topic) is topics.TopicKind.UAV_STATE:
+                out.uav_states.append(obj)
+        return out
+
+    @property
+    def end_s(self) -> float:
+        times = [s.t_s for s in self.uav_states[-1:]] + [s.t_s for s in self.scans[-1:]]
+        return max(times, default=0.0)
+
+
+class LogSource:
+    """Feeds a :class:`RecordedMission` to the loop one dt step at a time."""
+
+    def __init__(self, world: World, recorded: RecordedMission) -> None:
+        self.world = world
+        self.recorded = recorded
+        self.has_truth = bool(recorded.truth)
+        self._dt = world.dt_s
+        self._tol = 1e-6 * world.dt_s
+        self._states = _Cursor(recorded.uav_states)
+        self._scans = _Cursor(recorded.scans)
+        self._truth = _Cursor(recorded.truth)
+        self._events = _Cursor([e for e in recorded.events if e.name in _AUTOPILOT_EVENTS])
+        self._pending: list[LateTarget] = sorted(world.late_targets, key=lambda lt: lt.t_s)
+        self._latest: dict[int, UavState] = {}
+        self._last_truth: TruthSet | None = None
+        self._step = 0
+        self._end_step = round(recorded.end_s / self._dt)
+
+    def _advance(self, t_s: float) -> StepData:
+        upto = t_s + self._tol
+        for state in self._states.until(upto):
+            self._latest[state.uav_id] = state
+        scans = tuple(self._scans.until(upto))
+        for truth in self._truth.until(upto):
+            self._last_truth = truth
+        events = [AutopilotEvent(e.name, -1) for e in self._events.until(upto)]
+        new = []
+        while self._pending and self._pending[0].t_s <= upto:
+            new.append(self._pending.pop(0))
+        uavs = tuple(self._latest[k] for k in sorted(self._latest))
+        return StepData(t_s, uavs, scans, self._last_truth, events, tuple(new))
+
+    def initial(self) -> StepData:
+        return self._advance(0.0)
+
+    def step(self) -> StepData | None:
+        if self._step >= self._end_step:
+            return None
+        self._step += 1
+        return self._advance(self._step * self._dt)
+
+    def actuate(self, plan: Plan) -> None:
+        """Open loop: the recorded flight is not changed."""
+
+    def idle_uavs(self) -> list[int]:
+        return []
+
+
+T = TypeVar("T")
+
+
+class _Cursor(Generic[T]):
+    """Hands out the items of a time-ordered list up to a time, once each."""
+
+    def __init__(self, items: list[T]) -> None:
+        self._items = items
+        self._i = 0
+
+    def until(self, t_s: float) -> Iterator[T]:
+        items = self._items
+        while self._i < len(items) and items[self._i].t_s <= t_s:  # type: ignore[attr-defined]
+            yield items[self._i]
+            self._i += 1
