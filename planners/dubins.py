@@ -1,7 +1,9 @@
 """Dubins paths: shortest curves of bounded curvature for the UAV model (3.1)-(3.2).
 
 A Dubins vehicle flies at constant speed with turn rate |u| ≤ u_max, so its path has curvature at
-most 1/ρ with ρ = U / u_max (105.8 m in Tables 4.1 and 5.1). Two problems are solved here in closed
+most 1/ρ with ρ = U / u_max (105.8 m in Tables 4.1 and 5.1). The thesis text calls u in (3.1) a
+bank angle, but (3.1) uses it as the heading rate ψ̇ = u and Table 4.1 gives u_max = (g/U)·tan 25°
+in rad/s, so it is read here as a turn rate. Two problems are solved here in closed
 form, both in metres and radians (heading from the x axis, counter-clockwise positive):
 
 * pose to pose (Dubins 1957): the shortest path is one of the six words LSL, RSR, LSR, RSL, RLR,
@@ -15,20 +17,28 @@ two for pose-to-point paths) that :func:`sample_path` turns into dense (x, y, he
 
 Numerics. All geometry is done in the start frame scaled by 1/ρ (start at the origin, heading
 along +x, turning circles of radius 1 centred at (0, ±1)), so the formulas are scale-free and tiny
-radii only make the normalised distances large. The precision of the input is about
-``_POSITION_TOL`` times the problem's scale (its largest coordinate over ρ), and the
-floating-point edges are treated with that in mind:
+radii only make the normalised distances large.
+
+Floating-point edges. Normalised coordinates carry rounding of about 1e-16 times the problem's
+scale (its largest coordinate over ρ, at least 1), so one tolerance, tol = ``_POSITION_TOL`` ×
+scale (about 1e4 ulps), decides every degenerate case, each time as "the path misses the goal by
+less than tol·ρ, or its heading by less than tol rad":
 
 * tangencies (a square root of a quantity that is zero in exact arithmetic) are accepted when the
-  circles miss tangency by less than that, and the square root is clamped to zero;
-* an arc computed as 2π − ε with ε < ``_ANGLE_TOL`` is the rounding image of a zero arc: 0;
+  circles miss tangency by less than tol, and the square root is clamped to zero;
+* an arc computed as 2π − ε with ε ≤ tol is the rounding image of a zero arc, and is 0;
 * the Dubins distance jumps by 2πρ where a first or last arc of LSL / RSR goes through zero; when
-  the straight is short its direction is poorly known, so an arc that is zero up to the input's
-  precision (the straight re-aimed along the start or goal heading misses the goal by less than
-  the tolerance) is made exactly zero, and the short side of the jump is returned;
+  the straight is short its direction is poorly known (to rounding / its length), so an arc is
+  made exactly zero when re-aiming the straight along the start or goal heading misses the goal by
+  less than tol: the short side of the jump is returned;
+* a goal within tol of the start is the start (for the free-heading problem; for pose to pose the
+  same-circle case of LSL / RSR does this);
 * inverse cosines are replaced by ``atan2`` of factored expressions, which keep full relative
   accuracy near the domain ends (the geometry itself is ill-conditioned at tangencies, no formula
   can remove that).
+
+Where the exact distance is discontinuous (a jump of up to 2πρ), an input within tol of the jump
+may therefore get either side's value; any returned path ends within a few tol·ρ of its goal.
 
 References: L. E. Dubins, Amer. J. Math. 79 (1957); A. M. Shkel, V. Lumelsky, Comput. Aided Des.
 33 (2001); X.-N. Bui, P. Souères, J.-D. Boissonnat, J.-P. Laumond, ICRA 1994.
@@ -49,12 +59,9 @@ Point = tuple[float, float]
 _Solution = tuple[float, ...]  # segment lengths in units of the radius
 
 TWO_PI = 2.0 * math.pi
-# Position tolerance in units of ρ, relative to the problem's scale (its largest coordinate over
-# ρ, at least 1): about 1e4 ulps, far below any distance a UAV cares about.
+# Tolerance in units of ρ (and in rad for headings), relative to the problem's scale (its largest
+# coordinate over ρ, at least 1): about 1e4 ulps, far below any distance a UAV cares about.
 _POSITION_TOL = 1e-12
-# An arc of 2π − ε with ε below this is the rounding image of a zero arc (its end point differs
-# from the zero arc's by ε·ρ), so it is reported as 0.
-_ANGLE_TOL = 1e-11
 _MAX_SAMPLES = 10_000_000
 
 POSE_WORDS = ("LSL", "LSR", "RSL", "RSR", "RLR", "LRL")  # tie-break order (Walker's library)
@@ -150,10 +157,11 @@ def _check_radius(radius: float) -> float:
 # --------------------------------------------------------------------------- small geometry
 
 
-def _mod2pi(angle_rad: float) -> float:
-    """``angle_rad`` wrapped to [0, 2π), with 2π − ε (ε < _ANGLE_TOL) taken as 0."""
+def _mod2pi(angle_rad: float, tol: float) -> float:
+    """``angle_rad`` wrapped to [0, 2π), with 2π − ε (ε ≤ tol) taken as 0: an arc of 2π − ε ends
+    within ε (units of ρ) of where the zero arc does, so it is the rounding image of that."""
     wrapped = angle_rad % TWO_PI
-    return 0.0 if wrapped > TWO_PI - _ANGLE_TOL else wrapped
+    return 0.0 if wrapped >= TWO_PI - tol else wrapped
 
 
 def _is_zero_turn(angle_rad: float, slack_rad: float) -> bool:
@@ -162,9 +170,11 @@ def _is_zero_turn(angle_rad: float, slack_rad: float) -> bool:
     return min(wrapped, TWO_PI - wrapped) <= slack_rad
 
 
-def _scale(start: Pose, x_m: float, y_m: float, radius: float) -> float:
-    """The problem's size in units of ρ, which sets the precision of its normalised coordinates."""
-    return max(1.0, (abs(start[0]) + abs(start[1]) + abs(x_m) + abs(y_m)) / radius)
+def _tolerance(start: Pose, x_m: float, y_m: float, radius: float) -> float:
+    """tol in units of ρ: ``_POSITION_TOL`` times the problem's size in units of ρ (at least 1),
+    which sets the precision of its normalised coordinates."""
+    scale = max(1.0, (abs(start[0]) + abs(start[1]) + abs(x_m) + abs(y_m)) / radius)
+    return _POSITION_TOL * scale
 
 
 def _to_start_frame(start: Pose, x_m: float, y_m: float, radius: float) -> Point:
@@ -195,13 +205,12 @@ def _advance(pose: Pose, letter: str, seg_m: float, radius: float) -> Pose:
 # (gx, −gy, −gh), with the same segment lengths.
 
 
-def _lsl(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
+def _lsl(gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
     # Outer tangent between the start and goal left circles: it runs parallel to v = c1 − c0.
     vx, vy = gx - math.sin(gh), gy + math.cos(gh) - 1.0
     p = math.hypot(vx, vy)
-    tol = _POSITION_TOL * scale
     if p <= tol:  # same circle: one left arc (the tangent direction is undefined)
-        return (_mod2pi(gh), 0.0, 0.0)
+        return (_mod2pi(gh, tol), 0.0, 0.0)
     h = math.atan2(vy, vx)
     # A straight re-aimed by δ misses the goal by p·δ: within tol it is aimed along the start
     # (first arc 0) or goal (last arc 0) heading, the short side of the 2π jump.
@@ -209,22 +218,22 @@ def _lsl(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
         h = 0.0
     elif _is_zero_turn(gh - h, tol / p):
         h = gh
-    return (_mod2pi(h), p, _mod2pi(gh - h))
+    return (_mod2pi(h, tol), p, _mod2pi(gh - h, tol))
 
 
-def _lsr(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
+def _lsr(gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
     # Inner tangent from the start left circle c0 to the goal right circle c1. With h the heading
     # of the straight, c1 − c0 = Rot(h)·(p, −2), so |c1 − c0| ≥ 2 and p = √(|c1 − c0|² − 4).
     vx, vy = gx + math.sin(gh), gy - math.cos(gh) - 1.0
     dist = math.hypot(vx, vy)
-    if dist < 2.0 - _POSITION_TOL * scale:
+    if dist < 2.0 - tol:
         return None
     p = math.sqrt(max(0.0, (dist - 2.0) * (dist + 2.0)))
     h = math.atan2(vy, vx) - math.atan2(-2.0, p)
-    return (_mod2pi(h), p, _mod2pi(h - gh))
+    return (_mod2pi(h, tol), p, _mod2pi(h - gh, tol))
 
 
-def _lrl(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
+def _lrl(gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
     # Left circles c0, c1 and a right circle m tangent to both: |m − c0| = |m − c1| = 2, so
     # D = |c1 − c0| ≤ 4. The triangle (c0, m, c1) has apex angle γ with sin(γ/2) = D/4; Dubins
     # showed the middle arc of an optimal CCC exceeds π, which picks the m with middle arc 2π − γ:
@@ -232,13 +241,13 @@ def _lrl(gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
     # The first switch point is c0 + (m − c0)/2, where the heading is that angle + π/2.
     vx, vy = gx - math.sin(gh), gy + math.cos(gh) - 1.0
     dist = math.hypot(vx, vy)
-    if dist > 4.0 + _POSITION_TOL * scale:
+    if dist > 4.0 + tol:
         return None
     half_gamma = math.atan2(dist, math.sqrt(max(0.0, (4.0 - dist) * (4.0 + dist))))
     phi = math.atan2(vy, vx)
     h1 = phi + (0.5 * math.pi - half_gamma) + 0.5 * math.pi  # heading at the first switch
     middle = TWO_PI - 2.0 * half_gamma
-    return (_mod2pi(h1), middle, _mod2pi(gh - (h1 - middle)))
+    return (_mod2pi(h1, tol), middle, _mod2pi(gh - (h1 - middle), tol))
 
 
 _LEFT_FIRST: dict[str, Callable[[float, float, float, float], _Solution | None]] = {
@@ -249,10 +258,10 @@ _LEFT_FIRST: dict[str, Callable[[float, float, float, float], _Solution | None]]
 _MIRROR = str.maketrans("LR", "RL")
 
 
-def _pose_solution(word: str, gx: float, gy: float, gh: float, scale: float) -> _Solution | None:
+def _pose_solution(word: str, gx: float, gy: float, gh: float, tol: float) -> _Solution | None:
     if word in _LEFT_FIRST:
-        return _LEFT_FIRST[word](gx, gy, gh, scale)
-    return _LEFT_FIRST[word.translate(_MIRROR)](gx, -gy, -gh, scale)
+        return _LEFT_FIRST[word](gx, gy, gh, tol)
+    return _LEFT_FIRST[word.translate(_MIRROR)](gx, -gy, -gh, tol)
 
 
 def _make_path(word: str, solution: _Solution, start: Pose, radius: float) -> DubinsPath:
@@ -268,10 +277,10 @@ def _make_path(word: str, solution: _Solution, start: Pose, radius: float) -> Du
 def _pose_candidates(start: Pose, goal: Pose, radius: float) -> list[tuple[str, _Solution]]:
     gx, gy = _to_start_frame(start, goal[0], goal[1], radius)
     gh = goal[2] - start[2]
-    scale = _scale(start, goal[0], goal[1], radius)
+    tol = _tolerance(start, goal[0], goal[1], radius)
     candidates = []
     for word in POSE_WORDS:
-        solution = _pose_solution(word, gx, gy, gh, scale)
+        solution = _pose_solution(word, gx, gy, gh, tol)
         if solution is not None:
             candidates.append((word, solution))
     return candidates
@@ -329,8 +338,6 @@ def dubins_distance(
 #     φ + π/2, so the left arc is (φ + π/2) mod 2π and the right arc, clockwise from the switch
 #     point (seen from c' at φ + π) to P (seen at ψ = atan2(P − c')), is (φ + π − ψ) mod 2π.
 # RS, RL: the same for the mirrored point (x, −y).
-# This is the only closed form needed inside a turning circle: there CS is infeasible for that
-# circle and the optimum is a CC path (or CS on the other circle); both ± β are kept.
 
 
 def _ls(px: float, py: float, tol: float) -> _Solution | None:
@@ -339,7 +346,7 @@ def _ls(px: float, py: float, tol: float) -> _Solution | None:
     if s_sq < -tol:
         return None
     s = math.sqrt(max(0.0, s_sq))
-    return (_mod2pi(math.atan2(wy, wx) - math.atan2(-1.0, s)), s)
+    return (_mod2pi(math.atan2(wy, wx) - math.atan2(-1.0, s), tol), s)
 
 
 def _lr_both(px: float, py: float, tol: float) -> list[_Solution]:
@@ -354,7 +361,7 @@ def _lr_both(px: float, py: float, tol: float) -> list[_Solution]:
     for phi in (base + beta, base - beta):
         cx, cy = 2.0 * math.cos(phi), 1.0 + 2.0 * math.sin(phi)
         psi = math.atan2(py - cy, px - cx)
-        solutions.append((_mod2pi(phi + 0.5 * math.pi), _mod2pi(phi + math.pi - psi)))
+        solutions.append((_mod2pi(phi + 0.5 * math.pi, tol), _mod2pi(phi + math.pi - psi, tol)))
     return solutions
 
 
@@ -369,7 +376,11 @@ def _point_solutions(word: str, px: float, py: float, tol: float) -> list[_Solut
 
 def _point_candidates(start: Pose, point: Point, radius: float) -> list[tuple[str, _Solution]]:
     px, py = _to_start_frame(start, point[0], point[1], radius)
-    tol = _POSITION_TOL * _scale(start, point[0], point[1], radius)
+    tol = _tolerance(start, point[0], point[1], radius)
+    if math.hypot(px, py) <= tol:
+        # The start itself, to the input's precision; as for coincident poses (where LSL and RSR
+        # see one circle), the answer is the empty path, not a full loop.
+        return [("LS", (0.0, 0.0))]
     return [
         (word, solution) for word in POINT_WORDS for solution in _point_solutions(word, px, py, tol)
     ]
@@ -389,8 +400,25 @@ def dubins_path_to_point(
     start: Sequence[float] | np.ndarray, point: Sequence[float] | np.ndarray, radius: float
 ) -> DubinsPath:
     """The shortest path from the pose ``start`` to ``point`` (x_m, y_m), final heading free
-    (3.5.4): of type LS, RS, LR or RL (Bui et al. 1994); ``path.end[2]`` is the arrival heading.
-    A point equal to the start position gives length 0 (word LS, zero segments)."""
+    (3.5.4); ``path.end[2]`` is the arrival heading. A point equal to the start position gives
+    length 0 (word LS, zero segments).
+
+    With the final heading free, Pontryagin's transversality condition makes the heading costate
+    vanish at the end, and Bui, Souères, Boissonnat and Laumond (1994) show that the optimum is
+    then CS (LS, RS) or CC (LR, RL). In the start frame scaled by 1/ρ, with circle centres
+    cL = (0, 1), cR = (0, −1) and the point P:
+
+    * LS exists when P is on or outside cL: the straight has length s = √(|P − cL|² − 1) and
+      heading h = atan2(P − cL) − atan2(−1, s) (since P − cL = Rot(h)·(s, −1)); the arc is h.
+    * LR is an arc on cL, then a right arc on a circle c' with |c' − cL| = 2 (tangent to cL) and
+      |P − c'| = 1 (through P). It exists when 1 ≤ D = |P − cL| ≤ 3; c' lies at angle
+      φ = atan2(P − cL) ± β with cos β = (3 + D²)/(4D) (law of cosines in the triangle cL, c', P,
+      evaluated as an atan2 through Heron's formula). The left arc is φ + π/2, the right arc
+      φ + π − atan2(P − c'), both mod 2π; both signs of β are candidates.
+    * RS, RL are LS, LR for the point mirrored in the x axis.
+
+    A point strictly inside cR makes RS infeasible (and inside cL, LS): that is where the CC
+    forms are needed, computed exactly rather than by sweeping final headings."""
     start_pose, rho = _as_pose(start, "start"), _check_radius(radius)
     # A point cannot be strictly inside both turning circles, so LS or RS always exists.
     word, solution = _shortest(_point_candidates(start_pose, _as_point(point, "point"), rho))

@@ -25,19 +25,22 @@ class ProofRule:
         return cls(integral)
 
     def gap(self, length: float) -> float:
-        """The largest improvement still worth searching for (MIP absolute gap)."""
+        """The search ignores improvements smaller than this (also the MIP absolute gap): with
+        integer data only a tour shorter by 1 counts, and 1e-4 of slack covers LP round-off."""
         if self.integral:
-            return 1.0 - 1e-6
+            return 1.0 - 1e-4
         return REL_PROOF_TOL * max(1.0, abs(length))
 
     def tidy(self, bound: float, length: float) -> float:
-        """The reported bound: rounded up for integer data, never above the tour length."""
+        """The reported bound: rounded up for integer data (after 1e-6 of slack for round-off,
+        so 425.0000001 stays 425), never above the tour length."""
         if self.integral and math.isfinite(bound):
             bound = math.ceil(bound - 1e-6)
         return min(bound, length)
 
     def proves(self, bound: float, length: float) -> bool:
-        return bound >= length - self.gap(length)
+        """The bound proves ``length`` optimal (1e-12 relative absorbs summation order)."""
+        return bound >= length - self.gap(length) - 1e-12 * max(1.0, abs(length))
 
 
 def one_tree_bound(d: np.ndarray) -> float:

@@ -8,13 +8,16 @@ one warm LP instead:
 1. root: the LP over candidate edges (k nearest neighbours + the incumbent's edges); subtour
    constraints (3.13e) separated on the fractional solution (components, then Stoer–Wagner) and
    blossoms, the LP re-solved warm after each round; missing edges priced in until none has a
-   negative reduced cost: the root bound is then valid over all edges;
-2. an LP-guided tour (greedy on the LP values, then 2-opt/Or-opt) may improve the incumbent;
+   negative reduced cost, so the root bound holds over all edges;
+2. an LP-guided tour (greedy on the LP values, then 2-opt/Or-opt) may improve the incumbent (also
+   every tenth node); a better incumbent prunes more and lets more edges be fixed, while the
+   order of the best-first search does not depend on it;
 3. reduced-cost fixing against the incumbent: every edge with z_root + rc_e above what a better
-   tour may cost is left out (or fixed to 0), every other edge becomes a column;
-4. best-first branching on the most fractional edge (x_e = 1 branch first among equal bounds),
-   with the same separation at every node, so an integral node solution is always a tour; nodes
-   whose bound reaches the incumbent minus the proof gap are pruned.
+   tour may cost is deleted from the LP, every other edge becomes a column (repeated whenever the
+   incumbent improves);
+4. best-first search, branching on an edge chosen by strong branching among the most fractional,
+   with the same separation at every node, so an integral node solution is always a tour; a node
+   whose bound reaches the incumbent minus the proof gap is pruned.
 
 With a time limit the best tour is returned with the smallest bound among the open nodes.
 """
@@ -41,6 +44,8 @@ _TAIL_REL = 1e-5
 _MAX_CUT_ROUNDS = 50
 STRONG_CANDIDATES = 5
 
+Decision = tuple[int, int, float]  # edge (i, j), i < j, fixed to the value
+
 
 @dataclass
 class SearchOutcome:
@@ -59,15 +64,13 @@ class _Node:
     bound: float
     neg_depth: int
     seq: int
-    decisions: tuple[tuple[int, float], ...] = field(compare=False)
+    decisions: tuple[Decision, ...] = field(compare=False)
 
 
 class BranchAndCut:
-    """One TSP search; ``run`` returns a :class:`SearchOutcome`."""
+    """One TSP search over the distance matrix ``d``; ``run`` returns a :class:`SearchOutcome`."""
 
-    def __init__(
-        self, d: np.ndarray, start_tour: np.ndarray, deadline: float, solver: str
-    ) -> None:
+    def __init__(self, d: np.ndarray, start_tour: np.ndarray, deadline: float, solver: str) -> None:
         self.d = d
         self.n = int(d.shape[0])
         self.rule = ProofRule.for_matrix(d)
@@ -78,9 +81,11 @@ class BranchAndCut:
         self.rounds = 0
         self.cuts = 0
         self.nodes = 0
-        self._lo = np.zeros(self.relax.n_cols)
+        self._lo = np.zeros(self.relax.n_cols)  # bounds now set in the solver
         self._hi = np.ones(self.relax.n_cols)
-        self._base_hi = np.ones(self.relax.n_cols)
+        self._root_z = -math.inf
+        self._root_rc: np.ndarray | None = None
+        self._stale_fixing = False
 
     # --- bookkeeping -------------------------------------------------------------------------
     def _remaining_s(self) -> float:
@@ -94,28 +99,37 @@ class BranchAndCut:
         length = tour_length(self.d, tour)
         if length < self.best_len - 1e-12 * max(1.0, abs(length)):
             self.best_tour, self.best_len = tour, length
+            self._stale_fixing = True  # fix again before the next node (not mid-node)
 
-    def _grow_bounds(self) -> None:
+    def _sync_bounds(self) -> None:
+        """Columns were added or deleted: the solver has [0, 1] on new ones."""
         extra = self.relax.n_cols - self._lo.size
         if extra > 0:
             self._lo = np.r_[self._lo, np.zeros(extra)]
             self._hi = np.r_[self._hi, np.ones(extra)]
-            self._base_hi = np.r_[self._base_hi, np.ones(extra)]
 
-    def _apply(self, decisions: tuple[tuple[int, float], ...]) -> None:
+    def _apply(self, decisions: tuple[Decision, ...]) -> bool:
+        """Set the node's bounds; False if a decision fixes to 1 an edge deleted by fixing."""
         lo = np.zeros(self.relax.n_cols)
-        hi = self._base_hi.copy()
-        for col, value in decisions:
+        hi = np.ones(self.relax.n_cols)
+        for i, j, value in decisions:
+            col = int(self.relax.col_index[i, j])
+            if col < 0:
+                if value > 0.5:
+                    return False
+                continue
             lo[col] = hi[col] = value
         changed = np.flatnonzero((lo != self._lo) | (hi != self._hi))
         self.relax.model.set_col_bounds(changed, lo[changed], hi[changed])
         self._lo, self._hi = lo, hi
+        return True
 
     # --- cutting planes ----------------------------------------------------------------------
     def _cut_loop(self, prune: bool) -> LpOutcome | None:
         """Solve the LP, add violated subtour rows (3.13e), then blossoms, repeat. Returns the
-        last LP (None if it failed); stops early once the bound reaches the target."""
+        last LP (None when out of time); stops early once the bound reaches the target."""
         history: list[float] = []
+        lp: LpOutcome | None = None
         for _ in range(_MAX_CUT_ROUNDS):
             if self._remaining_s() <= 0:
                 return None
@@ -128,20 +142,13 @@ class BranchAndCut:
             history.append(lp.objective)
             graph = SupportGraph.from_edges(self.n, self.relax.cols, lp.x)
             rows = [subtour_handle(self.n, vs.nodes) for vs in separate_subtour_sets(graph, 0)]
-            if not rows and not self._tailing(history):
+            if not rows and not _tailing(history):
                 rows = [HandleRow(b.handle, b.teeth, b.rhs) for b in separate_blossoms(graph)]
             if not rows:
                 return lp
             self.relax.add_rows(rows)
             self.cuts += len(rows)
         return lp
-
-    @staticmethod
-    def _tailing(history: list[float]) -> bool:
-        if len(history) <= _TAIL_ROUNDS:
-            return False
-        old, new = history[-1 - _TAIL_ROUNDS], history[-1]
-        return new - old < _TAIL_REL * max(1.0, abs(new))
 
     def _root(self) -> LpOutcome | None:
         """Cut and price until the LP over the columns is optimal over all edges."""
@@ -150,7 +157,7 @@ class BranchAndCut:
             if lp is None or lp.x is None:
                 return None
             added = self.relax.price(lp, limit=max(50, self.n))
-            self._grow_bounds()
+            self._sync_bounds()
             if added == 0:
                 return lp
 
@@ -163,33 +170,38 @@ class BranchAndCut:
         support = order[lp.x[order] > 1e-6]
         tour = greedy_edge_tour(self.d, cols[support], pool=cols)
         nxt = np.roll(tour, -1)
-        suggested = lp.x[self.relax.col_index[tour, nxt]] > 0.5
-        suggested &= self.relax.col_index[tour, nxt] >= 0
+        col = self.relax.col_index[tour, nxt]
+        suggested = (col >= 0) & (lp.x[np.maximum(col, 0)] > 0.5)
         active = np.unique(np.r_[tour[~suggested], nxt[~suggested]])
         self._offer(local_search(self.d, tour, active_nodes=active))
 
-    def _fix(self, z: float, rc: np.ndarray) -> None:
-        """Reduced-cost fixing: add every edge with z + rc ≤ target as a column, cap the others
-        at 0. Valid for tours shorter than the target (the root LP is over all edges)."""
+    def _fix(self) -> None:
+        """Reduced-cost fixing with the root LP: every edge with z + rc ≤ target becomes a
+        column, the others are deleted. Valid for tours shorter than the target because the
+        root LP is optimal over all edges."""
+        if self._root_rc is None:
+            return
+        self._stale_fixing = False
         target = self._target() + _FIX_MARGIN * max(1.0, abs(self._target()))
-        keep = z + rc <= target
+        keep = self._root_z + self._root_rc <= target
         self.relax.add_edges(self.relax.missing_edges(keep))
-        self._grow_bounds()
+        self._sync_bounds()
         cols = self.relax.cols
-        out = ~keep[cols[:, 0], cols[:, 1]]
-        self._base_hi[out] = 0.0
+        out = np.flatnonzero(~keep[cols[:, 0], cols[:, 1]])
+        if out.size:
+            self.relax.drop_edges(out)
+            self._lo, self._hi = np.delete(self._lo, out), np.delete(self._hi, out)
 
     # --- search ------------------------------------------------------------------------------
     def run(self) -> SearchOutcome:
         root = self._root()
         if root is None or root.x is None:
-            return self._outcome(-math.inf)
+            return self._outcome(-math.inf, -math.inf)
+        self._root_z = root.objective
+        self._root_rc = self.relax.reduced_costs(root)
         self._lp_tour(root)
-        bound = root.objective
-        rc_root = self.relax.reduced_costs(root)
-        self._fix(root.objective, rc_root)
-        self._apply(())
-        heap = [_Node(bound, 0, 0, ())]
+        self._fix()
+        heap = [_Node(root.objective, 0, 0, ())]
         seq = 1
         while heap:
             node = heapq.heappop(heap)
@@ -198,72 +210,69 @@ class BranchAndCut:
             if self._remaining_s() <= 0:
                 heapq.heappush(heap, node)
                 break
-            self._apply(node.decisions)
+            if self._stale_fixing:
+                self._fix()
+            if not self._apply(node.decisions):
+                continue
             lp = self._cut_loop(prune=True)
             self.nodes += 1
             if lp is None:
                 heapq.heappush(heap, node)
                 break
-            if lp.status == "infeasible" or lp.x is None or lp.objective >= self._target():
+            if lp.status != "optimal" or lp.x is None or lp.objective >= self._target():
                 continue
             x = lp.x
-            frac = np.abs(x - np.round(x))
-            if frac.max() < _INTEGRAL_TOL:  # no subtour row is violated: a tour
+            if np.abs(x - np.round(x)).max() < _INTEGRAL_TOL:  # no subtour row violated: a tour
                 cycles = cycles_of(self.n, self.relax.cols[x > 0.5])
                 if len(cycles) == 1:
                     self._offer(cycles[0])
-                    self._fix(root.objective, rc_root)
                 continue
             if self.nodes % 10 == 1:
                 self._lp_tour(lp)
-            col, child_bounds = self._branch_column(lp, node.decisions)
-            depth = -node.neg_depth + 1
+            col, child_bounds = self._branch_column(lp)
+            i, j = (int(v) for v in self.relax.cols[col])
             for value in (1.0, 0.0):
-                if child_bounds[value] >= self._target():
-                    continue
-                child = (*node.decisions, (col, value))
-                heapq.heappush(heap, _Node(child_bounds[value], -depth, seq, child))
-                seq += 1
-        open_bound = min((nd.bound for nd in heap), default=math.inf)
-        return self._outcome(min(open_bound, self.best_len) if heap else self.best_len, bound)
+                if child_bounds[value] < self._target():
+                    child = (*node.decisions, (i, j, value))
+                    heapq.heappush(heap, _Node(child_bounds[value], node.neg_depth - 1, seq, child))
+                    seq += 1
+        heap = [nd for nd in heap if nd.bound < self._target()]
+        open_bound = min((nd.bound for nd in heap), default=self.best_len)
+        return self._outcome(open_bound, root.objective)
 
-    def _branch_column(
-        self, lp: LpOutcome, decisions: tuple[tuple[int, float], ...]
-    ) -> tuple[int, dict[float, float]]:
+    def _branch_column(self, lp: LpOutcome) -> tuple[int, dict[float, float]]:
         """Strong branching: among the ``STRONG_CANDIDATES`` most fractional columns, the one
-        whose two child LPs (re-solved warm, no new cuts) raise the bound most
-        (score (5/6)·min + (1/6)·max of the two rises, after Achterberg et al. 2005). Returns the
-        column and the two child bounds (valid: each child LP is the parent LP plus a bound)."""
+        whose two child LPs (re-solved warm, no new cuts) raise the bound most (score
+        (5/6)·min + (1/6)·max of the two rises, after Achterberg, Koch and Martin 2005).
+        Returns the column and the child bounds (valid: each child LP is the parent LP plus a
+        bound, so its optimum bounds the child's)."""
         assert lp.x is not None
         x = lp.x
         fractional = np.flatnonzero(np.abs(x - np.round(x)) >= _INTEGRAL_TOL)
         order = fractional[np.argsort(np.abs(x[fractional] - 0.5), kind="stable")]
-        candidates = order[:STRONG_CANDIDATES]
         z = lp.objective
-        best = (-math.inf, int(order[0]), {0.0: z, 1.0: z})
-        if candidates.size == 1:
+        best: tuple[float, int, dict[float, float]] = (-math.inf, int(order[0]), {0.0: z, 1.0: z})
+        if order.size == 1:
             return best[1], best[2]
-        for col in candidates.tolist():
+        model = self.relax.model
+        for col in order[:STRONG_CANDIDATES].tolist():
             bounds = {}
             for value in (0.0, 1.0):
-                self.relax.model.set_col_bounds(np.array([col]), np.array([value]), np.array([value]))
-                probe = self.relax.model.solve_lp(self._remaining_s())
+                model.set_col_bounds(np.array([col]), np.array([value]), np.array([value]))
+                probe = model.solve_lp(self._remaining_s())
                 self.rounds += 1
                 bounds[value] = probe.objective if probe.status == "optimal" else math.inf
-            self.relax.model.set_col_bounds(
-                np.array([col]), self._lo[col : col + 1], self._hi[col : col + 1]
-            )
-            rise = sorted(b - z for b in bounds.values())
-            score = 5.0 / 6.0 * rise[0] + 1.0 / 6.0 * rise[1]
+            model.set_col_bounds(np.array([col]), self._lo[col : col + 1], self._hi[col : col + 1])
+            low, high = sorted(b - z for b in bounds.values())
+            score = 5.0 / 6.0 * low + 1.0 / 6.0 * high
             if score > best[0]:
                 best = (score, col, bounds)
             if min(bounds.values()) >= self._target():
-                break  # both children pruned: nothing better here
+                break  # both children pruned
         return best[1], best[2]
 
-    def _outcome(self, bound: float, root_bound: float = -math.inf) -> SearchOutcome:
-        bound = max(bound, root_bound) if math.isfinite(root_bound) else bound
-        bound = self.rule.tidy(bound, self.best_len)
+    def _outcome(self, bound: float, root_bound: float) -> SearchOutcome:
+        bound = self.rule.tidy(max(bound, root_bound), self.best_len)
         optimal = self.rule.proves(bound, self.best_len)
         if optimal:
             status = "optimal"
@@ -279,3 +288,11 @@ class BranchAndCut:
             cuts=self.cuts,
             nodes=self.nodes,
         )
+
+
+def _tailing(history: list[float]) -> bool:
+    """The bound rose less than _TAIL_REL over the last _TAIL_ROUNDS rounds."""
+    if len(history) <= _TAIL_ROUNDS:
+        return False
+    old, new = history[-1 - _TAIL_ROUNDS], history[-1]
+    return new - old < _TAIL_REL * max(1.0, abs(new))

@@ -128,6 +128,17 @@ class DfjRelaxation:
         self.cols = np.concatenate([self.cols, edges])
         self._index_cols(first)
 
+    def drop_edges(self, cols: np.ndarray) -> None:
+        """Delete the columns ``cols`` (they stay out: only used for edges proved useless)."""
+        if cols.size == 0:
+            return
+        self.model.delete_cols(cols)
+        gone = self.cols[cols]
+        self.col_index[gone[:, 0], gone[:, 1]] = -1
+        self.col_index[gone[:, 1], gone[:, 0]] = -1
+        self.cols = np.delete(self.cols, cols, axis=0)
+        self._index_cols(0)
+
     def reduced_costs(self, lp: LpOutcome) -> np.ndarray:
         """(n, n) reduced cost of every edge from the row duals (teeth entries, which only
         columns have, are taken from the solver's reduced costs)."""

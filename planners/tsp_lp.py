@@ -88,6 +88,8 @@ class LpMipModel(Protocol):
 
     def set_col_bounds(self, cols: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None: ...
 
+    def delete_cols(self, cols: np.ndarray) -> None: ...
+
     def solve_lp(self, time_limit_s: float) -> LpOutcome: ...
 
     def solve_mip(
@@ -183,6 +185,15 @@ class HighsModel:
             idx.size, idx, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
         )
 
+    def delete_cols(self, cols: np.ndarray) -> None:
+        """Remove columns (later columns move down to close the gaps, order kept)."""
+        if cols.size == 0:
+            return
+        idx = np.sort(cols).astype(np.int32)
+        self._h.deleteCols(idx.size, idx)
+        self._integer = np.delete(self._integer, idx)
+        self.n_cols -= idx.size
+
     def _set_integrality(self, integral: bool) -> None:
         if integral == self._integral_now or not self._integer.any():
             return
@@ -251,8 +262,8 @@ class HighsModel:
         has_x = info.primal_solution_status == 2  # kSolutionStatusFeasible
         x = np.asarray(h.getSolution().col_value, dtype=float) if has_x else None
         objective = float(info.objective_function_value) if has_x else INF
-        if status == "optimal" and x is not None:
-            bound = max(bound, objective - abs_gap) if not math.isfinite(bound) else bound
+        if status == "optimal" and x is not None and not math.isfinite(bound):
+            bound = objective - abs_gap
         return MipOutcome(status, x, objective, bound)
 
 
@@ -338,6 +349,15 @@ class CbcModel:
             self._vars[k].lowBound = lo
             self._vars[k].upBound = up
 
+    def delete_cols(self, cols: np.ndarray) -> None:
+        """Drop columns from this model's numbering; the PuLP variables stay in the problem,
+        fixed at 0 (the same LP; PuLP has no way to remove a variable it has written)."""
+        gone = set(np.asarray(cols).tolist())
+        for k in gone:
+            self._vars[k].lowBound = self._vars[k].upBound = 0
+        self._vars = [v for k, v in enumerate(self._vars) if k not in gone]
+        self.n_cols = len(self._vars)
+
     def _values(self) -> np.ndarray:
         return np.array([v.varValue or 0.0 for v in self._vars], dtype=float)
 
@@ -380,7 +400,12 @@ class CbcModel:
         if status != pulp.LpStatusOptimal:
             return MipOutcome("failed" if elapsed < time_limit_s else "time_limit", None, INF, -INF)
         x = self._values()
-        objective = float(pulp.value(self._prob.objective))
+        # CBC's integer values carry its tolerance (0.9999999): round them before pricing the
+        # solution, so the bound below is the incumbent's exact objective minus the gap.
+        integer = np.array([v.cat == pulp.LpInteger for v in self._vars])
+        x[integer] = np.round(x[integer])
+        cost = np.array([self._prob.objective.get(v, 0.0) for v in self._vars], dtype=float)
+        objective = float(cost @ x + self._prob.objective.constant)
         if sol_status == pulp.LpSolutionOptimal:
             return MipOutcome("optimal", x, objective, objective - abs_gap)
         # "Stopped on time": a feasible solution, no bound reported through PuLP.

@@ -375,10 +375,10 @@ class Blossom:
         return float(self.handle.size + (self.teeth.shape[0] - 1) // 2)
 
 
-def separate_blossoms(graph: SupportGraph, tol: float = 1e-6) -> list[Blossom]:
+def separate_blossoms(graph: SupportGraph, tol: float = 1e-6, eps: float = 1e-6) -> list[Blossom]:
     """Heuristic blossom separation for the TSP (every x_i = 1), after Padberg and Hong (1980):
-    each connected component H of the fractional edges (tol < y_e < 1 − tol) is a handle, the
-    edges with y_e ≥ 1 − tol leaving it are the teeth; two teeth that meet outside H pull their
+    each connected component H of the fractional edges (eps < y_e < 1 − eps) is a handle, the
+    edges with y_e ≥ 1 − eps leaving it are the teeth; two teeth that meet outside H pull their
     common end into H. Kept when the teeth are disjoint, odd in number (≥ 3) and the inequality
     is violated by more than ``tol``.
 
@@ -387,8 +387,8 @@ def separate_blossoms(graph: SupportGraph, tol: float = 1e-6) -> list[Blossom]:
     """
     n = graph.n_nodes
     values = graph.edge_values
-    fractional = graph.edges[(values > tol) & (values < 1.0 - tol)]
-    ones = graph.edges[values >= 1.0 - tol]
+    fractional = graph.edges[(values > eps) & (values < 1.0 - eps)]
+    ones = graph.edges[values >= 1.0 - eps]
     if fractional.shape[0] == 0 or ones.shape[0] == 0:
         return []
     adjacency = coo_matrix(

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import Phase, assume, given, settings
+from hypothesis import Phase, assume, example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -123,6 +123,10 @@ def _random_pose_pairs(n_far: int, n_close: int, seed: int):
 
 
 def test_matches_ompl_on_random_poses() -> None:
+    # OMPL snaps headings within 5e-7 rad of the line of sight to it and returns the straight
+    # distance below 1e-6 ρ (its DUBINS_EPS); random poses land there with probability ~1e-6.
+    # (Hypothesis, aimed at those edges, finds them: there OMPL's answer is the exact distance to
+    # its snapped goal, and ours the one to the goal as given.)
     ompl_distance = _ompl_distance()
     for a, b, rho in _random_pose_pairs(n_far=300, n_close=300, seed=7):
         want = ompl_distance(a, b, rho)
@@ -337,6 +341,13 @@ def test_free_heading_is_never_longer_than_a_fixed_heading(start, dx, dy, headin
 
 @settings(max_examples=200, deadline=None)
 @given(start=poses, dx=st.floats(-8, 8), dy=st.floats(-8, 8), rho=st.floats(0.5, 200.0))
+# Found by hypothesis. A point 1.4e-11 m from the start, reached by a full right loop and a 5e-6
+# m straight: the pose-to-pose RSR's last arc came out as 2π − 2e-11 instead of 0 (the short
+# straight's direction is known only to 1e-16 / 5e-6 rad).
+@example(start=(0.0, 0.0, 6.060938713801569), dx=0.0, dy=1.3781227653607649e-11, rho=1.0)
+# A point 5e-11 m behind the start, within the precision of coordinates of 51 m: the start
+# itself, for the pose-to-pose distance (one circle) as for the free-heading one.
+@example(start=(0.0, 51.0, 0.0), dx=-5.0823043692226856e-11, dy=0.0, rho=1.0)
 def test_free_path_reaches_the_point_and_its_heading_is_optimal(start, dx, dy, rho) -> None:
     point = (start[0] + dx * rho, start[1] + dy * rho)
     path = dubins_path_to_point(start, point, rho)

@@ -91,17 +91,25 @@ def test_recover_prints_what_it_kept(
     ("argv", "needle"),
     [
         (["info", "{root}/missing.mcap"], "no such file"),
+        (["info", "{root}"], "directory"),
         (["doctor", "{root}/notes.mcap"], "not an MCAP file"),
         (["recover", "{root}/notes.mcap", "{root}/x.mcap"], "not an MCAP file"),
+        (["recover", "{root}/missing.mcap", "{root}/x.mcap"], "no such file"),
     ],
-    ids=["missing", "not-mcap", "recover-not-mcap"],
+    ids=["missing", "directory", "not-mcap", "recover-not-mcap", "recover-missing"],
 )
-def test_errors_are_one_line_exit_2_no_traceback(
-    logs: dict[str, Path], argv: list[str], needle: str
+def test_errors_are_one_line_and_exit_2(
+    logs: dict[str, Path], argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    args = [a.format(root=logs["root"]) for a in argv]
+    code, out, err = run([a.format(root=logs["root"]) for a in argv], capsys)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == ""
+    assert len(lines) == 1 and lines[0].startswith("sat-replay: error: ") and needle in lines[0]
+
+
+def test_a_real_process_prints_no_traceback(logs: dict[str, Path]) -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "sat_replay", *args],
+        [sys.executable, "-m", "sat_replay", "doctor", str(logs["root"] / "notes.mcap")],
         capture_output=True,
         text=True,
         cwd=REPO,
@@ -111,5 +119,4 @@ def test_errors_are_one_line_exit_2_no_traceback(
     assert proc.returncode == 2
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
-    assert lines[0].startswith("sat-replay: error: ")
+    assert len(lines) == 1 and "not an MCAP file" in lines[0] and "Traceback" not in proc.stderr

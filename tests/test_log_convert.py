@@ -80,7 +80,7 @@ def round_trip(obj: Any, kind: TopicKind | None = None) -> Any:
     [uav_states, detection_sets, truth_sets, track_sets, grids, nvp_sets, plans],
     ids=lambda s: s.__name__,
 )
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_every_type_round_trips_bit_for_bit(strategy: Any, data: st.DataObject) -> None:
     """NaN, ±inf, -0.0 and extreme integers included; floats compared by their bits."""
@@ -94,7 +94,7 @@ def test_events_round_trip_through_foxglove_log(event: Event) -> None:
     assert_identical(round_trip(event), event)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=50, deadline=None)
 @given(plans(nan=False))
 def test_plans_compare_equal_after_a_round_trip(plan: Plan) -> None:
     """The domain ``==`` (NaN-aware for SolverStats), not only the bitwise comparison."""

@@ -149,7 +149,7 @@ times = st.floats(min_value=0.0, max_value=1e9, allow_nan=False)
 uav_ids = st.integers(min_value=0, max_value=2**32 - 1)
 target_ids = st.integers(min_value=-(2**63), max_value=2**63 - 1)
 int64s = target_ids
-text = st.text(st.characters(exclude_categories=("Cs",)), max_size=20)
+text = st.text(st.characters(exclude_categories=["Cs"]), max_size=20)
 """Strings protobuf can store (UTF-8: no lone surrogates)."""
 
 

@@ -30,7 +30,7 @@ from sat_replay.log.errors import (
 )
 from sat_replay.log.geodesy import LocalTangentPlane, fix_from_state
 from sat_replay.log.pb import uav_pb2
-from sat_replay.types import ProbabilityGrid, UavState
+from sat_replay.types import GeoOrigin, ProbabilityGrid, UavState
 
 REPO = Path(__file__).resolve().parents[1]
 PRIMARY_TOPIC = {
@@ -278,3 +278,12 @@ def test_opening_what_is_not_a_mission_log(tmp_path: Path) -> None:
         writer.write_message("/uav/0/state", uav_pb2.UavState(), log_time=0, publish_time=0)
     with pytest.raises(NotMissionLogError, match=r"sat_replay\.mission"):
         MissionReader(plain)
+
+
+def test_writer_reports_a_log_it_cannot_create(tmp_path: Path) -> None:
+    from sat_replay.log.errors import LogWriteError
+
+    with pytest.raises(LogWriteError, match="cannot create"):
+        MissionWriter(tmp_path / "no" / "such" / "dir.mcap", sample_config())
+    with pytest.raises(LogWriteError, match="latitude"):
+        MissionWriter(tmp_path / "pole.mcap", sample_config(origin=GeoOrigin(90.0, 0.0)))

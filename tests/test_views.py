@@ -426,13 +426,24 @@ def test_h_so_far_ends_at_the_mission_score(sample, recording) -> None:
 
 
 def test_grid_image_follows_the_probability_map(sample, recording) -> None:
+    """Each map on its own scale: its least likely cell is viridis' first colour, its most
+    likely the last, and brightness grows with p; the absolute level is a series."""
     _, entities = recording
     grids = _log_messages(sample)["/estimate/grid"]
     buffers = entities["/world/grid"].values("Image:buffer")
-    vmax = max(max(g.values) for g in grids)
+    assert len(buffers) == len(grids)
     for g, buffer in zip(grids, buffers, strict=True):
         rgb = np.array(buffer[0], dtype=np.uint8).reshape(g.ny, g.nx, 3)
-        np.testing.assert_array_equal(rgb, viridis(g.array, 0.0, vmax))
+        p = g.array
+        if p.max() == p.min():
+            continue
+        assert tuple(rgb[np.unravel_index(p.argmin(), p.shape)]) == (68, 1, 84)
+        assert tuple(rgb[np.unravel_index(p.argmax(), p.shape)]) == (253, 231, 37)
+        luma = (rgb.astype(float) @ [0.299, 0.587, 0.114]).ravel()
+        order = np.argsort(p.ravel(), kind="stable")
+        assert np.all(np.diff(luma[order]) >= -1.0)  # rounding to uint8
+    p_max = entities["/metrics/grid/p_max"].values(SCALARS)
+    np.testing.assert_allclose([v[0] for v in p_max], [max(g.values) for g in grids])
     flip = entities["/world"].static["Transform3D:scale"][0]
     np.testing.assert_allclose(flip, [[1.0, -1.0, 1.0]])
 
@@ -498,3 +509,74 @@ def test_view_command(sample, tmp_path, capsys) -> None:
         app(args=["view", str(sample), "--rrd", str(rrd), "--json"], standalone_mode=True)
     assert done.value.code in (0, None)
     assert rrd.exists() and '"rrd"' in capsys.readouterr().out
+
+
+def _field_log(path: Path, with_messages: bool = True) -> None:
+    """A real-flight-like log: UAV states, tracks and events, no truth, grid, plans or
+    scenario parameters."""
+    from sat_replay.log.writer import MissionWriter
+    from sat_replay.types import Event, GeoOrigin, MissionConfig, TrackEstimate, UavState
+
+    config = MissionConfig(
+        "field", 0, 60.0, "none", "0", GeoOrigin(78.9, 11.9), source="import:px4"
+    )
+    cov = tuple(float(v) for v in np.diag([25.0, 9.0, 1.0, 1.0]).ravel())
+    with MissionWriter(path, config) as writer:
+        if not with_messages:
+            return
+        for k in range(50):
+            t = k * 0.2
+            writer.write_uav_state(UavState(3, t, 100.0 + 20 * t, -50.0, 0.0, 20.0))
+            if k % 5 == 0:
+                track = TrackEstimate(9, (300.0, 40.0, 0.5, 0.0), cov)
+                writer.write_tracks(TrackSet(t, (track,)))
+        writer.write_event(Event(1.0, "loiter_start", "over target 9", "warning"))
+
+
+def test_a_field_log_without_truth_grid_or_plans(tmp_path) -> None:
+    log = tmp_path / "field.mcap"
+    _field_log(log)
+    rrd = tmp_path / "field.rrd"
+    write_recording([log], rrd)
+    entities = read_rrd(rrd)
+    assert _rows(entities, "/world/uav/3/position", "Points2D:positions") == 50
+    assert _rows(entities, "/world/tracks/ellipses", "LineStrips2D:strips") == 10
+    assert not any("truth" in p or p.startswith("/world/grid") for p in entities)
+    assert "/metrics/score/h_so_far" not in entities  # no truth: no score
+    assert "/world/uav/3/fov" not in entities  # no FOV radius in the log
+    # the area is the extent of the data: the UAV's x from 100 to 296 m and the track at 300 m
+    strip = np.array(entities["/world/area"].static["LineStrips2D:strips"][0][0])
+    assert strip[:, 0].min() < 100.0 and strip[:, 0].max() > 300.0
+    levels = entities["/log/events"].values("TextLog:level")
+    assert levels == [["WARN"]]
+    # without truth, the tracks carry the labels
+    assert entities["/world/tracks/estimates"].static["Points2D:show_labels"] == [[True]]
+
+
+def test_an_empty_log_still_gives_a_valid_recording(tmp_path) -> None:
+    log = tmp_path / "empty.mcap"
+    _field_log(log, with_messages=False)
+    rrd = tmp_path / "empty.rrd"
+    result = write_recording([log], rrd)
+    assert result.missions[0].uav_states == {}
+    assert "/world/area" in read_rrd(rrd)
+
+
+@pytest.mark.slow
+def test_a_simulated_mission_converts(tmp_path) -> None:
+    """The simulator's own log (sat, lawnmower, 60 s): every state and track set is drawn."""
+    from sat_replay.mission.run import prepare, run_prepared
+
+    log = tmp_path / "sim.mcap"
+    run_prepared(prepare("sat", "lawnmower", 3, {}, {}, 60.0), log)
+    rrd = tmp_path / "sim.rrd"
+    write_recording([log], rrd)
+    entities = read_rrd(rrd)
+    messages = _log_messages(log)
+    n_states = len(messages["/uav/0/state"])
+    assert n_states > 500
+    assert _rows(entities, "/world/uav/0/position", "Points2D:positions") == n_states
+    n_tracks = len(messages["/estimate/tracks"])
+    assert _rows(entities, "/world/tracks/ellipses", "LineStrips2D:strips") == n_tracks
+    assert _rows(entities, "/world/grid", "Image:buffer") == len(messages["/estimate/grid"])
+    assert _rows(entities, "/metrics/score/h_so_far", SCALARS) > 0

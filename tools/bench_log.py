@@ -121,10 +121,12 @@ def _plan(t_s: float, rng: np.random.Generator) -> Plan:
     return Plan(t_s, "bench", "0", (uav,), stats, (stage,), (("F1", 1.0), ("F2", 2.0)))
 
 
-def bench_once(objects: list[Any], config: MissionConfig, path: Path) -> dict[str, float]:
+def bench_once(
+    objects: list[Any], config: MissionConfig, path: Path, views: bool = True
+) -> dict[str, float]:
     """Wall-clock (perf_counter) and CPU (process_time) seconds of each step."""
     w0, c0 = time.perf_counter(), time.process_time()
-    with MissionWriter(path, config) as writer:
+    with MissionWriter(path, config, write_fix=views, write_foxglove_grid=views) as writer:
         writer.write_all(objects)
         messages = writer.message_count
     w1, c1 = time.perf_counter(), time.process_time()
@@ -134,7 +136,7 @@ def bench_once(objects: list[Any], config: MissionConfig, path: Path) -> dict[st
     w2, c2 = time.perf_counter(), time.process_time()
     with MissionReader(path) as reader:
         read_all = sum(1 for _ in reader.messages(include_views=True))
-    w3 = time.perf_counter()
+    w3, c3 = time.perf_counter(), time.process_time()
     return {
         "messages": messages,
         "write_s": w1 - w0,
@@ -144,6 +146,7 @@ def bench_once(objects: list[Any], config: MissionConfig, path: Path) -> dict[st
         "read_cpu_s": c2 - c1,
         "read_messages": read,
         "read_with_views_s": w3 - w2,
+        "read_with_views_cpu_s": c3 - c2,
         "read_with_views_messages": read_all,
         "file_bytes": path.stat().st_size,
     }
@@ -152,10 +155,10 @@ def bench_once(objects: list[Any], config: MissionConfig, path: Path) -> dict[st
 def reference_us() -> float:
     """µs to build one small frozen dataclass: a yardstick of this machine's Python speed at
     the time of the run (the machine is shared), to compare runs made under different load."""
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for k in range(100_000):
         UavState(0, 0.1, 1.0, 2.0, 3.0, float(k))
-    return (time.perf_counter() - t0) * 10.0
+    return (time.process_time() - t0) * 10.0
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -163,12 +166,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--duration-s", type=float, default=1800.0)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--out", type=Path, default=None, help="directory for the log")
+    parser.add_argument("--no-views", action="store_true", help="no fix or foxglove grid topics")
     args = parser.parse_args(argv)
     config = mission_config(args.duration_s)
     objects = mission_objects(args.duration_s)
     with tempfile.TemporaryDirectory() as tmp:
         path = (args.out or Path(tmp)) / "bench_mission.mcap"
-        runs = [bench_once(objects, config, path) for _ in range(args.repeat)]
+        runs = [bench_once(objects, config, path, not args.no_views) for _ in range(args.repeat)]
     reference = min(reference_us() for _ in range(args.repeat))
     best = {key: min(r[key] for r in runs) for key in runs[0]}
     n = best["messages"]
@@ -177,13 +181,15 @@ def main(argv: list[str] | None = None) -> None:
         json.dumps(
             {
                 "bench": "log_write",
+                "views": not args.no_views,
                 "duration_s": args.duration_s,
                 "messages": n,
                 "write_s": round(best["write_s"], 4),
                 "write_cpu_s": round(best["write_cpu_s"], 4),
                 "write_us_per_message": round(1e6 * best["write_s"] / n, 2),
-                "write_s_per_40k_messages": round(best["write_s"] * sim_messages / n, 4),
-                "share_of_3s_simulation": round(best["write_s"] * sim_messages / n / 3.0, 4),
+                "write_cpu_us_per_message": round(1e6 * best["write_cpu_s"] / n, 2),
+                "write_cpu_s_per_40k_messages": round(best["write_cpu_s"] * sim_messages / n, 4),
+                "share_of_3s_simulation": round(best["write_cpu_s"] * sim_messages / n / 3.0, 4),
                 "file_bytes": best["file_bytes"],
                 "bytes_per_message": round(best["file_bytes"] / n, 1),
                 "runs": args.repeat,
@@ -199,9 +205,13 @@ def main(argv: list[str] | None = None) -> None:
                 "read_s": round(best["read_s"], 4),
                 "read_cpu_s": round(best["read_cpu_s"], 4),
                 "read_us_per_message": round(1e6 * best["read_s"] / best["read_messages"], 2),
+                "read_cpu_us_per_message": round(
+                    1e6 * best["read_cpu_s"] / best["read_messages"], 2
+                ),
                 "open_s": round(best["open_s"], 4),
                 "with_views_messages": best["read_with_views_messages"],
                 "with_views_read_s": round(best["read_with_views_s"], 4),
+                "with_views_read_cpu_s": round(best["read_with_views_cpu_s"], 4),
                 "runs": args.repeat,
             }
         )

@@ -83,19 +83,20 @@ class PathBounds:
         )
 
 
-def dubins_arc(z0: np.ndarray, u_rps: float, speed_mps: float, t_s: np.ndarray) -> np.ndarray:
-    """Exact solution of (4.4a) from ``z0`` under a constant turn rate, at times ``t_s`` (k,).
+def dubins_arc(
+    z0: np.ndarray, u_rps: float | np.ndarray, speed_mps: float, t_s: np.ndarray
+) -> np.ndarray:
+    """Exact solution of (4.4a) under a constant turn rate, at times ``t_s`` (k,) after ``z0``.
 
-    Returns (k, 3). A straight line when |u| is tiny (the arc formula's limit).
+    ``z0`` is one state (3,) or one per time (k, 3), ``u_rps`` a scalar or one per time. The
+    displacement is the chord of the arc, U t sinc(u t / 2) (cos, sin)(psi0 + u t / 2), which
+    has no singularity at u = 0. Returns (k, 3).
     """
-    t = np.asarray(t_s, dtype=float)
-    x0, y0, psi0 = (float(v) for v in z0)
-    psi = psi0 + u_rps * t
-    if abs(u_rps) < 1e-9:
-        x = x0 + speed_mps * np.cos(psi0) * t
-        y = y0 + speed_mps * np.sin(psi0) * t
-    else:
-        radius_m = speed_mps / u_rps
-        x = x0 + radius_m * (np.sin(psi) - math.sin(psi0))
-        y = y0 - radius_m * (np.cos(psi) - math.cos(psi0))
-    return np.column_stack([x, y, psi])
+    t = np.asarray(t_s, dtype=float).reshape(-1)
+    z = np.broadcast_to(np.asarray(z0, dtype=float), (t.shape[0], 3))
+    half_turn = 0.5 * np.asarray(u_rps, dtype=float) * t
+    chord = speed_mps * t * np.sinc(half_turn / math.pi)  # np.sinc(x) = sin(pi x) / (pi x)
+    mid = z[:, 2] + half_turn
+    return np.column_stack(
+        [z[:, 0] + chord * np.cos(mid), z[:, 1] + chord * np.sin(mid), z[:, 2] + 2.0 * half_turn]
+    )

@@ -20,9 +20,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from planners.ocp.integrators import rk4_interval
 from planners.ocp.problem import OcpInstance
 from planners.ocp.result import Trajectory
+from planners.ocp.structured import stage_stepper
 
 ControlLaw = Callable[[float, np.ndarray], float]
 """u = law(t_s, x) with x = (x, y, psi, p...)."""
@@ -38,21 +38,20 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def rollout(instance: OcpInstance, law: ControlLaw, substeps: int = 2) -> Trajectory:
+def rollout(instance: OcpInstance, law: ControlLaw) -> Trajectory:
     """Fly ``law`` (held constant on each interval, clipped to the turn-rate bound) through the
-    model with RK4."""
+    model, one RK4 step per interval."""
     model = instance.model
     n = instance.n_intervals
     h = instance.dt_s
-    step = rk4_interval(model, substeps)
+    step = stage_stepper(model)
     u_max = instance.bounds.u_max_rps
     xs = np.empty((n + 1, model.n_x))
     us = np.empty(n)
     xs[0] = instance.x0
     for k in range(n):
         us[k] = min(u_max, max(-u_max, law(k * h, xs[k])))
-        xf, _ = step(xs[k], us[k], k * h, instance.theta, h)
-        xs[k + 1] = np.asarray(xf).ravel()
+        xs[k + 1] = step(xs[k], float(us[k]), k * h, instance.theta, h)
     return Trajectory(
         t_s=np.arange(n + 1) * h, z=xs[:, :3], p=xs[:, 3:], u_rps=us, speed_mps=instance.speed_mps
     )
@@ -66,8 +65,10 @@ def _heading_law(instance: OcpInstance, aim: Callable[[float, np.ndarray], np.nd
     radius = instance.speed_mps / b.u_max_rps
 
     def law(t_s: float, x: np.ndarray) -> float:
-        ahead = x[:2] + 1.2 * radius * np.array([math.cos(x[2]), math.sin(x[2])])
-        target = aim(t_s, x) if b.contains(ahead)[0] else centre
+        ahead_x = x[0] + 1.2 * radius * math.cos(x[2])
+        ahead_y = x[1] + 1.2 * radius * math.sin(x[2])
+        inside = b.x_min_m <= ahead_x <= b.x_max_m and b.y_min_m <= ahead_y <= b.y_max_m
+        target = aim(t_s, x) if inside else centre
         bearing = math.atan2(target[1] - x[1], target[0] - x[0])
         return PURSUIT_GAIN_PER_S * wrap_angle(bearing - x[2])
 
@@ -177,8 +178,9 @@ class _OrderPursuit:
             if not self.queue:
                 self.queue = visiting_order(inst, x, t_s)
                 self.last_d = math.inf
-            target = inst.targets.at(t_s)[self.queue[0]]
-            d = float(np.hypot(*(target - x[:2])))
+            i = self.queue[0]
+            target = inst.targets.xy0_m[i] + t_s * inst.targets.v_mps[i]
+            d = math.hypot(target[0] - x[0], target[1] - x[1])
             if d < r or (d < 2 * r and d > self.last_d):
                 self.queue.pop(0)
                 self.last_d = math.inf

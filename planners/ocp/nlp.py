@@ -44,6 +44,10 @@ class TranscribedNlp:
     stage_sizes: tuple[tuple[int, int, int], ...] = field(default=())
     """(nx, nu, ng) per stage when w and g are ordered stage by stage (for structure-exploiting
     solvers); empty otherwise."""
+    w_scale: np.ndarray | None = None
+    """The NLP's variables are the true ones divided by this (None: unscaled)."""
+    f_scale: float = 1.0
+    """The NLP's objective is the true one divided by this."""
     oracle: dict[str, ca.Function] = field(default_factory=dict)
     """Hand-made derivative functions (``grad_f``, ``jac_g``, ``hess_lag``) given to nlpsol in
     place of the ones it would derive; empty to let CasADi derive them."""
@@ -68,6 +72,8 @@ class TranscribedNlp:
         lbw[rows[:, 0]], ubw[rows[:, 0]] = b.x_min_m, b.x_max_m
         lbw[rows[:, 1]], ubw[rows[:, 1]] = b.y_min_m, b.y_max_m
         lbw[self.u_index], ubw[self.u_index] = -b.u_max_rps, b.u_max_rps
+        if self.w_scale is not None:
+            lbw, ubw = lbw / self.w_scale, ubw / self.w_scale
         return lbw, ubw
 
     def initial(self, instance: OcpInstance, guess: Trajectory) -> np.ndarray:
@@ -78,7 +84,7 @@ class TranscribedNlp:
         if self.p_index.size:
             w0[self.p_index] = guess.p_at(self.p_frac * h)
         w0[self.u_index] = guess.u_at((np.arange(self.n_intervals) + 0.5) * h)
-        return w0
+        return w0 if self.w_scale is None else w0 / self.w_scale
 
     def read(self, w: np.ndarray, instance: OcpInstance) -> tuple[Trajectory, dict[str, float]]:
         """The grid trajectory and the transcription's own objective terms."""

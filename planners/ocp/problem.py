@@ -61,6 +61,10 @@ class OcpModel:
     rhs: ca.Function
     lagrange: ca.Function
     mayer: ca.Function
+    p_scale: float = 1.0
+    """Typical size of a system state (variable scaling of the structured transcription)."""
+    objective_scale: float = 1.0
+    """Typical size of the objective."""
 
     @property
     def n_x(self) -> int:
@@ -85,6 +89,8 @@ def stack_model(
     target_mayer: ca.Function,
     lagrange_names: tuple[str, ...],
     mayer_names: tuple[str, ...],
+    p_scale: float = 1.0,
+    objective_scale: float = 1.0,
 ) -> OcpModel:
     """An :class:`OcpModel` for ``n_p`` targets from the per-target functions."""
     n_shared = int(uav_rhs.numel_in(2))
@@ -123,6 +129,8 @@ def stack_model(
         rhs=rhs,
         lagrange=lagrange,
         mayer=mayer,
+        p_scale=p_scale,
+        objective_scale=objective_scale,
     )
 
 
@@ -248,7 +256,15 @@ def tracking_model(n_icebergs: int) -> OcpModel:
     n = int(n_icebergs)
     if n < 1:
         raise ValueError(f"the tracking OCP needs at least one iceberg, got {n}")
-    return stack_model("tracking", n, *_tracking_functions(), ("J1", "J2"), ("J3",))
+    return stack_model(
+        "tracking",
+        n,
+        *_tracking_functions(),
+        ("J1", "J2"),
+        ("J3",),
+        p_scale=100.0,  # p0 in [100, 300] m^2 (Table 4.1)
+        objective_scale=100.0,
+    )
 
 
 def tracking_instance(

@@ -47,13 +47,7 @@ class Trajectory:
         """(k, 3): the exact Dubins arc (4.4a) from the grid state before each time."""
         times = np.atleast_1d(np.asarray(t_s, dtype=float))
         ks = self.interval_of(times)
-        out = np.empty((times.shape[0], 3))
-        for k in np.unique(ks):
-            sel = ks == k
-            out[sel] = dubins_arc(
-                self.z[k], float(self.u_rps[k]), self.speed_mps, times[sel] - self.t_s[k]
-            )
-        return out
+        return dubins_arc(self.z[ks], self.u_rps[ks], self.speed_mps, times - self.t_s[ks])
 
     def p_at(self, t_s: np.ndarray) -> np.ndarray:
         """(k, n_p): the system states interpolated linearly between grid times."""

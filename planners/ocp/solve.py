@@ -106,7 +106,7 @@ def solver_for(tn: TranscribedNlp, solver: str, options: Mapping[str, Any]) -> t
     opts = dict(options)
     if solver == "ipopt":
         opts = {**IPOPT_QUIET, **opts}
-    if tn.oracle:
+    if tn.oracle and solver == "ipopt":
         opts = {**opts, **tn.oracle, "calc_lam_p": False, "calc_lam_x": False}
     if solver == "fatrop":
         opts = {**FATROP_QUIET, "equality": [True] * tn.n_g, **opts}
@@ -186,7 +186,7 @@ def solve(
     return OcpSolution(
         strategy=strat.name,
         trajectory=traj,
-        objective=float(res["f"]),
+        objective=float(res["f"]) * tn.f_scale,
         terms=terms,
         stats=stats,
         n_intervals=instance.n_intervals,

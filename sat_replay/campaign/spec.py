@@ -156,7 +156,9 @@ def parse_axes(scenario: str, assignments: Sequence[str]) -> tuple[tuple[str, tu
     return tuple(axes.items())
 
 
-def parse_planner_params(items: Sequence[str], planners: Sequence[str]) -> dict[str, dict[str, str]]:
+def parse_planner_params(
+    items: Sequence[str], planners: Sequence[str]
+) -> dict[str, dict[str, str]]:
     """``["sat.time_budget_s=0.5"]`` -> {"sat": {"time_budget_s": "0.5"}}; each parameter names
     its planner, since planners take different keys."""
     out: dict[str, dict[str, str]] = {}

@@ -132,7 +132,9 @@ def load_results(out: Path) -> pl.DataFrame:
         if not (out / MANIFEST).exists():
             raise CampaignStoreError(f"{out} is not a campaign folder (no {MANIFEST})")
         return pl.DataFrame()
-    frames = [pl.read_parquet(p).with_columns(pl.lit(i).alias("_part")) for i, p in enumerate(parts)]
+    frames = [
+        pl.read_parquet(p).with_columns(pl.lit(i).alias("_part")) for i, p in enumerate(parts)
+    ]
     frame = pl.concat(frames, how="diagonal_relaxed")
     frame = frame.with_row_index("_order").sort(
         [pl.col("error").is_null(), pl.col("_part"), pl.col("_order")]

@@ -27,6 +27,7 @@ def _register_commands() -> None:
         planner_commands,
         replay_commands,
         sim_commands,
+        view_commands,
     )
 
 

@@ -29,7 +29,7 @@ def _frame_table(title: str, frame: pl.DataFrame) -> Table:
     return table
 
 
-def _transposed_table(title: str, frame: pl.DataFrame) -> Table:
+def transposed_table(title: str, frame: pl.DataFrame) -> Table:
     """One column per mission, one row per metric: fits a terminal for any number of metrics."""
     table = Table(title=title)
     table.add_column("")
@@ -53,12 +53,19 @@ def replay_command(
                                "auto (recorded when the log has plans)."),
     horizon: float = typer.Option(100.0, "--horizon", help="Divergence horizon in s."),
     out: Path = typer.Option(..., "--out", help="The replayed mission log to write."),
+    rrd: Path | None = typer.Option(None, "--rrd", help="Also write a Rerun recording of the "
+                                    "replay beside its input (.rrd)."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
     """Replay a recorded mission with another planner (open or closed loop)."""
     result = replay(log, planner, out, mode, parse_assignments(set_), replan, horizon)
     summary = result.summary()
     summary["out"] = str(out)
+    if rrd is not None:
+        from sat_replay.views.recording import write_recording
+
+        write_recording([log, out], rrd, names=["recorded", "replayed"])
+        summary["rrd"] = str(rrd)
     if as_json:
         typer.echo(json.dumps(summary))
         return
@@ -90,7 +97,7 @@ def compare_command(
         typer.echo(missions.write_csv(), nl=False)
     else:
         console = Console()
-        console.print(_transposed_table("missions", missions))
+        console.print(transposed_table("missions", missions))
         if replans is not None:
             console.print(_frame_table("per-replan differences (against the first log)", replans))
 

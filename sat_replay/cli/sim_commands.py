@@ -47,6 +47,8 @@ def run_with_progress(mission: PreparedMission, out: Path | None, quiet: bool) -
 def print_summary(title: str, summary: dict[str, Any]) -> None:
     table = Table(title=title, show_header=False)
     for key, value in summary.items():
+        if value in ([], None) and key in ("notes", "rrd", "log"):
+            continue
         table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
     Console().print(table)
 
@@ -60,6 +62,7 @@ def simulate_command(
     set_: list[str] = typer.Option([], "--set", help="Scenario parameter key=value."),
     planner_param: list[str] = typer.Option([], "--planner-param", help="Planner key=value."),
     out: Path = typer.Option(..., "--out", help="Mission log to write (.mcap)."),
+    rrd: Path | None = typer.Option(None, "--rrd", help="Also write a Rerun recording (.rrd)."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Fly a simulated mission with a planner and record it to an MCAP mission log."""
@@ -72,21 +75,48 @@ def simulate_command(
         duration,
     )
     summary = run_with_progress(mission, out, quiet=as_json)
+    if rrd is not None:
+        from sat_replay.views.recording import write_recording
+
+        write_recording([out], rrd)
+        summary["rrd"] = str(rrd)
     if as_json:
         typer.echo(json.dumps(summary))
     else:
         print_summary(f"mission {scenario} with {mission.config.planner}", summary)
 
 
+DEMO_RECORDED = "lawnmower"
+DEMO_CANDIDATE = "loop"  # becomes "sat" once the SaT planner lands
+
+
 @app.command("demo")
 def demo_command(
     out_dir: Path = typer.Option(Path("out"), "--out-dir", help="Where the demo writes its files."),
     duration: float = typer.Option(600.0, "--duration", help="Mission length in s."),
+    candidate: str = typer.Option(DEMO_CANDIDATE, "--candidate", help="Planner to replay with."),
 ) -> None:
-    """The main job on embedded defaults: simulate a short ``sat`` mission and summarise it."""
+    """The main job on embedded defaults: fly a ``sat`` mission (Table 5.1) with the lawnmower
+    base case, replay it closed-loop with the search-and-track planner on the same world, print
+    the comparison and write a Rerun recording of both side by side."""
+    from sat_replay.replay.compare import compare_missions
+    from sat_replay.replay.engine import replay
+    from sat_replay.views.recording import write_recording
+
     out_dir.mkdir(parents=True, exist_ok=True)
-    log = out_dir / "demo-lawnmower.mcap"
-    mission = prepare("sat", "lawnmower", 1, {}, {}, duration)
-    summary = run_with_progress(mission, log, quiet=False)
-    print_summary("demo: sat mission (Table 5.1) with the lawnmower base case", summary)
-    typer.echo(f"log written to {log}; inspect it with: sat-replay info {log}")
+    recorded = out_dir / f"demo-{DEMO_RECORDED}.mcap"
+    replayed = out_dir / f"demo-{candidate.partition('@')[0]}.mcap"
+    rrd = out_dir / "demo.rrd"
+    mission = prepare("sat", DEMO_RECORDED, 1, {}, {}, duration)
+    print_summary(
+        f"1. simulated: sat mission with {DEMO_RECORDED}", run_with_progress(mission, recorded, False)
+    )
+    result = replay(recorded, candidate, replayed, mode="closed")
+    print_summary(f"2. closed-loop replay of the same world with {candidate}", result.summary())
+    frame = compare_missions([recorded, replayed])
+    from sat_replay.cli.replay_commands import transposed_table
+
+    Console().print(transposed_table("3. comparison", frame))
+    write_recording([recorded, replayed], rrd, names=[DEMO_RECORDED, candidate.partition("@")[0]])
+    typer.echo(f"logs: {recorded}, {replayed}; inspect with: sat-replay info {recorded}")
+    typer.echo(f"Rerun recording of both side by side: {rrd}; open it with: rerun {rrd}")

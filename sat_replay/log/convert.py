@@ -13,7 +13,9 @@ see ``schemas/trailer.proto``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import struct
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -59,6 +61,8 @@ from sat_replay.types import (
 FRAME_ID = wire.GRID_FRAME_ID
 """Foxglove frame of the local planar frame (x east, y north): "map"."""
 NS_PER_S = 1_000_000_000
+_TWO_PI = 2.0 * math.pi
+_HALF_PI = 0.5 * math.pi
 
 MESSAGE_CLASSES: dict[TopicKind, type[Message]] = {
     TopicKind.UAV_STATE: uav_pb2.UavState,
@@ -151,16 +155,16 @@ class Encoder:
         """The fix of a UAV state (what :func:`~sat_replay.log.geodesy.fix_from_state` gives),
         encoded without building the GeoFix."""
         latitude_deg, longitude_deg, altitude_m = plane.to_geodetic(s.x_m, s.y_m)
-        east, north = velocity_en(s.speed_mps, s.heading_rad)
+        heading, speed = s.heading_rad, s.speed_mps
+        if -_TWO_PI < heading < _TWO_PI:  # geodesy.velocity_en / bearing_from_heading inlined
+            east, north = speed * math.cos(heading), speed * math.sin(heading)
+            bearing = (_HALF_PI - heading) % _TWO_PI
+            bearing = 0.0 if bearing == _TWO_PI else bearing
+        else:
+            east, north = velocity_en(speed, heading)
+            bearing = bearing_from_heading(heading)
         return wire.location_fix(
-            s.t_s,
-            FRAME_ID,
-            latitude_deg,
-            longitude_deg,
-            altitude_m,
-            bearing_from_heading(s.heading_rad),
-            east,
-            north,
+            s.t_s, FRAME_ID, latitude_deg, longitude_deg, altitude_m, bearing, east, north
         )
 
     def detections(self, d: DetectionSet) -> bytes:
@@ -254,9 +258,83 @@ MessageDecodeError = (DecodeError, ValueError, TypeError, struct.error, Overflow
 """What a decoder raises on bytes that are not a valid message of its topic."""
 
 
+# Reading builds ~300 000 small frozen dataclasses a mission; their generated __init__ (one
+# object.__setattr__ per field) is half the cost of a read. The domain types read most are
+# built here by filling the instance __dict__ directly: the same objects (same class, fields,
+# equality, hash), made in about half the time. Only for dataclasses without __post_init__,
+# __slots__ or non-init fields, and the field names are checked at import, so a change of
+# sat_replay/types.py fails loudly here instead of building wrong objects.
+
+_new = object.__new__
+
+
+def _check_fields(cls: type, names: tuple[str, ...]) -> None:
+    actual = tuple(f.name for f in dataclasses.fields(cls))
+    if (
+        actual != names
+        or hasattr(cls, "__post_init__")
+        or "__slots__" in vars(cls)
+        or not all(f.init for f in dataclasses.fields(cls))
+    ):
+        raise RuntimeError(f"{cls.__name__} changed; update sat_replay/log/convert.py")
+
+
+_check_fields(
+    UavState, ("uav_id", "t_s", "x_m", "y_m", "heading_rad", "speed_mps", "turn_rate_rps")
+)
+_check_fields(Detection, ("target_id", "x_m", "y_m"))
+_check_fields(TargetTruth, ("target_id", "x_m", "y_m", "vx_mps", "vy_mps"))
+_check_fields(NvpWindow, ("target_id", "nvp_s", "deadline_s", "probability"))
+_check_fields(DetectionSet, ("t_s", "uav_id", "detections"))
+_check_fields(TruthSet, ("t_s", "targets"))
+_check_fields(
+    GeoFix,
+    (
+        "uav_id",
+        "t_s",
+        "latitude_deg",
+        "longitude_deg",
+        "altitude_m",
+        "bearing_rad",
+        "velocity_east_mps",
+        "velocity_north_mps",
+    ),
+)
+
+
+def _detection(target_id: int, x_m: float, y_m: float) -> Detection:
+    obj = _new(Detection)
+    obj.__dict__.update(target_id=target_id, x_m=x_m, y_m=y_m)
+    return obj
+
+
+def _target_truth(target_id: int, x_m: float, y_m: float, vx_mps: float, vy_mps: float) -> Any:
+    obj = _new(TargetTruth)
+    obj.__dict__.update(target_id=target_id, x_m=x_m, y_m=y_m, vx_mps=vx_mps, vy_mps=vy_mps)
+    return obj
+
+
+def _nvp_window(target_id: int, nvp_s: float, deadline_s: float, probability: float) -> Any:
+    obj = _new(NvpWindow)
+    obj.__dict__.update(
+        target_id=target_id, nvp_s=nvp_s, deadline_s=deadline_s, probability=probability
+    )
+    return obj
+
+
 def decode_uav_state(data: bytes) -> UavState:
     m = uav_pb2.UavState.FromString(data)
-    return UavState(m.uav_id, m.t_s, m.x_m, m.y_m, m.heading_rad, m.speed_mps, m.turn_rate_rps)
+    obj = _new(UavState)
+    obj.__dict__.update(
+        uav_id=m.uav_id,
+        t_s=m.t_s,
+        x_m=m.x_m,
+        y_m=m.y_m,
+        heading_rad=m.heading_rad,
+        speed_mps=m.speed_mps,
+        turn_rate_rps=m.turn_rate_rps,
+    )
+    return obj
 
 
 def _trailer(data: bytes) -> trailer_pb2.Trailer:
@@ -272,22 +350,41 @@ def decode_fix(data: bytes, uav_id: int) -> GeoFix:
     trailer = _trailer(data)
     t_s = trailer.t_s if trailer.HasField("t_s") else _stamp_s(m.timestamp)
     v = m.velocity
-    return GeoFix(uav_id, t_s, m.latitude, m.longitude, m.altitude, m.heading, v.x, v.y)
+    obj = _new(GeoFix)
+    obj.__dict__.update(
+        uav_id=uav_id,
+        t_s=t_s,
+        latitude_deg=m.latitude,
+        longitude_deg=m.longitude,
+        altitude_m=m.altitude,
+        bearing_rad=m.heading,
+        velocity_east_mps=v.x,
+        velocity_north_mps=v.y,
+    )
+    return obj
 
 
 def decode_detections(data: bytes) -> DetectionSet:
     m = detections_pb2.DetectionSet.FromString(data)
-    return DetectionSet(
-        m.t_s, m.uav_id, tuple([Detection(d.target_id, d.x_m, d.y_m) for d in m.detections])
+    obj = _new(DetectionSet)
+    obj.__dict__.update(
+        t_s=m.t_s,
+        uav_id=m.uav_id,
+        detections=tuple([_detection(d.target_id, d.x_m, d.y_m) for d in m.detections]),
     )
+    return obj
 
 
 def decode_truth(data: bytes) -> TruthSet:
     m = truth_pb2.TruthSet.FromString(data)
-    return TruthSet(
-        m.t_s,
-        tuple([TargetTruth(g.target_id, g.x_m, g.y_m, g.vx_mps, g.vy_mps) for g in m.targets]),
+    obj = _new(TruthSet)
+    obj.__dict__.update(
+        t_s=m.t_s,
+        targets=tuple(
+            [_target_truth(g.target_id, g.x_m, g.y_m, g.vx_mps, g.vy_mps) for g in m.targets]
+        ),
     )
+    return obj
 
 
 def decode_tracks(data: bytes) -> TrackSet:

@@ -251,7 +251,7 @@ def scan(buf: Buffer) -> ScanResult:
             if opcode == Opcode.DATA_END:
                 _note_data_end(buf, result, offset, body)
             elif opcode == Opcode.CHUNK:
-                last_chunk = _note_chunk(buf, result, offset, end)
+                last_chunk = _note_chunk(buf, result, offset)
             elif opcode == Opcode.MESSAGE_INDEX and last_chunk is not None:
                 _note_message_index(result, last_chunk, offset, body)
             else:
@@ -314,7 +314,7 @@ def _note_data_end(buf: Buffer, result: ScanResult, offset: int, body: Buffer) -
             )
 
 
-def _note_chunk(buf: Buffer, result: ScanResult, offset: int, end: int) -> int | None:
+def _note_chunk(buf: Buffer, result: ScanResult, offset: int) -> int | None:
     ref = chunk_ref_at(buf, offset)
     if isinstance(ref, Problem):
         result.problems.append(ref)

@@ -57,6 +57,11 @@ def varint(value: int) -> bytes:
     return bytes(out)
 
 
+small_varint = functools.lru_cache(maxsize=16384)(varint)
+"""varint() for values that repeat (UAV ids, whole seconds, nanoseconds of a fixed time step):
+the cache lookup costs a fifth of the encoding."""
+
+
 def sint64(value: int) -> bytes:
     """Zig-zag varint of a signed 64-bit integer (protobuf ``sint64``)."""
     if not _I64_MIN <= value < _I64_LIMIT:
@@ -67,7 +72,7 @@ def sint64(value: int) -> bytes:
 def uint32(value: int) -> bytes:
     if not 0 <= value < 1 << 32:
         raise ValueError(f"value {value} out of range for uint32")
-    return varint(value)
+    return small_varint(value)
 
 
 def int64(value: int) -> bytes:
@@ -226,15 +231,20 @@ def _frame_field(frame_id: str) -> bytes:
     return _length_delimited(_FIX_FRAME, frame_id.encode())
 
 
+GRID_FRAME_ID = "map"
+"""The Foxglove frame id of the local planar frame."""
+_MAP_FRAME_FIELD = _frame_field(GRID_FRAME_ID)
+
+
 def _timestamp_field(key: bytes, t_s: float) -> bytes:
     """A google.protobuf.Timestamp field of t_s (empty when it cannot hold t_s)."""
     t_ns = stamp_ns(t_s)
     if t_ns is None:
         return b""
     seconds, nanos = divmod(t_ns, _NS_PER_S)  # nanos in [0, 1e9), as Timestamp requires
-    body = _STAMP_SECONDS + (varint(seconds) if seconds >= 0 else int64(seconds))
+    body = _STAMP_SECONDS + (small_varint(seconds) if seconds >= 0 else int64(seconds))
     if nanos:
-        body += _STAMP_NANOS + varint(nanos)
+        body += _STAMP_NANOS + small_varint(nanos)
     return key + _SMALL_VARINTS[len(body)] + body
 
 
@@ -251,9 +261,10 @@ def location_fix(
     """``foxglove.LocationFix`` bytes (timestamp = round(t_s * 1e9) ns) and a Trailer t_s."""
     ka, kb, kc, kd = _FIX_GEO_KEYS
     vx, vy, vz = _VEL_KEYS
+    frame = _MAP_FRAME_FIELD if frame_id == GRID_FRAME_ID else _frame_field(frame_id)
     return (
         _timestamp_field(_FIX_STAMP, t_s)
-        + _frame_field(frame_id)
+        + frame
         + _FIX_TAIL.pack(
             ka,
             latitude_deg,
@@ -384,7 +395,6 @@ def _foxglove_grid_constants() -> bytes:
     return grid.SerializeToString()
 
 
-GRID_FRAME_ID = "map"
 _FOX_GRID_CONSTANT = _foxglove_grid_constants()
 _FOX_GRID_STAMP = _key(FoxGrid, "timestamp", FieldDescriptor.TYPE_MESSAGE)
 _FOX_POSE = _key(FoxGrid, "pose", FieldDescriptor.TYPE_MESSAGE)

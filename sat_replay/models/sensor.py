@@ -24,9 +24,10 @@ class FovSensor:
         d = target_xy - uav_xy
         area = self.area
         if area is not None and area.wrap:
-            size = np.array([area.width_m, area.height_m])
-            d = d - size * np.round(d / size)
-        return np.einsum("ij,ij->i", d, d) <= self.fov_radius_m**2
+            size = (area.width_m, area.height_m)
+            d -= size * np.round(d / size)
+        d *= d
+        return d[:, 0] + d[:, 1] <= self.fov_radius_m**2
 
     def measure(
         self,

@@ -46,13 +46,16 @@ class NcvTargets:
     def step(self, dt_s: float, rng: np.random.Generator, area: Area | None) -> None:
         """xi_{k+1} = A xi_k + w_k (5.4), then wrap positions when the area is periodic."""
         s = self.states
-        s[:, 0] += dt_s * s[:, 2]
-        s[:, 1] += dt_s * s[:, 3]
+        pos = s[:, :2]
+        pos += dt_s * s[:, 2:]
         if len(self.ids):
             s += self._noise_for(dt_s).draw(rng, len(self.ids))
         if area is not None and area.wrap:
-            s[:, 0] = area.x_min_m + np.mod(s[:, 0] - area.x_min_m, area.width_m)
-            s[:, 1] = area.y_min_m + np.mod(s[:, 1] - area.y_min_m, area.height_m)
+            lo = (area.x_min_m, area.y_min_m)
+            size = (area.width_m, area.height_m)
+            pos -= lo
+            np.mod(pos, size, out=pos)
+            pos += lo
 
     def add(self, target_id: int, state: np.ndarray) -> None:
         self.ids.append(target_id)

@@ -91,8 +91,16 @@ def _space_tabs(m: MissionLayout) -> rrb.Tabs:
     return rrb.Tabs(*views, active_tab=0)
 
 
+WHOLE_MISSION = rrb.TimeAxis(
+    view_range=rr.TimeRange(
+        start=rr.TimeRangeBoundary.infinite(), end=rr.TimeRangeBoundary.infinite()
+    )
+)
+
+
 def _series(name: str, paths: Sequence[str]) -> rrb.TimeSeriesView:
-    return rrb.TimeSeriesView(name=name, origin="/", contents=list(paths))
+    """A time series over the whole mission (the cursor marks now)."""
+    return rrb.TimeSeriesView(name=name, origin="/", contents=list(paths), axis_x=WHOLE_MISSION)
 
 
 def _time_series_tabs(missions: Sequence[MissionLayout]) -> rrb.Tabs:
@@ -105,6 +113,7 @@ def _time_series_tabs(missions: Sequence[MissionLayout]) -> rrb.Tabs:
         _series("score H so far", [p.metric(ent.H_SO_FAR) for p in ps]),
         _series("targets observed", [p.metric(ent.OBSERVED) for p in ps]),
         _series("mean uncertainty, m2", [p.metric(ent.MEAN_UNCERTAINTY) for p in ps]),
+        _series("probability map level", [f"{p.metrics}/grid/**" for p in ps]),
         _series("planner wall time, s", [f"{p.metrics}/planner/**" for p in ps]),
         _series("plan objective terms", [f"{p.metrics}/plan/**" for p in ps]),
     ]

@@ -4,9 +4,12 @@ and the columnar helpers (times, flattened truth) computed once."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cache, cached_property
+from itertools import chain
+from operator import attrgetter
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 from numpy.typing import ArrayLike
 
@@ -24,6 +27,30 @@ def time_column(t_s: np.ndarray) -> rr.TimeColumn:
     resolution: rounded, where Rerun would truncate t * 1e9)."""
     ns = np.round(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64)
     return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+
+
+@cache
+def _strip_type() -> pa.DataType:
+    """Arrow type of a batch of LineStrip2D, as the SDK builds it."""
+    return rr.components.LineStrip2DBatch([np.zeros((2, 2))]).as_arrow_array().type
+
+
+def strips_array(points_m: np.ndarray) -> pa.Array:
+    """Equal-length line strips (n, k, 2) as one Arrow LineStrip2D array, built in one go (the
+    SDK accepts an array of its own type as is; its numpy path loops over the strips)."""
+    points = np.asarray(points_m, dtype=np.float32).reshape(-1, np.shape(points_m)[-2], 2)
+    n, k = points.shape[0], points.shape[1]
+    strip_type = _strip_type()
+    point_type = strip_type.value_type
+    flat = pa.array(points.reshape(-1), type=point_type.value_type)
+    values = pa.FixedSizeListArray.from_arrays(flat, type=point_type)
+    offsets = pa.array(np.arange(n + 1, dtype=np.int32) * k)
+    return pa.ListArray.from_arrays(offsets, values, type=strip_type)
+
+
+_TRUTH_FIELDS = attrgetter("x_m", "y_m", "vx_mps", "vy_mps")
+_TRACK_FIELDS = attrgetter("mean", "covariance")
+_ID = attrgetter("target_id")
 
 
 def last_at_or_before(times_s: np.ndarray, t_s: ArrayLike) -> np.ndarray:
@@ -45,6 +72,9 @@ class FlatSets:
 
 @dataclass
 class LogContext:
+    """One mission being logged: the stream, the mission's data, its entity paths and the area
+    shown. Layers log through :meth:`static` and :meth:`columns`; shared columns are cached."""
+
     rec: rr.RecordingStream
     data: MissionData
     paths: MissionPaths
@@ -86,12 +116,12 @@ class LogContext:
         sets = self.data.truth
         counts = np.fromiter((len(s.targets) for s in sets), np.int64, len(sets))
         targets = [t for s in sets for t in s.targets]
-        values = np.array([(t.x_m, t.y_m, t.vx_mps, t.vy_mps) for t in targets], dtype=float)
+        values = np.array(list(map(_TRUTH_FIELDS, targets)), dtype=float)
         return FlatSets(
             np.fromiter((s.t_s for s in sets), float, len(sets)),
             counts,
             np.repeat(np.arange(len(sets)), counts),
-            np.fromiter((t.target_id for t in targets), np.int64, len(targets)),
+            np.fromiter(map(_ID, targets), np.int64, len(targets)),
             values.reshape(-1, 4),
         )
 
@@ -101,12 +131,12 @@ class LogContext:
         sets = self.data.tracks
         counts = np.fromiter((len(s.tracks) for s in sets), np.int64, len(sets))
         tracks = [t for s in sets for t in s.tracks]
-        values = np.array([t.mean + t.covariance for t in tracks], dtype=float)
+        values = np.array([m + c for m, c in map(_TRACK_FIELDS, tracks)], dtype=float)
         return FlatSets(
             np.fromiter((s.t_s for s in sets), float, len(sets)),
             counts,
             np.repeat(np.arange(len(sets)), counts),
-            np.fromiter((t.target_id for t in tracks), np.int64, len(tracks)),
+            np.fromiter(map(_ID, tracks), np.int64, len(tracks)),
             values.reshape(-1, 20),
         )
 
@@ -114,10 +144,8 @@ class LogContext:
     def target_ids(self) -> list[int]:
         """Every target id in truth, tracks, detections or NVP windows, sorted."""
         ids = set(np.unique(self.truth.ids).tolist()) | set(np.unique(self.tracks.ids).tolist())
-        for scan in self.data.detections:
-            ids.update(d.target_id for d in scan.detections)
-        for nvp in self.data.nvp:
-            ids.update(w.target_id for w in nvp.windows)
+        ids.update(map(_ID, chain.from_iterable(s.detections for s in self.data.detections)))
+        ids.update(map(_ID, chain.from_iterable(n.windows for n in self.data.nvp)))
         return sorted(ids)
 
     def truth_rows_at(self, t_s: np.ndarray) -> np.ndarray:

@@ -25,12 +25,13 @@ A recording holds one or more missions, each under its own root (``""`` for a si
     world/plan/stages/<name>      each planner stage's path (mpctsp, traversal, trail, ocp, ...)
     geo/uav/<id>                  geodetic fix (GeoPoints) for the map view
     geo/area                      the area on the map (static)
-    metrics/<name>                scalar series (score, uncertainty, planner wall time, terms)
+    metrics/<name>                scalar series: score/, uncertainty/, grid/ (map level),
+                                  planner/ (wall times), plan/terms/ (objective terms)
     nvp/T<id>/deadline_in_s       time left until the visitation deadline (Theorem 1)
     nvp/T<id>/visit_in_s          time until the planned visit
     log/events                    mission events
     log/plans                     one line per plan: status, stages, visiting order
-    grid/values                   the probability map as a tensor (exact values on hover)
+    about                         a markdown description of the mission and of the drawing
 """
 
 from __future__ import annotations
@@ -80,10 +81,6 @@ class MissionPaths:
     @property
     def grid_image(self) -> str:
         return f"{self.world}/grid"
-
-    @property
-    def grid_values(self) -> str:
-        return f"{self.root}/grid/values"
 
     @property
     def truth_targets(self) -> str:
@@ -172,6 +169,8 @@ H_SO_FAR = "score/h_so_far"
 OBSERVED = "score/observed"
 MEAN_UNCERTAINTY = "uncertainty/mean_position_m2"
 PLANNER_WALL = "planner/wall_s"
+GRID_P_MAX = "grid/p_max"
+GRID_P_MEAN = "grid/p_mean"
 
 
 def stage_wall_metric(stage: str) -> str:

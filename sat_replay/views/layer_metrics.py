@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from sat_replay.metrics import mean_position_uncertainty_m2, observed_flags
+from sat_replay.metrics import observed_flags
 from sat_replay.types import Event
 from sat_replay.views import entities as ent
 from sat_replay.views.context import LogContext
@@ -36,12 +36,24 @@ def h_so_far(samples: np.ndarray) -> np.ndarray:
     return np.divide(observed, objects, out=np.full(len(samples), np.nan), where=objects > 0)
 
 
+def mean_uncertainty_m2(
+    covariances: np.ndarray, rows: np.ndarray, counts: np.ndarray
+) -> np.ndarray:
+    """Per row, the mean over its tracks of sigma = tr(P_pos) (3.11) (metrics.
+    mean_position_uncertainty_m2, vectorised); NaN for a row without tracks. ``covariances``
+    (m, 16) row-major 4x4, ``rows`` (m,) the row of each, ``counts`` tracks per row."""
+    trace = covariances[:, 0] + covariances[:, 5]
+    total = np.bincount(rows, weights=trace, minlength=len(counts))
+    return np.divide(total, counts, out=np.full(len(counts), np.nan), where=counts > 0)
+
+
 def log_scores(ctx: LogContext) -> None:
     p, sets = ctx.paths, ctx.data.tracks
     if not sets:
         return
-    t_s = np.fromiter((s.t_s for s in sets), float, len(sets))
-    uncertainty = np.array([mean_position_uncertainty_m2(s) for s in sets])  # (3.11)
+    flat = ctx.tracks
+    t_s = flat.t_s
+    uncertainty = mean_uncertainty_m2(flat.values[:, 4:], flat.rows, flat.counts)
     ok = np.isfinite(uncertainty)
     ctx.static(
         p.metric(ent.MEAN_UNCERTAINTY), rr.SeriesLines(names=[ctx.name("mean tr(P_pos) m2")])

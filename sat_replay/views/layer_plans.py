@@ -62,8 +62,8 @@ def _log_uav_paths(ctx: LogContext, t_s: np.ndarray, uav_id: int) -> None:
     ctx.static(
         path,
         rr.LineStrips2D.from_fields(
-            colors=[style.uav_colour(uav_id)],
-            radii=style.THIN_LINE_M,
+            colors=[(*style.uav_colour(uav_id), style.PLAN_ALPHA)],
+            radii=style.LINE_M,
             draw_order=style.DRAW_PLAN,
         ),
     )

@@ -12,7 +12,7 @@ import rerun as rr
 
 from sat_replay.views import geometry as geo
 from sat_replay.views import style
-from sat_replay.views.context import LogContext
+from sat_replay.views.context import LogContext, strips_array
 
 VELOCITY_ARROW_S = 60.0
 """A track's velocity arrow shows where the estimate moves in this long (s)."""
@@ -46,7 +46,9 @@ def log_truth(ctx: LogContext) -> None:
     ctx.columns(
         p.truth_trails,
         flat.t_s,
-        rr.LineStrips2D.columns(strips=segments, class_ids=seg_ids).partition(seg_counts),
+        rr.LineStrips2D.columns(strips=strips_array(segments), class_ids=seg_ids).partition(
+            seg_counts
+        ),
     )
 
 
@@ -76,7 +78,9 @@ def log_tracks(ctx: LogContext) -> None:
     ctx.columns(
         p.track_ellipses,
         flat.t_s,
-        rr.LineStrips2D.columns(strips=ellipses, class_ids=flat.ids).partition(flat.counts),
+        rr.LineStrips2D.columns(strips=strips_array(ellipses), class_ids=flat.ids).partition(
+            flat.counts
+        ),
     )
     ctx.static(
         p.track_velocity,
@@ -119,6 +123,6 @@ def _log_errors(ctx: LogContext) -> None:
         ctx.paths.track_error,
         flat.t_s,
         rr.LineStrips2D.columns(
-            strips=np.stack([start, end], axis=1), class_ids=flat.ids[known]
+            strips=strips_array(np.stack([start, end], axis=1)), class_ids=flat.ids[known]
         ).partition(counts),
     )

@@ -10,7 +10,7 @@ from sat_replay.log.geodesy import LocalTangentPlane
 from sat_replay.types import DetectionSet
 from sat_replay.views import geometry as geo
 from sat_replay.views import style
-from sat_replay.views.context import LogContext
+from sat_replay.views.context import LogContext, strips_array
 from sat_replay.views.mission_data import UavSeries, geodetic_plane
 
 
@@ -103,7 +103,9 @@ def _log_trail(ctx: LogContext, s: UavSeries) -> None:
             draw_order=style.DRAW_TRAILS,
         ),
     )
-    ctx.columns(path, s.t_s, rr.LineStrips2D.columns(strips=segments).partition(counts))
+    ctx.columns(
+        path, s.t_s, rr.LineStrips2D.columns(strips=strips_array(segments)).partition(counts)
+    )
 
 
 def _log_detections(ctx: LogContext) -> None:

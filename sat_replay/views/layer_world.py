@@ -1,11 +1,16 @@
 """The frame and the map: the y-flip and target classes on ``world``, the area, the cells, the
 probability map as a heat map, the area on the geodetic map, a description of the mission.
 
-The probability map is an RGB image (viridis from 0 to the largest p of the mission, so colours
-compare over time), placed over the area by a Transform3D (translation = grid origin, scale =
-cell size) and drawn below everything else with nearest-neighbour filtering: one small
-texture per grid message (3 bytes a cell) renders crisp cells in a 2D view. Coloured Boxes2D
-would cost a box per cell and are outlines only in a 2D view (no fill).
+The probability map is an RGB image, placed over the area by a Transform3D (translation = grid
+origin, scale = cell size) and drawn below everything else with nearest-neighbour filtering:
+one small texture per grid message (3 bytes a cell) renders crisp cells in a 2D view.
+Coloured Boxes2D would cost a box per cell and are outlines only in a 2D view (no fill).
+
+Colour scale: viridis from the smallest (dark) to the largest (yellow) p of each map. The map's
+values fall by orders of magnitude over a mission (p_i shrinks wherever the sensor looked,
+(5.7)), so a scale fixed over the mission would leave all but the first minutes one colour; the
+per-map scale shows where the unknown objects are most likely now. The absolute level is in the
+``grid/p_max`` and ``grid/p_mean`` series.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import numpy as np
 import rerun as rr
 
 from sat_replay.types import ProbabilityGrid
+from sat_replay.views import entities as ent
 from sat_replay.views import geometry as geo
 from sat_replay.views import style
 from sat_replay.views.context import LogContext
@@ -56,12 +62,6 @@ def log_frame(ctx: LogContext) -> None:
     ctx.static(p.about, rr.TextDocument(about_text(ctx), media_type="text/markdown"))
 
 
-def grid_vmax(grids: list[ProbabilityGrid]) -> float:
-    """Top of the heat-map scale: the largest p of the mission (1 if none is positive)."""
-    vmax = max((max(g.values) for g in grids if g.values), default=1.0)
-    return vmax if vmax > 0 else 1.0
-
-
 def about_text(ctx: LogContext) -> str:
     """A short markdown description of the mission and of how it is drawn."""
     d, a = ctx.data, ctx.area
@@ -74,8 +74,8 @@ def about_text(ctx: LogContext) -> str:
         f"- area x {a.x_min_m:g}..{a.x_max_m:g} m, y {a.y_min_m:g}..{a.y_max_m:g} m"
         + (", periodic (5.7.1)" if a.wrap else ""),
         fov,
-        f"- probability map (5.6)-(5.7): viridis from 0 (dark) to {grid_vmax(d.grids):.3g} "
-        "(yellow), the largest p of the mission",
+        "- probability map (5.6)-(5.7): viridis from the smallest (dark) to the largest "
+        "(yellow) p of each map; absolute values in the p_max and p_mean series",
         "- track ellipses: 95 % of the position covariance (chi2_2 = 5.991); thin line to the "
         "truth's nearest periodic copy",
         f"- recent paths: the last {style.TRAIL_WINDOW_S:g} s; detections: the last "
@@ -101,34 +101,49 @@ def log_grid(ctx: LogContext) -> None:
     grids = ctx.data.grids
     if not grids:
         return
-    path = ctx.paths.grid_image
-    vmax = grid_vmax(grids)
     start = 0
     for end in range(1, len(grids) + 1):
-        first = grids[start]
-        if end < len(grids) and _same_geometry(grids[end], first):
+        if end < len(grids) and _same_geometry(grids[end], grids[start]):
             continue
-        ctx.at(first.t_s)
-        ctx.rec.log(
-            path,
-            rr.Transform3D(
-                translation=[first.origin_x_m, first.origin_y_m, 0.0],
-                scale=[first.cell_size_m, first.cell_size_m, 1.0],
-            ),
-            rr.Image.from_fields(
-                format=rr.components.ImageFormat(
-                    width=first.nx, height=first.ny, color_model="RGB", channel_datatype="U8"
-                ),
-                opacity=style.HEATMAP_OPACITY,
-                draw_order=style.DRAW_GRID,
-                magnification_filter="Nearest",
-            ),
-        )
-        run = grids[start:end]
-        # image row iy = cell row iy (values are row-major over (ny, nx)); the y-flip of
-        # ``world`` puts row 0 at the bottom, where the grid origin is
-        values = np.array([g.values for g in run], dtype=float).reshape(-1, first.ny, first.nx)
-        rgb = style.viridis(values, 0.0, vmax)
-        t_s = np.fromiter((g.t_s for g in run), float, len(run))
-        ctx.columns(path, t_s, rr.Image.columns(buffer=rgb.reshape(len(run), -1)))
+        _log_grid_run(ctx, grids[start:end])
         start = end
+
+
+def _log_grid_run(ctx: LogContext, run: list[ProbabilityGrid]) -> None:
+    """Grids of one geometry: placement and format at the first, then the images and levels."""
+    first, path = run[0], ctx.paths.grid_image
+    ctx.at(first.t_s)
+    ctx.rec.log(
+        path,
+        rr.Transform3D(
+            translation=[first.origin_x_m, first.origin_y_m, 0.0],
+            scale=[first.cell_size_m, first.cell_size_m, 1.0],
+        ),
+        rr.Image.from_fields(
+            format=rr.components.ImageFormat(
+                width=first.nx, height=first.ny, color_model="RGB", channel_datatype="U8"
+            ),
+            opacity=style.HEATMAP_OPACITY,
+            draw_order=style.DRAW_GRID,
+            magnification_filter="Nearest",
+        ),
+    )
+    # image row iy = cell row iy (values are row-major over (ny, nx)); the y-flip of ``world``
+    # puts row 0 at the bottom, where the grid origin is
+    values = np.array([g.values for g in run], dtype=float).reshape(-1, first.ny, first.nx)
+    t_s = np.fromiter((g.t_s for g in run), float, len(run))
+    ctx.columns(path, t_s, rr.Image.columns(buffer=heat_map_rgb(values).reshape(len(run), -1)))
+    for metric, label, level in (
+        (ent.GRID_P_MAX, "p max", values.max(axis=(1, 2))),
+        (ent.GRID_P_MEAN, "p mean", values.mean(axis=(1, 2))),
+    ):
+        ctx.static(ctx.paths.metric(metric), rr.SeriesLines(names=[ctx.name(label)]))
+        ctx.columns(ctx.paths.metric(metric), t_s, rr.Scalars.columns(scalars=level))
+
+
+def heat_map_rgb(values: np.ndarray) -> np.ndarray:
+    """(n, ny, nx, 3) uint8 colours of n maps, each on its own scale from min to max p."""
+    lo = np.nanmin(values, axis=(1, 2), keepdims=True)
+    hi = np.nanmax(values, axis=(1, 2), keepdims=True)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    return style.viridis((values - lo) / span, 0.0, 1.0)

@@ -73,19 +73,6 @@ class MissionData:
     def params(self) -> Mapping[str, ParamValue]:
         return self.config.params
 
-    def target_ids(self) -> list[int]:
-        """Every target id seen in truth, tracks, detections or NVP windows, sorted."""
-        ids: set[int] = set()
-        for truth in self.truth:
-            ids.update(t.target_id for t in truth.targets)
-        for tracks in self.tracks:
-            ids.update(t.target_id for t in tracks.tracks)
-        for scan in self.detections:
-            ids.update(d.target_id for d in scan.detections)
-        for nvp in self.nvp:
-            ids.update(w.target_id for w in nvp.windows)
-        return sorted(ids)
-
 
 def load_mission(path: str | Path) -> MissionData:
     """Read every topic of a mission log (SatReplayError on a log that cannot be read)."""

@@ -28,7 +28,6 @@ UAV_COLOURS: tuple[Rgb, ...] = ((255, 255, 255), (0, 230, 255), (255, 0, 200), (
 AREA_COLOUR: Rgb = (200, 200, 200)
 CELL_COLOUR: Rgb = (90, 90, 90)
 FOV_COLOUR: Rgb = (255, 255, 140)
-DETECTION_COLOUR: Rgb = (255, 255, 0)
 WAYPOINT_COLOUR: Rgb = (170, 170, 170)
 STAGE_COLOURS: dict[str, Rgb] = {
     "mpctsp": (255, 120, 220),
@@ -38,6 +37,8 @@ STAGE_COLOURS: dict[str, Rgb] = {
 }
 
 HEATMAP_OPACITY = 0.6
+PLAN_ALPHA = 110
+"""A planned path is the UAV's colour, translucent and wider than its (opaque) flown trail."""
 
 DRAW_GRID = -10.0
 DRAW_CELLS = -5.0

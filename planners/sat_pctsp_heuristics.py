@@ -1,0 +1,311 @@
+"""Construction and local search for the prize-collecting cycle (:mod:`planners.sat_pctsp`).
+
+They give the branch-and-cut its incumbents: the cycle through the mandatory nodes (nearest
+neighbour + 2-opt, or the locked chain of a path problem), greedy insertion of cell nodes by
+prize per metre of detour while the budget (5.24b) allows, 2-opt and node relocation to shorten
+it (which frees budget for more insertions), and 1-for-k exchanges (drop a cell, insert greedily
+again). A previous cycle (the warm start) or an LP solution (cells with x_i >= 1/2 first) can
+seed the construction; a seed over the budget is repaired by dropping the cells that give the
+least prize per metre saved.
+
+Cycles are Python lists of node indices, the closing edge implied. A locked edge is never
+removed by a move. Costs of missing edges are infinite; they are replaced by a large finite
+number here so that vectorised deltas never produce nan.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from planners.sat_pctsp import PrizeCycleProblem
+
+_BIG = 1e15
+_EPS = 1e-9
+_EXCHANGE_TRIES = 6
+
+
+class PrizeCycleHeuristics:
+    """Heuristics for one :class:`PrizeCycleProblem`."""
+
+    def __init__(self, problem: PrizeCycleProblem) -> None:
+        self.problem = problem
+        self.c = np.where(np.isfinite(problem.cost), problem.cost, _BIG)
+        self.n = problem.n
+        self.budget = problem.budget_m
+        self.prize = problem.prize
+        self.mandatory = problem.mandatory
+        self._locked = {frozenset(e) for e in problem.locked}
+
+    # --- small helpers -----------------------------------------------------------------------
+    def length(self, cycle: Sequence[int]) -> float:
+        c = np.asarray(cycle, dtype=np.int64)
+        if c.size < 2:
+            return 0.0
+        return float(self.c[c, np.roll(c, -1)].sum())
+
+    def value(self, cycle: Sequence[int]) -> tuple[float, float]:
+        """(prize, -length): larger is better, lexicographically."""
+        return (self.problem.cycle_prize(cycle), -self.length(cycle))
+
+    def feasible(self, cycle: Sequence[int]) -> bool:
+        return self.problem.is_feasible(cycle)
+
+    def _open_positions(self, cycle: Sequence[int]) -> np.ndarray:
+        """(L,) True where edge (cycle[k], cycle[k+1]) may be broken by an insertion."""
+        L = len(cycle)
+        ok = np.ones(L, dtype=bool)
+        for k in range(L):
+            if frozenset((cycle[k], cycle[(k + 1) % L])) in self._locked:
+                ok[k] = False
+        if L == 2:  # a two-node cycle uses its edge twice: one copy may be locked, not both
+            ok[1] = True
+        return ok
+
+    # --- construction ------------------------------------------------------------------------
+    def mandatory_cycle(self) -> list[int]:
+        """A short cycle through the mandatory nodes only (may need a cell to be feasible)."""
+        m = np.flatnonzero(self.mandatory).tolist()
+        if self._locked:
+            return self._locked_chain(m)
+        if len(m) <= 3:
+            return m
+        tour = [m[0]]
+        left = set(m[1:])
+        while left:  # nearest neighbour
+            last = tour[-1]
+            nxt = min(left, key=lambda j: self.c[last, j])
+            tour.append(nxt)
+            left.remove(nxt)
+        return self.two_opt(tour)
+
+    def _locked_chain(self, m: list[int]) -> list[int]:
+        """The mandatory nodes in the order the locked edges chain them (a path problem)."""
+        adjacency: dict[int, list[int]] = {i: [] for i in m}
+        for a, b in self.problem.locked:
+            adjacency[a].append(b)
+            adjacency[b].append(a)
+        start = next((i for i in m if len(adjacency[i]) == 1), m[0])
+        chain, prev = [start], -1
+        while True:
+            nxt = [j for j in adjacency[chain[-1]] if j != prev]
+            if not nxt or nxt[0] in chain:
+                break
+            prev = chain[-1]
+            chain.append(nxt[0])
+        chain += [i for i in m if i not in chain]
+        return chain
+
+    def insert_greedy(self, cycle: list[int], allowed: np.ndarray | None = None) -> list[int]:
+        """Insert optional nodes (``allowed`` mask, default all) by the largest prize per metre
+        of detour, cheapest position, while the budget allows."""
+        cycle = list(cycle)
+        length = self.length(cycle)
+        pool = ~self.mandatory & (self.prize > 0.0)
+        if allowed is not None:
+            pool &= allowed
+        pool[cycle] = False
+        out = np.flatnonzero(pool)
+        while out.size and len(cycle) >= 2:
+            a = np.asarray(cycle, dtype=np.int64)
+            b = np.roll(a, -1)
+            delta = self.c[out][:, a] + self.c[out][:, b] - self.c[a, b][None, :]
+            delta[:, ~self._open_positions(cycle)] = np.inf
+            k = np.argmin(delta, axis=1)
+            best = delta[np.arange(out.size), k]
+            fits = best + length <= self.budget + 1e-9
+            if not fits.any():
+                break
+            ratio = np.where(fits, self.prize[out] / np.maximum(best, _EPS), -np.inf)
+            pick = int(np.argmax(ratio))
+            node, pos = int(out[pick]), int(k[pick])
+            cycle.insert(pos + 1, node)
+            length += float(best[pick])
+            out = np.delete(out, pick)
+        return cycle
+
+    def insert_all(self, cycle: list[int], nodes: Sequence[int]) -> list[int]:
+        """Cheapest insertion of ``nodes`` in the given order, ignoring the budget."""
+        cycle = list(cycle)
+        for node in nodes:
+            if node in cycle:
+                continue
+            if len(cycle) < 2:
+                cycle.append(int(node))
+                continue
+            a = np.asarray(cycle, dtype=np.int64)
+            b = np.roll(a, -1)
+            delta = self.c[node, a] + self.c[node, b] - self.c[a, b]
+            delta[~self._open_positions(cycle)] = np.inf
+            cycle.insert(int(np.argmin(delta)) + 1, int(node))
+        return cycle
+
+    # --- local search ------------------------------------------------------------------------
+    def two_opt(self, cycle: list[int]) -> list[int]:
+        """Best-improvement 2-opt never removing a locked edge."""
+        t = np.asarray(cycle, dtype=np.int64)
+        L = t.size
+        if L < 4:
+            return list(cycle)
+        free = self._open_positions(list(t))
+        for _ in range(10 * L):
+            nxt = np.roll(t, -1)
+            old = self.c[t, nxt]
+            gain = self.c[t[:, None], t[None, :]] + self.c[nxt[:, None], nxt[None, :]]
+            gain = gain - old[:, None] - old[None, :]
+            i, j = np.triu_indices(L, 2)
+            keep = ~((i == 0) & (j == L - 1)) & free[i] & free[j]
+            if not keep.any():
+                break
+            vals = gain[i[keep], j[keep]]
+            best = int(np.argmin(vals))
+            if vals[best] >= -_EPS * max(1.0, float(old.sum())):
+                break
+            a, b = int(i[keep][best]), int(j[keep][best])
+            t[a + 1 : b + 1] = t[a + 1 : b + 1][::-1].copy()
+            free = self._open_positions(list(t))
+        return t.tolist()
+
+    def relocate(self, cycle: list[int]) -> list[int]:
+        """Move single nodes to their cheapest position while that shortens the cycle (best
+        improvement, vectorised over every node and position)."""
+        cycle = list(cycle)
+        for _ in range(2 * len(cycle)):
+            t = np.asarray(cycle, dtype=np.int64)
+            L = t.size
+            if L < 4:
+                break
+            prev, nxt = np.roll(t, 1), np.roll(t, -1)
+            free = self._open_positions(cycle)  # position j is edge (t_j, t_j+1)
+            removable = free & np.roll(free, 1)
+            saving = self.c[prev, t] + self.c[t, nxt] - self.c[prev, nxt]
+            delta = self.c[t[:, None], t[None, :]] + self.c[t[:, None], nxt[None, :]]
+            delta = delta - self.c[t, nxt][None, :]
+            change = delta - saving[:, None]
+            k_idx = np.arange(L)
+            change[k_idx, k_idx] = np.inf
+            change[k_idx, (k_idx - 1) % L] = np.inf
+            change[:, ~free] = np.inf
+            change[~removable, :] = np.inf
+            k, j = np.unravel_index(int(np.argmin(change)), change.shape)
+            if change[k, j] >= -_EPS * max(1.0, self.length(cycle)):
+                break
+            node, after = int(t[k]), int(t[j])
+            rest = [v for v in cycle if v != node]
+            rest.insert(rest.index(after) + 1, node)
+            cycle = rest
+        return cycle
+
+    def shorten(self, cycle: list[int]) -> list[int]:
+        return self.relocate(self.two_opt(cycle))
+
+    def drop_to_budget(self, cycle: list[int]) -> list[int] | None:
+        """Remove optional nodes, least prize per metre saved first, until the budget holds
+        (2-opt after each removal); None if only mandatory nodes are left and it still fails."""
+        cycle = self.shorten(list(cycle))
+        while self.length(cycle) > self.budget + 1e-9:
+            L = len(cycle)
+            free = self._open_positions(cycle)
+            best: tuple[float, int] = (np.inf, -1)
+            for k in range(L):
+                node = cycle[k]
+                if self.mandatory[node] or not (free[k - 1] and free[k]):
+                    continue
+                prev, nxt = cycle[k - 1], cycle[(k + 1) % L]
+                saving = self.c[prev, node] + self.c[node, nxt] - self.c[prev, nxt]
+                score = self.prize[node] / max(saving, _EPS)
+                if score < best[0]:
+                    best = (score, k)
+            if best[1] < 0:
+                return None
+            del cycle[best[1]]
+            cycle = self.two_opt(cycle)
+        return cycle
+
+    def exchange(self, cycle: list[int]) -> list[int]:
+        """Drop one optional node and insert greedily again (1-for-k), first improvement."""
+        best = list(cycle)
+        best_val = self.value(best)
+        improved = True
+        while improved:
+            improved = False
+            for node in self._weakest(best, _EXCHANGE_TRIES):
+                k = best.index(node)
+                free = self._open_positions(best)
+                if not (free[k - 1] and free[k]):
+                    continue
+                trial = best[:k] + best[k + 1 :]
+                banned = np.ones(self.n, dtype=bool)
+                banned[node] = False
+                trial = self.insert_greedy(self.shorten(trial), allowed=banned)
+                if self.feasible(trial) and self.value(trial) > best_val:
+                    best, best_val, improved = trial, self.value(trial), True
+                    break
+        return best
+
+    def _weakest(self, cycle: list[int], count: int) -> list[int]:
+        """The optional nodes of ``cycle`` giving the least prize per metre of detour."""
+        t = np.asarray(cycle, dtype=np.int64)
+        prev, nxt = np.roll(t, 1), np.roll(t, -1)
+        saving = self.c[prev, t] + self.c[t, nxt] - self.c[prev, nxt]
+        score = self.prize[t] / np.maximum(saving, _EPS)
+        order = [int(t[i]) for i in np.argsort(score, kind="stable") if not self.mandatory[t[i]]]
+        return order[:count]
+
+    def improve(self, cycle: list[int], deep: bool = True) -> list[int]:
+        """Insert, shorten, insert again until nothing changes; with ``deep`` also exchanges."""
+        best = list(cycle)
+        for _ in range(20):
+            trial = self.insert_greedy(self.shorten(best))
+            trial = self.insert_greedy(self.shorten(trial))
+            if deep:
+                trial = self.exchange(trial)
+            if not self.feasible(trial) or self.value(trial) <= self.value(best):
+                break
+            best = trial
+        return best
+
+    # --- seeds -------------------------------------------------------------------------------
+    def repair(self, seed: Sequence[int]) -> list[int] | None:
+        """A feasible cycle from ``seed``: mandatory nodes inserted, over-budget nodes dropped,
+        and a second node added to a lone pair that may not use its edge twice."""
+        cycle = [int(i) for i in dict.fromkeys(seed)]
+        if not cycle:
+            cycle = self.mandatory_cycle()
+        missing = [int(i) for i in np.flatnonzero(self.mandatory) if i not in cycle]
+        cycle = self.insert_all(cycle, missing)
+        if len(cycle) == 2 and self.problem.double is None:
+            cycle = self.insert_greedy(cycle)
+            if len(cycle) == 2:
+                return None
+        fixed = self.drop_to_budget(cycle)
+        if fixed is None or not self.feasible(fixed):
+            return None
+        return fixed
+
+    def initial(self, warm: Sequence[int] | None = None) -> list[int] | None:
+        """The best of: the greedy construction from the mandatory cycle, and the repaired
+        ``warm`` start (the previous replan's cycle)."""
+        candidates = []
+        base = self.repair(self.mandatory_cycle())
+        if base is not None:
+            candidates.append(self.improve(base))
+        if warm:
+            fixed = self.repair(warm)
+            if fixed is not None:
+                candidates.append(self.improve(fixed))
+        if not candidates:
+            return None
+        return max(candidates, key=self.value)
+
+    def from_lp(self, node_values: np.ndarray, deep: bool = False) -> list[int] | None:
+        """LP-guided: the nodes with x_i >= 1/2, largest first, by cheapest insertion into the
+        mandatory cycle; repaired to the budget and improved."""
+        chosen = np.flatnonzero(~self.mandatory & (node_values >= 0.5))
+        chosen = chosen[np.argsort(-node_values[chosen], kind="stable")]
+        seed = self.insert_all(self.mandatory_cycle(), chosen.tolist())
+        fixed = self.repair(seed)
+        if fixed is None:
+            return None
+        return self.improve(fixed, deep=deep)

@@ -1,0 +1,182 @@
+"""Run a campaign through Dask distributed and stream its rows to the result folder.
+
+The client submits one task per (planner, setting, run) still to do, collects them with
+``as_completed`` as they finish, in whatever order, and hands each row to a
+:class:`~sat_replay.campaign.store.PartWriter`. Workers are processes with one thread each:
+a mission is CPU-bound Python, which threads would serialise on the GIL. By default the cluster
+is a ``LocalCluster`` on this machine; with ``scheduler`` it is any running Dask cluster whose
+workers have the same ``sat_replay`` and planners installed (and, for ``log_dir``, see the same
+file system).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sat_replay.campaign.execute import failed_row, run_one
+from sat_replay.campaign.spec import CampaignSpec, RunTask, check_planners
+from sat_replay.campaign.store import (
+    PartWriter,
+    finished_keys,
+    open_store,
+    result_schema,
+)
+from sat_replay.errors import ParameterError, SatReplayError
+from sat_replay.mission.run import prepare
+
+WORKER_WAIT_S = 60.0
+"""How long to wait for a first worker on an existing cluster before giving up."""
+
+
+class ClusterError(SatReplayError):
+    """The Dask scheduler cannot be reached or has no workers."""
+
+
+class CampaignCallbacks:
+    """Progress hooks; the defaults do nothing (the CLI's progress bar overrides them)."""
+
+    def on_start(self, total: int, skipped: int) -> None:
+        """``total`` runs will be submitted; ``skipped`` were already finished (resume)."""
+
+    def on_result(self, row: Mapping[str, Any]) -> None:
+        """One run finished (``row["error"]`` is set when it failed)."""
+
+
+@dataclass(frozen=True)
+class CampaignReport:
+    out: Path
+    planned: int
+    """Runs in the whole campaign (planners × settings × runs)."""
+    skipped: int
+    """Runs already in ``out`` and not run again."""
+    ran: int
+    """Runs finished (and written) by this call."""
+    failed: int
+    """Of ``ran``, the runs whose row carries an error."""
+    interrupted: bool
+
+
+def validate(spec: CampaignSpec) -> None:
+    """Check planners, their parameters and every setting on the client, so a typo fails at
+    once (exit 2) and not as hundreds of failed rows: each setting's world is built once and
+    each planner made once (both cheap next to a mission)."""
+    check_planners(spec.planners)
+    settings = spec.settings()
+    for setting in settings:
+        prepare(spec.scenario, spec.planners[0], 0, dict(setting), {}, spec.duration_s)
+    for planner in spec.planners:
+        params = dict(spec.planner_params.get(planner, {}))
+        prepare(spec.scenario, planner, 0, dict(settings[0]), params, spec.duration_s)
+
+
+def run_campaign(
+    spec: CampaignSpec,
+    out: Path,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    retry_failed: bool = False,
+    log_dir: Path | None = None,
+    batch_rows: int = 10,
+    flush_s: float = 60.0,
+    callbacks: CampaignCallbacks | None = None,
+) -> CampaignReport:
+    """Run every run of ``spec`` not yet in ``out`` and stream the rows there.
+
+    Ctrl-C (KeyboardInterrupt) stops the campaign cleanly: the finished rows are written, the
+    pending tasks cancelled, and the report says ``interrupted``; ``resume=True`` continues.
+    """
+    if workers is not None and workers < 1:
+        raise ParameterError(f"--workers must be at least 1, got {workers}")
+    if retry_failed and not resume:
+        raise ParameterError("--retry-failed only makes sense with --resume")
+    callbacks = callbacks or CampaignCallbacks()
+    validate(spec)
+    open_store(out, spec, resume)
+    done = finished_keys(out, retry_failed) if resume else set()
+    log_root = str(log_dir.resolve()) if log_dir is not None else None
+    all_tasks = spec.tasks(log_root)
+    todo = [t for t in all_tasks if t.key not in done]
+    skipped = len(all_tasks) - len(todo)
+    writer = PartWriter(out, result_schema(spec.scenario, spec.axis_keys), batch_rows, flush_s)
+    callbacks.on_start(len(todo), skipped)
+    ran = failed = 0
+    interrupted = False
+    if todo:
+        with dask_client(scheduler, workers) as client:
+            try:
+                for row in _stream(client, todo):
+                    writer.add(row)
+                    ran += 1
+                    failed += row["error"] is not None
+                    callbacks.on_result(row)
+            except KeyboardInterrupt:
+                interrupted = True
+            finally:
+                writer.close()
+    return CampaignReport(out, len(all_tasks), skipped, ran, failed, interrupted)
+
+
+def _stream(client: Any, tasks: list[RunTask]) -> Iterator[dict[str, Any]]:
+    """Rows of ``tasks`` as they finish; a task that raised on the cluster (worker lost,
+    cancelled) still yields its row, with the error."""
+    from distributed import as_completed
+
+    by_future = {client.submit(run_one, task, pure=False): task for task in tasks}
+    try:
+        for future in as_completed(by_future):
+            task = by_future.pop(future)
+            try:
+                row = future.result()
+            except Exception as exc:
+                row = failed_row(task, exc)
+            future.release()
+            yield row
+    finally:
+        if by_future:
+            client.cancel(list(by_future))
+
+
+@contextmanager
+def dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+    """A Dask client on ``scheduler``, or on a new local cluster of ``workers`` processes
+    (default: one per core) with one thread each, closed on exit."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="15s")
+        except (OSError, TimeoutError) as exc:
+            raise ClusterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        try:
+            try:
+                client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+            except TimeoutError:
+                raise ClusterError(
+                    f"--scheduler {scheduler}: no worker joined within {WORKER_WAIT_S:.0f} s;"
+                    " start one with: dask worker " + scheduler
+                ) from None
+            yield client
+        finally:
+            client.close()
+        return
+    n_workers = workers or os.cpu_count() or 1
+    with (
+        LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            # no dashboard; its health/metrics HTTP server on a free local port, not 8787
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        yield client

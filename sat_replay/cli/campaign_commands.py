@@ -1,0 +1,179 @@
+"""``sat-replay campaign``: Monte Carlo campaigns over simulated missions (Figs. 5.10 / 5.11)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Mapping
+from dataclasses import asdict
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.table import Table
+
+from sat_replay.campaign.plot import plot_campaign, summarize, varying_axes
+from sat_replay.campaign.runner import CampaignCallbacks, run_campaign
+from sat_replay.campaign.spec import CampaignSpec, parse_axes, parse_planner_params
+from sat_replay.campaign.store import load_results
+from sat_replay.cli.app import app
+from sat_replay.errors import ParameterError
+
+err_console = Console(stderr=True)
+
+
+class _ProgressBar(CampaignCallbacks):
+    """A rich progress bar over the runs, with the count of failed runs."""
+
+    def __init__(self, progress: Progress) -> None:
+        self.progress = progress
+        self.task = progress.add_task("campaign", total=None, failed=0)
+        self.failed = 0
+
+    def on_start(self, total: int, skipped: int) -> None:
+        note = f" ({skipped} already done)" if skipped else ""
+        self.progress.update(self.task, total=total, description=f"campaign{note}")
+
+    def on_result(self, row: Mapping[str, Any]) -> None:
+        self.failed += row["error"] is not None
+        self.progress.update(self.task, advance=1, failed=self.failed)
+        if self.progress.disable:
+            return
+        what = f"[red]failed: {row['error']}" if row["error"] else f"H = {row['score_H']:.3f}"
+        self.progress.console.log(
+            f"{row['planner']} {row['setting']} run {row['run']}: {what}", highlight=False
+        )
+
+
+@app.command("campaign")
+def campaign_command(
+    planners: Annotated[
+        str, typer.Option("--planners", help="Comma list of planners, NAME[@VERSION].")
+    ],
+    runs: Annotated[int, typer.Option("--runs", help="Runs per setting (world seeds).")],
+    out: Annotated[
+        Path, typer.Option("--out", help="Result folder (Parquet parts), e.g. r.parquet.")
+    ],
+    scenario: Annotated[str, typer.Option("--scenario", help="Scenario name.")] = "sat",
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Grid axis key=v1,v2,... (repeat; cartesian product)."),
+    ] = None,
+    duration: Annotated[
+        float | None, typer.Option("--duration", help="Mission length in s.")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write Fig. 5.10/5.11 here (.png).")
+    ] = None,
+    plot_x: Annotated[
+        str | None, typer.Option("--plot-x", help="Axis on x (default: first varying).")
+    ] = None,
+    spread: Annotated[str, typer.Option("--spread", help="Plot band: std or iqr.")] = "std",
+    logs: Annotated[
+        Path | None, typer.Option("--logs", help="Write each run's MCAP log under DIR.")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="Dask scheduler tcp://host:port (default: local)."),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="Local worker processes (default: cores).")
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue --out.")] = False,
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed", help="With --resume, run failed runs again.")
+    ] = False,
+    seed: Annotated[int, typer.Option("--seed", help="Campaign seed (world seeds from it).")] = 0,
+    planner_param: Annotated[
+        list[str] | None,
+        typer.Option("--planner-param", help="PLANNER.key=value for one planner (repeat)."),
+    ] = None,
+    batch: Annotated[int, typer.Option("--batch", help="Rows per Parquet part file.")] = 10,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+) -> None:
+    """Fly every (planner, setting, run) of a grid through Dask and stream one row per run to
+    a Parquet folder; the same world seed for every planner in a (setting, run) pair."""
+    if scheduler is not None and workers is not None:
+        raise ParameterError("--workers sizes the local cluster; it cannot go with --scheduler")
+    names = tuple(p.strip() for p in planners.split(",") if p.strip())
+    spec = CampaignSpec(
+        scenario=scenario,
+        planners=names,
+        axes=parse_axes(scenario, set_ or []),
+        runs=runs,
+        campaign_seed=seed,
+        duration_s=duration,
+        planner_params=parse_planner_params(planner_param or [], names),
+    )
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("runs, {task.fields[failed]} failed"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=err_console,
+        disable=as_json or not sys.stderr.isatty(),
+    ) as progress:
+        report = run_campaign(
+            spec,
+            out,
+            scheduler=scheduler,
+            workers=workers,
+            resume=resume,
+            retry_failed=retry_failed,
+            log_dir=logs,
+            batch_rows=batch,
+            callbacks=_ProgressBar(progress),
+        )
+    frame = load_results(out)
+    x = plot_x or _default_x(frame, spec)
+    if plot is not None and not frame.is_empty():
+        facet = [k for k in varying_axes(frame, spec.axis_keys) if k != x]
+        plot_campaign(frame, plot, x, facet, spread)
+    if as_json:
+        typer.echo(json.dumps({**asdict(report), "out": str(out), "plot": plot and str(plot)}))
+    else:
+        _print_table(frame, x)
+        err_console.print(
+            f"{report.ran} runs done ({report.failed} failed), {report.skipped} skipped,"
+            f" {report.planned} in the campaign; results in {out}"
+            + (f", figure {plot}" if plot is not None else "")
+        )
+    if report.interrupted:
+        err_console.print(f"interrupted: finished runs are kept in {out}; continue with --resume")
+        raise typer.Exit(130)
+
+
+def _default_x(frame: Any, spec: CampaignSpec) -> str:
+    varying = varying_axes(frame, spec.axis_keys) if not frame.is_empty() else []
+    if varying:
+        return varying[0]
+    return spec.axis_keys[0] if spec.axis_keys else "area_x"
+
+
+def _print_table(frame: Any, x: str) -> None:
+    if frame.is_empty() or x not in frame.columns:
+        return
+    stats = summarize(frame, x)
+    table = Table("planner", x, "runs", "failed", "H mean", "H std", title="score H (5.35)")
+    for row in stats.iter_rows(named=True):
+        mean = "" if row["mean"] is None else f"{row['mean']:.4f}"
+        std = "" if row["std"] is None else f"{row['std']:.4f}"
+        table.add_row(row["planner"], str(row[x]), str(row["n"]), str(row["failed"]), mean, std)
+    Console().print(table)
+
+
+if __name__ == "__main__":  # `python -m sat_replay.cli.campaign_commands campaign ...`
+    from sat_replay.cli.app import main
+
+    main()

@@ -1,0 +1,121 @@
+"""Reproduce Figs. 5.10 / 5.11 (Albert 2018, 5.7.4): run the campaign, draw the figure and print
+the numbers of docs/results.md as JSON, one object per line.
+
+    .venv/bin/python tools/campaign_thesis.py --figure 5.10 --runs 10 --duration 1800 --workers 2
+
+runs (and prints) ``sat-replay campaign --scenario sat --planners ... --runs 10
+--set area_x=1000,...,2200 --duration 1800 --seed 2018 --workers 2 --resume --out ...
+--plot docs/img/fig_5_10.png``; ``--resume`` makes the script continue a campaign cut short
+(or extend one: more runs, more planners) without flying finished runs again. ``--report-only``
+skips the campaign and only reads the folder. Lines printed: ``{"kind": "command"}``, then
+``{"kind": "summary"}`` per planner and grid value (mean, std, quartiles of H over the runs),
+``{"kind": "gain"}`` per compared planner pair and grid value (SaT over each base case, SaT under
+the perfect-information case: ratio of means - 1 and mean of the paired ratios - 1), and
+``{"kind": "campaign"}`` with the totals (runs, failures, mission wall time per planner).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import polars as pl
+
+from sat_replay.campaign.plot import paired_gain, summarize
+from sat_replay.campaign.store import load_results
+
+REPO = Path(__file__).resolve().parents[1]
+FIGURES = {
+    # Fig. 5.10: 7 area sizes X, Y = 1600 m, 5 objects (Table 5.1)
+    "5.10": ("area_x", "area_x=1000,1200,1400,1600,1800,2000,2200"),
+    # Fig. 5.11: 2..10 objects in a 2000 x 1600 m area
+    "5.11": ("objects", "objects=2,3,4,5,6,7,8,9,10"),
+}
+BASE_CASES = ("lawnmower", "loop", "random")
+
+
+def campaign_argv(args: argparse.Namespace, out: Path, fig: Path) -> list[str]:
+    x, grid = FIGURES[args.figure]
+    sets = ["--set", grid] + (["--set", "area_x=2000"] if x == "objects" else [])
+    return [
+        "campaign",
+        "--scenario", "sat",
+        "--planners", args.planners,
+        "--runs", str(args.runs),
+        *sets,
+        "--duration", f"{args.duration:g}",
+        "--seed", str(args.seed),
+        "--workers", str(args.workers),
+        "--resume",
+        "--out", str(out),
+        "--plot", str(fig),
+    ]  # fmt: skip
+
+
+def cli_prefix() -> list[str]:
+    """``sat-replay`` when it has the campaign command registered, else the same command run
+    from its module (identical options and behaviour)."""
+    exe = shutil.which("sat-replay", path=str(Path(sys.executable).parent))
+    if exe is not None:
+        probe = subprocess.run([exe, "campaign", "--help"], capture_output=True, text=True)
+        if probe.returncode == 0:
+            return [exe]
+    return [sys.executable, "-m", "sat_replay.cli.campaign_commands"]
+
+
+def emit(kind: str, **fields: object) -> None:
+    print(json.dumps({"kind": kind, **fields}), flush=True)
+
+
+def report(frame: pl.DataFrame, x: str) -> None:
+    for row in summarize(frame, x).iter_rows(named=True):
+        emit("summary", **row)
+    planners = set(frame["planner"].unique().to_list())
+    pairs = [("sat", b) for b in BASE_CASES] + [("sat", "oracle")]
+    pairs += [("oracle", b) for b in BASE_CASES]
+    for a, b in pairs:
+        if a in planners and b in planners:
+            for row in paired_gain(frame, a, b, x).iter_rows(named=True):
+                emit("gain", planner=a, baseline=b, **row)
+    walls = frame.group_by("planner").agg(
+        pl.len().alias("runs"),
+        pl.col("error").is_not_null().sum().alias("failed"),
+        pl.col("wall_s").median().alias("mission_wall_s_median"),
+        pl.col("planner_wall_s_median").median().alias("planner_wall_s_median"),
+        pl.col("planner_wall_s_p95").max().alias("planner_wall_s_p95_max"),
+        pl.col("fallbacks").sum().alias("fallbacks"),
+    )
+    emit("campaign", rows=frame.height, per_planner=walls.sort("planner").to_dicts())
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--figure", choices=sorted(FIGURES), default="5.10")
+    parser.add_argument("--planners", default="sat,lawnmower,loop,random,oracle")
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--duration", type=float, default=1800.0)
+    parser.add_argument("--seed", type=int, default=2018)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", type=Path, help="default out/campaign_fig_<figure>.parquet")
+    parser.add_argument("--fig", type=Path, help="default docs/img/fig_<figure>.png")
+    parser.add_argument("--report-only", action="store_true", help="read --out, run nothing")
+    args = parser.parse_args()
+    tag = args.figure.replace(".", "_")
+    # paths relative to the repository, where the campaign runs
+    out = args.out or Path("out") / f"campaign_fig_{tag}.parquet"
+    fig = args.fig or Path("docs") / "img" / f"fig_{tag}.png"
+    argv = campaign_argv(args, out, fig)
+    emit("command", argv=["sat-replay", *argv])
+    if not args.report_only:
+        done = subprocess.run([*cli_prefix(), *argv], stdout=sys.stderr, cwd=REPO)
+        if done.returncode != 0:
+            sys.exit(done.returncode)
+    report(load_results(REPO / out), FIGURES[args.figure][0])
+
+
+if __name__ == "__main__":
+    main()
