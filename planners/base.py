@@ -60,16 +60,21 @@ def take_params(
     unknown = sorted(set(given) - set(defaults))
     if unknown:
         raise PlannerParameterError(
-            f"planner {name!r} has no parameter {unknown[0]!r} (known: {', '.join(sorted(defaults))})"
+            f"planner {name!r} has no parameter {unknown[0]!r} "
+            f"(known: {', '.join(sorted(defaults))})"
         )
     merged = dict(defaults)
     for key, value in given.items():
         default = defaults[key]
         if isinstance(default, bool) and not isinstance(value, bool):
-            raise PlannerParameterError(f"planner {name!r}: {key} must be true or false, got {value!r}")
+            raise PlannerParameterError(
+                f"planner {name!r}: {key} must be true or false, got {value!r}"
+            )
         if isinstance(default, (int, float)) and not isinstance(default, bool):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise PlannerParameterError(f"planner {name!r}: {key} must be a number, got {value!r}")
+                raise PlannerParameterError(
+                    f"planner {name!r}: {key} must be a number, got {value!r}"
+                )
             value = type(default)(value) if isinstance(default, float) else value
         merged[key] = value
     return merged

@@ -36,7 +36,9 @@ def loop_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]
 class LoopPlanner:
     name = "loop"
     version = "1.0.0"
-    description = "Looping patrol of paired lanes, racetrack after racetrack (base case 2, Fig. 5.9)"
+    description = (
+        "Looping patrol of paired lanes, racetrack after racetrack (base case 2, Fig. 5.9)"
+    )
     oracle = False
     defaults = DEFAULTS
 

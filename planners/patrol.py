@@ -26,7 +26,10 @@ def rotate_to_nearest(points: Sequence[Waypoint], uav: UavState) -> list[Waypoin
     """The closed circuit ``points`` started at the point nearest the UAV."""
     if not points:
         return []
-    best = min(range(len(points)), key=lambda i: math.hypot(points[i].x_m - uav.x_m, points[i].y_m - uav.y_m))
+    best = min(
+        range(len(points)),
+        key=lambda i: math.hypot(points[i].x_m - uav.x_m, points[i].y_m - uav.y_m),
+    )
     return list(points[best:]) + list(points[:best])
 
 

@@ -99,12 +99,14 @@ class PrizeCycleSearch:
         deadline: float,
         warm: Sequence[int] | None = None,
         abs_tol: float = 1e-7,
+        heuristics: bool = True,
     ) -> None:
         self.problem = problem
         self.deadline = deadline
         self.abs_tol = abs_tol
+        self.heuristics = heuristics
         self.heur = PrizeCycleHeuristics(problem)
-        self.best: list[int] | None = self.heur.initial(warm)
+        self.best: list[int] | None = self.heur.initial(warm) if heuristics else None
         self.best_z = -problem.cycle_prize(self.best) if self.best is not None else math.inf
         self.lp = PctspLp(problem, initial_edges(problem, self.best))
         self.base_lo = self.lp.lower.copy()
@@ -261,7 +263,7 @@ class PrizeCycleSearch:
         """Offer the node's integral solution, or an LP-guided heuristic cycle."""
         if self._fractional(values).size == 0:
             return self._offer(self._cycle_of(values))
-        if depth <= 2 or self.nodes % _HEURISTIC_EVERY == 1:
+        if self.heuristics and (depth <= 2 or self.nodes % _HEURISTIC_EVERY == 1):
             return self._offer(self.heur.from_lp(self.lp.node_values(values), deep=depth == 0))
         return False
 
@@ -405,12 +407,14 @@ def solve_prize_cycle(
     time_limit_s: float | None = None,
     warm: Sequence[int] | None = None,
     abs_tol: float = 1e-7,
+    heuristics: bool = True,
 ) -> PrizeCycle:
     """Solve ``problem`` exactly, or to ``time_limit_s`` (None: no limit), from the incumbent
-    the heuristics build (``warm``: a previous cycle as node indices, repaired if needed)."""
+    the heuristics build (``warm``: a previous cycle as node indices, repaired if needed).
+    ``heuristics=False`` leaves every cycle to the LP search (for testing its exactness)."""
     t0 = time.perf_counter()
     deadline = t0 + (math.inf if time_limit_s is None else float(time_limit_s))
-    result = PrizeCycleSearch(problem, deadline, warm, abs_tol).run()
+    result = PrizeCycleSearch(problem, deadline, warm, abs_tol, heuristics).run()
     return PrizeCycle(
         result.cycle,
         result.prize,

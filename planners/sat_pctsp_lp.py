@@ -172,7 +172,8 @@ class PctspLp:
         p = self.problem
         n = p.n
         pi = res.row_duals
-        rc = -(pi[:n][:, None] + pi[:n][None, :]) - pi[n] * p.cost
+        length = np.where(np.isfinite(p.cost), p.cost, 0.0)
+        rc = -(pi[:n][:, None] + pi[:n][None, :]) - pi[n] * length
         if self._delta_rows:
             h = np.array(self._delta_masks, dtype=float)
             w = pi[np.array(self._delta_rows)]

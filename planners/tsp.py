@@ -24,7 +24,7 @@ import numpy as np
 from planners.tsp_bounds import ProofRule, one_tree_bound
 from planners.tsp_branch_cut import BranchAndCut
 from planners.tsp_heuristics import heuristic_tour, rotate_to_start, tour_length
-from planners.tsp_lp import CbcModel, HighsModel, LpMipModel
+from planners.tsp_lp import make_model
 from planners.tsp_mtz import build_mtz_problem, mtz_start, mtz_tour
 
 Method = Literal["dfj", "mtz"]
@@ -114,19 +114,13 @@ def _start_tour(
     return rotate_to_start(tour, 0)
 
 
-def _model(prob: object, variables: list, solver: Solver) -> LpMipModel:
-    if solver == "highs":
-        return HighsModel(prob, variables)  # type: ignore[arg-type]
-    if solver == "cbc":
-        return CbcModel(prob, variables)  # type: ignore[arg-type]
-    raise ValueError(f"solver must be 'highs' or 'cbc', got {solver!r}")
-
-
 def _trivial(d: np.ndarray, t0: float) -> TspResult:
     """n ≤ 3: the only tour (up to direction) is 0, 1, …, n − 1."""
     tour = np.arange(d.shape[0], dtype=np.int64)
     length = tour_length(d, tour) if d.shape[0] > 1 else 0.0
-    return TspResult(tuple(tour.tolist()), length, True, length, time.perf_counter() - t0, 0, 0, "optimal")
+    return TspResult(
+        tuple(tour.tolist()), length, True, length, time.perf_counter() - t0, 0, 0, "optimal"
+    )
 
 
 def solve_tsp(
@@ -185,7 +179,7 @@ def _solve_mtz(
 ) -> tuple[np.ndarray, float, float, str]:
     n = d.shape[0]
     prob, variables, arcs = build_mtz_problem(d)
-    model = _model(prob, variables, solver)
+    model = make_model(prob, variables, solver)
     best, best_len = start, tour_length(d, start)
     remaining = deadline - time.perf_counter()
     if remaining <= 0:

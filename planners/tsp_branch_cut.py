@@ -182,8 +182,8 @@ class BranchAndCut:
         if self._root_rc is None:
             return
         self._stale_fixing = False
-        target = self._target() + _FIX_MARGIN * max(1.0, abs(self._target()))
-        keep = self._root_z + self._root_rc <= target
+        margin = max(_FIX_MARGIN * max(1.0, abs(self._target())), 2.0 * self.relax.dual_error)
+        keep = self._root_z + self._root_rc <= self._target() + margin
         self.relax.add_edges(self.relax.missing_edges(keep))
         self._sync_bounds()
         cols = self.relax.cols
@@ -274,10 +274,8 @@ class BranchAndCut:
     def _outcome(self, bound: float, root_bound: float) -> SearchOutcome:
         bound = self.rule.tidy(max(bound, root_bound), self.best_len)
         optimal = self.rule.proves(bound, self.best_len)
-        if optimal:
-            status = "optimal"
-        else:
-            status = "time_limit" if self._remaining_s() <= 0 else "feasible"
+        timed_out = self._remaining_s() <= 0
+        status = "optimal" if optimal else ("time_limit" if timed_out else "feasible")
         return SearchOutcome(
             tour=self.best_tour,
             length=self.best_len,

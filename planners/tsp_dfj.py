@@ -27,9 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pulp
 
-from planners.tsp_lp import CbcModel, CutRow, HighsModel, LpMipModel, LpOutcome, NewColumn
-
-PRICE_TOL = 1e-9  # an edge is priced in when its reduced cost is below −PRICE_TOL·scale
+from planners.tsp_lp import CutRow, LpMipModel, LpOutcome, NewColumn, make_model
 
 
 @dataclass(frozen=True)
@@ -81,9 +79,7 @@ class DfjRelaxation:
         self.d = d
         self.n = int(d.shape[0])
         prob, variables = build_dfj_problem(d, edges)
-        self.model: LpMipModel = (
-            HighsModel(prob, variables) if solver == "highs" else CbcModel(prob, variables)
-        )
+        self.model: LpMipModel = make_model(prob, variables, solver)
         self.cols = edges.copy()
         self.col_index = np.full((self.n, self.n), -1, dtype=np.int64)
         self._index_cols(0)
@@ -105,7 +101,9 @@ class DfjRelaxation:
         for row in rows:
             sub = self.col_index[np.ix_(row.handle, row.handle)]
             inside = sub[np.triu_indices(row.handle.size, 1)]
-            cols = np.concatenate([inside[inside >= 0], self.col_index[row.teeth[:, 0], row.teeth[:, 1]]])
+            cols = np.concatenate(
+                [inside[inside >= 0], self.col_index[row.teeth[:, 0], row.teeth[:, 1]]]
+            )
             cut_rows.append(CutRow(cols, np.ones(cols.size), -np.inf, row.rhs))
         self.model.add_rows(cut_rows)
         masks = np.zeros((len(rows), self.n), dtype=bool)
@@ -158,12 +156,17 @@ class DfjRelaxation:
         i, j = np.nonzero(sel)
         return np.stack([i, j], axis=1)
 
+    @property
+    def dual_error(self) -> float:
+        """How far a reduced cost computed from the solver's duals may be off (absolute)."""
+        return self.model.dual_precision * max(1.0, float(np.max(self.d))) * 4.0
+
     def price(self, lp: LpOutcome, limit: int) -> int:
-        """Add up to ``limit`` missing edges with negative reduced cost (most negative first);
-        returns how many were added."""
+        """Add up to ``limit`` missing edges whose reduced cost may be negative (below
+        ``dual_error``), most negative first; returns how many were added. When none is added,
+        every missing edge has a true reduced cost ≥ 0: the LP is optimal over all edges."""
         rc = self.reduced_costs(lp)
-        scale = max(1.0, float(np.max(self.d)))
-        edges = self.missing_edges(rc < -PRICE_TOL * scale)
+        edges = self.missing_edges(rc < self.dual_error)
         if edges.shape[0] > limit:
             order = np.argsort(rc[edges[:, 0], edges[:, 1]])[:limit]
             edges = edges[order]

@@ -78,9 +78,12 @@ class NewColumn:
 
 
 class LpMipModel(Protocol):
-    """The operations the TSP solvers need from a solver back end."""
+    """The operations the TSP solvers need from a solver back end. ``dual_precision`` is the
+    relative accuracy of the duals it reports (reduced costs computed from them are trusted to
+    this times the largest cost)."""
 
     n_cols: int
+    dual_precision: float
 
     def add_rows(self, rows: Sequence[CutRow]) -> None: ...
 
@@ -140,6 +143,8 @@ def _model_status(status: highspy.HighsModelStatus) -> str:
 
 class HighsModel:
     """A PuLP problem living in one ``highspy.Highs`` object (see the module docstring)."""
+
+    dual_precision = 1e-9  # duals in double precision, optimal to HiGHS's 1e-7 tolerance
 
     def __init__(self, prob: pulp.LpProblem, variables: Sequence[pulp.LpVariable]) -> None:
         self.n_cols = len(variables)
@@ -267,6 +272,17 @@ class HighsModel:
         return MipOutcome(status, x, objective, bound)
 
 
+def make_model(
+    prob: pulp.LpProblem, variables: Sequence[pulp.LpVariable], solver: str
+) -> LpMipModel:
+    """The back end named ``solver`` ("highs" or "cbc") holding ``prob``."""
+    if solver == "highs":
+        return HighsModel(prob, variables)
+    if solver == "cbc":
+        return CbcModel(prob, variables)
+    raise ValueError(f"solver must be 'highs' or 'cbc', got {solver!r}")
+
+
 def _highs_lp(prob: pulp.LpProblem, variables: Sequence[pulp.LpVariable]) -> highspy.HighsLp:
     """The PuLP problem as a HighsLp, columns in the order of ``variables`` (vectorised)."""
     col_of = {id(v): k for k, v in enumerate(variables)}
@@ -312,6 +328,8 @@ def _highs_lp(prob: pulp.LpProblem, variables: Sequence[pulp.LpVariable]) -> hig
 class CbcModel:
     """The PuLP problem re-solved by CBC (``pulp.PULP_CBC_CMD``) after each change."""
 
+    dual_precision = 1e-6  # CBC's solution file prints about eight significant digits
+
     def __init__(self, prob: pulp.LpProblem, variables: Sequence[pulp.LpVariable]) -> None:
         self.n_cols = len(variables)
         self._prob = prob
@@ -345,7 +363,9 @@ class CbcModel:
         self.n_cols = len(self._vars)
 
     def set_col_bounds(self, cols: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-        for k, lo, up in zip(cols.tolist(), np.asarray(lower).tolist(), np.asarray(upper).tolist(), strict=True):
+        for k, lo, up in zip(
+            cols.tolist(), np.asarray(lower).tolist(), np.asarray(upper).tolist(), strict=True
+        ):
             self._vars[k].lowBound = lo
             self._vars[k].upBound = up
 

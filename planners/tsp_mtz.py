@@ -23,9 +23,11 @@ def build_mtz_problem(d: np.ndarray) -> tuple[pulp.LpProblem, list[pulp.LpVariab
     n = d.shape[0]
     ii, jj = np.nonzero(~np.eye(n, dtype=bool))
     prob = pulp.LpProblem("tsp_mtz", pulp.LpMinimize)
-    y = [pulp.LpVariable(f"y_{i}_{j}", cat=pulp.LpBinary) for i, j in zip(ii, jj, strict=True)]
-    t = [pulp.LpVariable(f"t_{i}", lowBound=1, upBound=n, cat=pulp.LpInteger) for i in range(n)]
-    prob += pulp.LpAffineExpression(zip(y, d[ii, jj].astype(float).tolist(), strict=True))  # (3.13a)
+    y = [prob.add_variable(f"y_{i}_{j}", 0, 1, pulp.LpBinary) for i, j in zip(ii, jj, strict=True)]
+    t = [prob.add_variable(f"t_{i}", 1, n, pulp.LpInteger) for i in range(n)]
+    prob += pulp.LpAffineExpression(
+        zip(y, d[ii, jj].astype(float).tolist(), strict=True)
+    )  # (3.13a)
     into: list[list[pulp.LpVariable]] = [[] for _ in range(n)]
     out_of: list[list[pulp.LpVariable]] = [[] for _ in range(n)]
     for k, (i, j) in enumerate(zip(ii.tolist(), jj.tolist(), strict=True)):

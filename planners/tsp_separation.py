@@ -243,7 +243,7 @@ def _contractible_paths(
         ok[step] = 2.0 * link[step] >= np.minimum(prev_cut[step], deg[step]) - 1e-12
         if ok.all():
             return [(p, cuts[f : f + p.size]) for p, f in zip(todo, first.tolist(), strict=True)]
-        split = []
+        split: list[np.ndarray] = []
         for p, f in zip(todo, first.tolist(), strict=True):
             bad = np.flatnonzero(~ok[f : f + p.size])
             pieces = [p] if bad.size == 0 else [p[: bad[0]], p[bad[0] :]]

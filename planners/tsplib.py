@@ -111,7 +111,9 @@ def read_tsp(path: str | Path) -> TsplibInstance:
             continue
         split = _split_header(line)
         if split is None:
-            raise TsplibFormatError(file, line_no, f"expected 'KEY: VALUE' or a section, got {line!r}")
+            raise TsplibFormatError(
+                file, line_no, f"expected 'KEY: VALUE' or a section, got {line!r}"
+            )
         header[split[0]] = split[1]
 
     weight_type = header.get("EDGE_WEIGHT_TYPE", "").upper()
@@ -121,7 +123,9 @@ def read_tsp(path: str | Path) -> TsplibInstance:
         )
     problem_type = header.get("TYPE", "TSP").upper()
     if problem_type != "TSP":
-        raise TsplibFormatError(file, 0, f"TYPE is {problem_type!r}; only symmetric TSP is supported")
+        raise TsplibFormatError(
+            file, 0, f"TYPE is {problem_type!r}; only symmetric TSP is supported"
+        )
     return TsplibInstance(
         name=header.get("NAME", file.stem),
         comment=header.get("COMMENT", ""),
@@ -172,7 +176,9 @@ def read_tour(path: str | Path) -> np.ndarray:
             continue
         split = _split_header(line)
         if split is None:
-            raise TsplibFormatError(file, line_no, f"expected 'KEY: VALUE' or a section, got {line!r}")
+            raise TsplibFormatError(
+                file, line_no, f"expected 'KEY: VALUE' or a section, got {line!r}"
+            )
         header[split[0]] = split[1]
     tour = np.array(nodes, dtype=np.int64)
     n = tour.size

@@ -84,7 +84,9 @@ class VisitationPlanner:
         radius = float(snapshot.params["speed_mps"]) / float(snapshot.params["max_turn_rate_rps"])
         icebergs = kept_icebergs(snapshot.tracks, float(self.params["exclude_fraction"]))
         if not icebergs:
-            stats = SolverStats("heuristic", wall_s=time.perf_counter() - started, message="no tracks")
+            stats = SolverStats(
+                "heuristic", wall_s=time.perf_counter() - started, message="no tracks"
+            )
             return Plan(snapshot.t_s, self.name, self.version, (), stats)
         problem = VisitationProblem(
             uav_poses=np.array([u.pose for u in snapshot.uavs]),

@@ -122,7 +122,9 @@ def solve_visitation(
     started = time.perf_counter()
     n_uav, n_ice = problem.n_uav, problem.n_ice
     if n_ice == 0:
-        return VisitationSolution(tuple(() for _ in range(n_uav)), 0.0, 0.0, 0.0, 1.0, "optimal", 0.0)
+        return VisitationSolution(
+            tuple(() for _ in range(n_uav)), 0.0, 0.0, 0.0, 1.0, "optimal", 0.0
+        )
     if formulation not in _FORMULATIONS:
         raise ValueError(f"formulation must be one of {sorted(_FORMULATIONS)}, got {formulation!r}")
     d = distance_matrix(problem)
@@ -135,7 +137,8 @@ def solve_visitation(
     succ = succ_of()
     sequences = []
     for k in range(n_uav):
-        seq, node = [], succ.get(k)
+        seq: list[int] = []
+        node = succ.get(k)
         while node is not None and len(seq) < n_ice:
             seq.append(node - n_uav)
             node = succ.get(node)
@@ -156,7 +159,9 @@ def _mtz_model(problem: VisitationProblem, d: np.ndarray, mu: float):
     arcs = [(i, j) for i in nodes for j in ices if i != j]
     prob = pulp.LpProblem("target_visitation_mtz", pulp.LpMinimize)
     y = {a: prob.add_variable(f"y_{a[0]}_{a[1]}", cat="Binary") for a in arcs}
-    t = {i: prob.add_variable(f"t_{i}", lowBound=1, upBound=n, cat="Integer") for i in nodes}  # (3.16)
+    t = {
+        i: prob.add_variable(f"t_{i}", lowBound=1, upBound=n, cat="Integer") for i in nodes
+    }  # (3.16)
     sigma = np.concatenate([np.zeros(n_uav), problem.sigma])
     f1 = pulp.lpSum(float(sigma[i]) * (n - t[i]) for i in nodes)  # (3.19b)
     f2 = mu * pulp.lpSum(float(d[i, j]) * y[i, j] for (i, j) in arcs)  # (3.19c)
@@ -234,7 +239,7 @@ def brute_force_visitation(problem: VisitationProblem) -> tuple[float, tuple[tup
 
     d = distance_matrix(problem)
     mu = scaling_mu(problem, d)
-    best = (math.inf, ())
+    best: tuple[float, tuple[tuple[int, ...], ...]] = (math.inf, ())
     for owners in product(range(problem.n_uav), repeat=problem.n_ice):
         groups = [[i for i, o in enumerate(owners) if o == k] for k in range(problem.n_uav)]
         for orders in product(*(permutations(g) for g in groups)):

@@ -9,8 +9,12 @@ from typing import Any
 from sat_replay.log.reader import MissionReader
 from sat_replay.types import Plan
 
-DIVERGENCE_SUFFIXES = (".first_waypoint_m", ".order_agreement", ".path_distance_m",
-                       ".flight_deviation_m")
+DIVERGENCE_SUFFIXES = (
+    ".first_waypoint_m",
+    ".order_agreement",
+    ".path_distance_m",
+    ".flight_deviation_m",
+)
 
 
 def without_wall_time(plan: Plan) -> Plan:

@@ -13,7 +13,9 @@ from sat_replay.types import UavPlan, Waypoint
 
 def fly(plan: UavPlan, seconds: float, dt: float = 0.1):
     uav = DubinsUav(0, 0.0, 0.0, 0.0, 22.0, 22.0 / 105.8)
-    pilot = LosAutopilot(0, lookahead_m=160.0, acceptance_m=50.0, loiter_radius_m=130.0, speed_mps=22.0)
+    pilot = LosAutopilot(
+        0, lookahead_m=160.0, acceptance_m=50.0, loiter_radius_m=130.0, speed_mps=22.0
+    )
     pilot.set_plan(plan, uav.x_m, uav.y_m)
     track, events = [], []
     for k in range(round(seconds / dt)):

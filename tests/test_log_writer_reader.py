@@ -262,6 +262,21 @@ def test_reads_a_log_written_by_the_mcap_library(tmp_path: Path) -> None:
     assert 50 < len(xs) < 250 and xs == [float(k) for k in range(len(xs))]
 
 
+def test_metadata_is_found_without_a_metadata_index(tmp_path: Path) -> None:
+    from mcap.writer import IndexType, Writer
+
+    path = tmp_path / "noindex.mcap"
+    with open(path, "wb") as f:
+        writer = Writer(f, index_types=IndexType.CHUNK | IndexType.MESSAGE)
+        writer.start()
+        writer.add_metadata(
+            MISSION_METADATA_NAME, {MISSION_METADATA_KEY: config_to_json(sample_config())}
+        )
+        writer.finish()
+    with MissionReader(path) as reader:
+        assert reader.summary.complete and reader.config == sample_config()
+
+
 def test_opening_what_is_not_a_mission_log(tmp_path: Path) -> None:
     with pytest.raises(LogNotFoundError, match="no such file"):
         MissionReader(tmp_path / "missing.mcap")

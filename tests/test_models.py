@@ -48,7 +48,9 @@ def test_ncv_transition_and_noise_covariance_is_dt_q() -> None:
 
 def test_targets_wrap_around_a_periodic_area() -> None:
     area = Area(0, 0, 100, 50, wrap=True)
-    targets = NcvTargets([0, 1], np.array([[99.0, 1.0, 20.0, -20.0], [1.0, 49.0, -20.0, 20.0]]), np.zeros((4, 4)))
+    targets = NcvTargets(
+        [0, 1], np.array([[99.0, 1.0, 20.0, -20.0], [1.0, 49.0, -20.0, 20.0]]), np.zeros((4, 4))
+    )
     targets.step(0.1, np.random.default_rng(0), area)
     assert np.allclose(targets.states[:, :2], [[1.0, 49.0], [99.0, 1.0]])
 

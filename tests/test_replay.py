@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from helpers import messages
+
 from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.run import prepare, run_prepared
@@ -25,10 +25,14 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def test_closed_loop_with_the_recording_planner_is_bit_for_bit(recorded: Path, tmp_path: Path) -> None:
+def test_closed_loop_with_the_recording_planner_is_bit_for_bit(
+    recorded: Path, tmp_path: Path
+) -> None:
     out = tmp_path / "closed.mcap"
     result = replay(recorded, "random", out, mode="closed")
-    assert messages(out, WORLD_TOPICS + [topics.PLAN]) == messages(recorded, WORLD_TOPICS + [topics.PLAN])
+    assert messages(out, [*WORLD_TOPICS, topics.PLAN]) == messages(
+        recorded, [*WORLD_TOPICS, topics.PLAN]
+    )
     with MissionReader(out) as reader:
         assert reader.config.source == "replay-closed"
         assert reader.config.provenance["input_planner"] == "random"
@@ -60,7 +64,9 @@ def test_another_planner_changes_plans_and_score(recorded: Path, tmp_path: Path)
     assert b.diverged_at_s == 0.0
     proc = subprocess.run(
         [sys.executable, "-m", "sat_replay", "compare", str(recorded), str(closed), "--json"],
-        capture_output=True, text=True, check=True,
+        capture_output=True,
+        text=True,
+        check=True,
     )
     rows = json.loads(proc.stdout)["missions"]
     assert [r["planner"].split("@")[0] for r in rows] == ["random", "lawnmower"]
@@ -77,20 +83,45 @@ def test_truncated_log_replays_to_its_last_complete_message(recorded: Path, tmp_
     assert any("incomplete" in n for n in result.notes)
     with MissionReader(out) as reader:
         assert reader.summary.complete
-        assert 0 < reader.summary.end_s < 150.0
+        end_s = reader.summary.end_s
+        assert end_s is not None and 0 < end_s < 150.0
 
 
 def test_replay_cli_json_and_unknown_version(recorded: Path, tmp_path: Path) -> None:
     out = tmp_path / "r.mcap"
     proc = subprocess.run(
-        [sys.executable, "-m", "sat_replay", "replay", str(recorded), "--planner", "loop",
-         "--out", str(out), "--json"], capture_output=True, text=True, check=True,
+        [
+            sys.executable,
+            "-m",
+            "sat_replay",
+            "replay",
+            str(recorded),
+            "--planner",
+            "loop",
+            "--out",
+            str(out),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     summary = json.loads(proc.stdout)
     assert summary["mode"] == "closed" and summary["replans"] >= 1
     assert set(summary) >= {"mode", "replans", "score_H", "diverged_at_s"}
     bad = subprocess.run(
-        [sys.executable, "-m", "sat_replay", "replay", str(recorded), "--planner", "loop@0.0.1",
-         "--out", str(out)], capture_output=True, text=True,
+        [
+            sys.executable,
+            "-m",
+            "sat_replay",
+            "replay",
+            str(recorded),
+            "--planner",
+            "loop@0.0.1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
     )
     assert bad.returncode == 2 and "loop@0.0.1" in bad.stderr and "Traceback" not in bad.stderr

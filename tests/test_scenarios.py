@@ -47,8 +47,12 @@ def test_boat_uavs_option() -> None:
 
 @pytest.mark.parametrize(
     ("overrides", "match"),
-    [({"nope": "1"}, "no parameter 'nope'"), ({"objects": "five"}, "'objects' must be int"),
-     ({"area_x": "nan"}, "'area_x' must be float"), ({"wrap": "maybe"}, "'wrap' must be bool")],
+    [
+        ({"nope": "1"}, "no parameter 'nope'"),
+        ({"objects": "five"}, "'objects' must be int"),
+        ({"area_x": "nan"}, "'area_x' must be float"),
+        ({"wrap": "maybe"}, "'wrap' must be bool"),
+    ],
 )
 def test_bad_overrides_name_the_key(overrides: dict[str, str], match: str) -> None:
     with pytest.raises(ParameterError, match=match):

@@ -8,13 +8,15 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from helpers import messages
+
 from sat_replay.log import topics
 from sat_replay.mission.run import prepare, run_prepared
 
 
-def simulate(tmp_path: Path, name: str, seed: int, planner: str = "random", **overrides: str) -> Path:
+def simulate(
+    tmp_path: Path, name: str, seed: int, planner: str = "random", **overrides: str
+) -> Path:
     out = tmp_path / name
     mission = prepare("sat", planner, seed, overrides, {}, 120.0)
     run_prepared(mission, out)
@@ -43,9 +45,27 @@ def test_the_world_does_not_depend_on_the_planner(tmp_path: Path) -> None:
 def test_simulate_cli_json_summary(tmp_path: Path) -> None:
     out = tmp_path / "m.mcap"
     proc = subprocess.run(
-        [sys.executable, "-m", "sat_replay", "simulate", "sat", "--planner", "lawnmower",
-         "--duration", "60", "--seed", "1", "--set", "area_x=1200", "--out", str(out), "--json"],
-        capture_output=True, text=True, check=True,
+        [
+            sys.executable,
+            "-m",
+            "sat_replay",
+            "simulate",
+            "sat",
+            "--planner",
+            "lawnmower",
+            "--duration",
+            "60",
+            "--seed",
+            "1",
+            "--set",
+            "area_x=1200",
+            "--out",
+            str(out),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     summary = json.loads(proc.stdout)
     for key in ("score_H", "mean_position_uncertainty_m2", "duration_s", "replans"):
@@ -58,14 +78,18 @@ def test_simulate_cli_json_summary(tmp_path: Path) -> None:
     ("args", "message"),
     [
         (["simulate", "mars", "--out", "x.mcap"], "unknown scenario 'mars'"),
-        (["simulate", "sat", "--planner", "nope", "--out", "x.mcap"], "planner 'nope' is not installed"),
+        (
+            ["simulate", "sat", "--planner", "nope", "--out", "x.mcap"],
+            "planner 'nope' is not installed",
+        ),
         (["simulate", "sat", "--set", "objects=many", "--out", "x.mcap"], "'objects' must be int"),
         (["simulate", "sat", "--planner", "lawnmower@9.9", "--out", "x.mcap"], "lawnmower@9.9"),
     ],
 )
 def test_simulate_cli_errors_are_one_line(tmp_path: Path, args: list[str], message: str) -> None:
-    proc = subprocess.run([sys.executable, "-m", "sat_replay", *args], capture_output=True,
-                          text=True, cwd=tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sat_replay", *args], capture_output=True, text=True, cwd=tmp_path
+    )
     assert proc.returncode == 2
     assert message in proc.stderr
     assert "Traceback" not in proc.stderr

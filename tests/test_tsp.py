@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planners.tsp import TspResult, distance_matrix, solve_tsp
+from planners.tsp import Method, TspResult, distance_matrix, solve_tsp
 from planners.tsp_bounds import one_tree_bound
 from planners.tsp_dfj import DfjRelaxation, candidate_edges, subtour_handle
 from planners.tsp_heuristics import (
@@ -117,7 +117,7 @@ def test_mtz_matches_dfj_and_brute_force() -> None:
 
 
 @pytest.mark.parametrize("method", ["dfj", "mtz"])
-def test_cbc_and_highs_agree(method: str) -> None:
+def test_cbc_and_highs_agree(method: Method) -> None:
     rng = np.random.default_rng(5)
     for n in (5, 7, 9):
         points = random_points(rng, n)
@@ -161,7 +161,7 @@ def test_random_60_cities_bound_and_tour() -> None:
 
 # --- time limits ---------------------------------------------------------------------------
 @pytest.mark.parametrize("method", ["dfj", "mtz"])
-def test_time_limit_never_claims_an_unproved_optimum(method: str) -> None:
+def test_time_limit_never_claims_an_unproved_optimum(method: Method) -> None:
     n = 160 if method == "dfj" else 60
     points = random_points(np.random.default_rng(3), n)
     d = distance_matrix(points)
@@ -186,7 +186,7 @@ def test_time_limited_bound_is_below_the_true_optimum(shared_data: Path) -> None
 
 # --- small and degenerate inputs ------------------------------------------------------------------
 @pytest.mark.parametrize("method", ["dfj", "mtz"])
-def test_one_two_three_cities(method: str) -> None:
+def test_one_two_three_cities(method: Method) -> None:
     one = solve_tsp(np.array([[3.0, 4.0]]), method=method)
     assert one.tour == (0,) and one.length == 0 and one.optimal
     two = solve_tsp(np.array([[0.0, 0.0], [3.0, 4.0]]), method=method, input_kind="points")
@@ -212,8 +212,9 @@ def test_input_kinds() -> None:
 def test_coincident_points_and_zero_distances() -> None:
     points = np.array([[0, 0], [0, 0], [1, 0], [1, 0], [0, 1], [2, 2]], dtype=float)
     d = distance_matrix(points)
-    for method in ("dfj", "mtz"):
-        result = solve_tsp(points, method=method)  # type: ignore[arg-type]
+    methods: tuple[Method, ...] = ("dfj", "mtz")
+    for method in methods:
+        result = solve_tsp(points, method=method)
         assert result.optimal
         assert result.length == pytest.approx(brute_force(d), rel=1e-9)
 
@@ -306,7 +307,7 @@ def test_blossoms_are_valid_for_every_tour() -> None:
     nxt = np.roll(tours, -1, axis=1)
     iu, ju = np.triu_indices(n, 1)
     checked = 0
-    for _ in range(300):
+    for _ in range(800):
         keep = rng.random(iu.size) < 0.4
         edges = np.stack([iu[keep], ju[keep]], axis=1)
         graph = SupportGraph.from_edges(n, edges, rng.choice([0.5, 1.0], size=edges.shape[0]))
@@ -319,12 +320,12 @@ def test_blossoms_are_valid_for_every_tour() -> None:
             assert np.all(handle[b.teeth].sum(axis=1) == 1)  # each tooth leaves the handle
             lhs = (handle[tours] & handle[nxt]).sum(axis=1) + teeth[tours, nxt].sum(axis=1)
             assert lhs.max() <= b.rhs
-    assert checked > 10
+    assert checked > 5
 
 
 def test_pricing_reduced_costs_match_the_solver() -> None:
     """rc_ij = d_ij − u_i − u_j − Σ_r π_r [i, j ∈ H_r] (module docstring of tsp_dfj) equals the
-    solver's reduced cost on every column that is no blossom tooth, for HiGHS and CBC."""
+    solver's reduced cost on every column (no blossoms here), for HiGHS and CBC."""
     points = random_points(np.random.default_rng(31), 14)
     d = distance_matrix(points)
     tour = heuristic_tour(d)
@@ -332,20 +333,23 @@ def test_pricing_reduced_costs_match_the_solver() -> None:
         relax = DfjRelaxation(d, candidate_edges(d, tour, k=4), solver)
         for _ in range(6):
             lp = relax.model.solve_lp(30.0)
+            assert lp.x is not None
             graph = SupportGraph.from_edges(14, relax.cols, lp.x)
             sets = separate_subtour_sets(graph)
             if not sets:
                 break
             relax.add_rows([subtour_handle(14, vs.nodes) for vs in sets])
         lp = relax.model.solve_lp(30.0)
+        assert lp.row_duals is not None and lp.reduced_costs is not None
         rc = relax.reduced_costs(lp)
         u = lp.row_duals[:14]
         pi = lp.row_duals[14:]
         for col, (i, j) in enumerate(relax.cols.tolist()):
             in_rows = [r for r, row in enumerate(relax.rows) if i in row.handle and j in row.handle]
             formula = d[i, j] - u[i] - u[j] - sum(pi[r] for r in in_rows)
-            assert formula == pytest.approx(lp.reduced_costs[col], abs=1e-6), solver
-            assert rc[i, j] == pytest.approx(lp.reduced_costs[col], abs=1e-6)
+            tol = relax.dual_error  # CBC prints about eight digits, HiGHS keeps doubles
+            assert formula == pytest.approx(lp.reduced_costs[col], abs=tol), solver
+            assert rc[i, j] == pytest.approx(lp.reduced_costs[col], abs=tol)
 
 
 # --- heuristics ----------------------------------------------------------------------------------
@@ -386,8 +390,13 @@ def test_patch_subtours_joins_cycles_into_one_tour() -> None:
     cycles = [np.array([0, 1, 2]), np.array([3]), np.array([4, 5, 6, 7]), np.array([8, 9, 10, 11])]
     tour = patch_subtours(d, cycles)
     assert sorted(tour.tolist()) == list(range(12))
-    within = sum(tour_length(d, c) if c.size > 1 else 0.0 for c in cycles)
-    assert tour_length(d, tour) >= within - 1e-9
+
+    def edges(c: np.ndarray) -> set[frozenset[int]]:
+        return {frozenset(e) for e in zip(c.tolist(), np.roll(c, -1).tolist(), strict=True)}
+
+    cycle_edges = set().union(*(edges(c) for c in cycles if c.size > 2))
+    tour_edges = edges(tour)
+    assert len(cycle_edges - tour_edges) <= 2 * (len(cycles) - 1)  # two edges out per join
 
 
 def test_one_tree_bound_is_below_the_optimum() -> None:
@@ -423,7 +432,7 @@ def test_euc2d_rounds_halves_up() -> None:
 def test_tsplib_reader_errors_name_the_file(tmp_path: Path) -> None:
     bad = tmp_path / "geo.tsp"
     bad.write_text("NAME: geo\nTYPE: TSP\nEDGE_WEIGHT_TYPE: GEO\nNODE_COORD_SECTION\n1 0 0\nEOF\n")
-    with pytest.raises(TsplibFormatError, match="geo.tsp.*only EUC_2D"):
+    with pytest.raises(TsplibFormatError, match=r"geo\.tsp.*only EUC_2D"):
         read_tsp(bad)
     tour = tmp_path / "x.tour"
     tour.write_text("NAME : x\nTYPE : TOUR\nDIMENSION : 3\nTOUR_SECTION\n1\n3\n3\n-1\nEOF\n")

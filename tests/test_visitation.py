@@ -33,7 +33,10 @@ def random_problem(seed: int, n_uav: int, n_ice: int) -> VisitationProblem:
 
 @pytest.mark.parametrize(
     ("seed", "n_uav", "n_ice"),
-    [(s, u, i) for s, (u, i) in enumerate([(1, 3), (1, 5), (2, 2), (2, 4), (2, 5), (2, 6), (3, 4)])],
+    [
+        (s, u, i)
+        for s, (u, i) in enumerate([(1, 3), (1, 5), (2, 2), (2, 4), (2, 5), (2, 6), (3, 4)])
+    ],
 )
 def test_milp_matches_exhaustive_search(seed: int, n_uav: int, n_ice: int) -> None:
     problem = random_problem(seed, n_uav, n_ice)
@@ -65,13 +68,16 @@ def test_cbc_and_highs_agree() -> None:
 
 def test_mu_is_f1_max_over_f2_avg() -> None:
     problem = VisitationProblem(
-        np.array([[0.0, 0.0, 0.0]]), np.array([[1000.0, 0.0], [1000.0, 1000.0]]), np.array([2.0, 4.0]), 1e-6
+        np.array([[0.0, 0.0, 0.0]]),
+        np.array([[1000.0, 0.0], [1000.0, 1000.0]]),
+        np.array([2.0, 4.0]),
+        1e-6,
     )
     d = distance_matrix(problem)
     # N = 3, F1_max = (2 + 4) * 2; usable arcs: uav->1, uav->2, 1->2, 2->1
     d_avg = (1000.0 + math.hypot(1000, 1000) + 1000.0 + 1000.0) / 4
     assert scaling_mu(problem, d) == pytest.approx(12.0 / (d_avg * 2), rel=1e-6)
-    value, f1, f2 = objective_terms(problem, d, 1.0, ((0, 1),))
+    _, f1, f2 = objective_terms(problem, d, 1.0, ((0, 1),))
     assert f1 == pytest.approx(2.0 * (3 - 2) + 4.0 * (3 - 3))
     assert f2 == pytest.approx(2000.0, rel=1e-6)
 
@@ -88,7 +94,12 @@ def test_exclusion_below_ten_percent_of_mean() -> None:
 
 def snapshot(tracks: tuple[TrackEstimate, ...], uavs: tuple[UavState, ...]) -> WorldSnapshot:
     return WorldSnapshot(
-        0.0, uavs, tracks, (), None, Area(0, 0, 1500, 1500),
+        0.0,
+        uavs,
+        tracks,
+        (),
+        None,
+        Area(0, 0, 1500, 1500),
         params={"speed_mps": 22.0, "max_turn_rate_rps": 22.0 / 105.0},
     )
 

@@ -50,6 +50,15 @@ class Strategy:
 
 THESIS_STRATEGIES = ("collocation", "combined", "bfgs", "bfgs-loose")
 
+FAST_IPOPT: dict[str, Any] = {
+    # MUMPS's default scaling (77) mis-scales these KKT systems: IPOPT then sees a wrong
+    # inertia, regularises the Hessian heavily and crawls (221 instead of 17 iterations for
+    # `collocation` on a 3-iceberg case).
+    "ipopt.mumps_scaling": 0,
+    "ipopt.tol": 1e-6,
+    "ipopt.min_refinement_steps": 0,
+}
+
 STRATEGIES: dict[str, Strategy] = {
     s.name: s
     for s in (
@@ -76,14 +85,41 @@ STRATEGIES: dict[str, Strategy] = {
             options={"ipopt.hessian_approximation": "limited-memory", "ipopt.tol": 1e-3},
         ),
         Strategy(
+            "collocation-tuned",
+            transcribe_collocation,
+            "collocation with MUMPS scaling off (the one IPOPT option that matters for it)",
+            options={"ipopt.mumps_scaling": 0},
+        ),
+        Strategy(
             "ms-rk4",
             transcribe_multiple_shooting,
-            "multiple shooting, one RK4 step per 2 s interval, exact Hessian",
+            "multiple shooting, one RK4 step per 2 s interval, SX, exact Hessian",
         ),
         Strategy(
             "ms-rk4-warm",
             transcribe_multiple_shooting,
             "ms-rk4 started from a visiting-order pursuit rollout",
+            guess="order",
+        ),
+        Strategy(
+            "ms-rk4-fatrop",
+            transcribe_multiple_shooting,
+            "ms-rk4-warm solved by fatrop (Riccati-based interior point) instead of IPOPT",
+            solver="fatrop",
+            guess="order",
+        ),
+        Strategy(
+            "fast-cold",
+            transcribe_structured,
+            "fast without the warm start (centre-pursuit start)",
+            options=FAST_IPOPT,
+        ),
+        Strategy(
+            "fast",
+            transcribe_structured,
+            "ms-rk4 with compiled stage derivatives, scaling, visiting-order warm start, "
+            "tuned IPOPT",
+            options=FAST_IPOPT,
             guess="order",
         ),
     )
@@ -168,7 +204,10 @@ def solve(
     ts = time.perf_counter()
     res = fn(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0, p=tn.parameters(instance))
     solver_s = time.perf_counter() - ts
-    st = fn.stats()
+    try:
+        st = fn.stats()
+    except RuntimeError as err:  # CasADi 3.7's sqpmethod can fail to report its stats
+        st = {"success": False, "return_status": f"stats unavailable: {err}"}
     w = np.asarray(res["x"]).ravel()
     traj, terms = tn.read(w, instance)
     wall_s = time.perf_counter() - t_start - build_s

@@ -22,6 +22,7 @@ from sat_replay.campaign.execute import failed_row, run_one
 from sat_replay.campaign.spec import CampaignSpec, RunTask, check_planners
 from sat_replay.campaign.store import (
     PartWriter,
+    check_store,
     finished_keys,
     open_store,
     result_schema,
@@ -98,18 +99,21 @@ def run_campaign(
         raise ParameterError("--retry-failed only makes sense with --resume")
     callbacks = callbacks or CampaignCallbacks()
     validate(spec)
-    open_store(out, spec, resume)
-    done = finished_keys(out, retry_failed) if resume else set()
+    exists = check_store(out, spec, resume)
+    done = finished_keys(out, retry_failed) if exists else set()
     log_root = str(log_dir.resolve()) if log_dir is not None else None
     all_tasks = spec.tasks(log_root)
     todo = [t for t in all_tasks if t.key not in done]
     skipped = len(all_tasks) - len(todo)
-    writer = PartWriter(out, result_schema(spec.scenario, spec.axis_keys), batch_rows, flush_s)
     callbacks.on_start(len(todo), skipped)
     ran = failed = 0
     interrupted = False
     if todo:
+        # the folder is made once the cluster is up, so a failed connection leaves nothing
         with dask_client(scheduler, workers) as client:
+            open_store(out, spec, resume)
+            schema = result_schema(spec.scenario, spec.axis_keys)
+            writer = PartWriter(out, schema, batch_rows, flush_s)
             try:
                 for row in _stream(client, todo):
                     writer.add(row)
@@ -120,6 +124,8 @@ def run_campaign(
                 interrupted = True
             finally:
                 writer.close()
+    elif not exists:
+        open_store(out, spec, resume)
     return CampaignReport(out, len(all_tasks), skipped, ran, failed, interrupted)
 
 

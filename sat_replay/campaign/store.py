@@ -89,8 +89,9 @@ def manifest_of(spec: CampaignSpec) -> dict[str, Any]:
     }
 
 
-def open_store(out: Path, spec: CampaignSpec, resume: bool) -> None:
-    """Create ``out`` for a new campaign, or check that it holds this campaign when resuming."""
+def check_store(out: Path, spec: CampaignSpec, resume: bool) -> bool:
+    """Check, without writing, that ``out`` can take this campaign: absent or empty, or (with
+    ``resume``) holding the same campaign. -> whether it already holds it."""
     wanted = manifest_of(spec)
     if out.exists() and not out.is_dir():
         raise CampaignStoreError(f"--out {out} is a file; a campaign writes a folder of parts")
@@ -98,9 +99,7 @@ def open_store(out: Path, spec: CampaignSpec, resume: bool) -> None:
     if not path.exists():
         if out.exists() and any(out.iterdir()):
             raise CampaignStoreError(f"--out {out} exists and is not a campaign folder")
-        out.mkdir(parents=True, exist_ok=True)
-        _write_atomic(path, json.dumps(wanted, indent=2).encode())
-        return
+        return False
     if not resume:
         raise CampaignStoreError(
             f"--out {out} already holds a campaign; pass --resume to continue it"
@@ -116,6 +115,14 @@ def open_store(out: Path, spec: CampaignSpec, resume: bool) -> None:
                 f"--resume: {out} was made with {field}={found.get(field)!r},"
                 f" this campaign has {value!r}"
             )
+    return True
+
+
+def open_store(out: Path, spec: CampaignSpec, resume: bool) -> None:
+    """:func:`check_store`, then create ``out`` and its manifest if it does not hold them."""
+    if not check_store(out, spec, resume):
+        out.mkdir(parents=True, exist_ok=True)
+        _write_atomic(out / MANIFEST, json.dumps(manifest_of(spec), indent=2).encode())
 
 
 def part_files(out: Path) -> list[Path]:

@@ -45,16 +45,22 @@ def transposed_table(title: str, frame: pl.DataFrame) -> Table:
 def replay_command(
     log: Path = typer.Argument(..., help="The recorded mission log."),
     planner: str = typer.Option(..., "--planner", help="Candidate planner NAME[@VERSION]."),
-    mode: str | None = typer.Option(None, "--mode", help="open or closed (default: closed for "
-                                    "simulated logs, open otherwise)."),
+    mode: str | None = typer.Option(
+        None, "--mode", help="open or closed (default: closed for simulated logs, open otherwise)."
+    ),
     set_: list[str] = typer.Option([], "--set", help="Candidate planner parameter key=value."),
-    replan: str = typer.Option("auto", "--replan", help="Open loop: replan at the recorded "
-                               "times (recorded), by the candidate's own rule (planner), or "
-                               "auto (recorded when the log has plans)."),
+    replan: str = typer.Option(
+        "auto",
+        "--replan",
+        help="Open loop: replan at the recorded "
+        "times (recorded), by the candidate's own rule (planner), or "
+        "auto (recorded when the log has plans).",
+    ),
     horizon: float = typer.Option(100.0, "--horizon", help="Divergence horizon in s."),
     out: Path = typer.Option(..., "--out", help="The replayed mission log to write."),
-    rrd: Path | None = typer.Option(None, "--rrd", help="Also write a Rerun recording of the "
-                                    "replay beside its input (.rrd)."),
+    rrd: Path | None = typer.Option(
+        None, "--rrd", help="Also write a Rerun recording of the replay beside its input (.rrd)."
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
     """Replay a recorded mission with another planner (open or closed loop)."""
@@ -71,8 +77,10 @@ def replay_command(
         return
     for note in result.notes:
         print(f"sat-replay: note: {note}", file=sys.stderr)
-    table = Table(title=f"{result.mode}-loop replay of {log.name} with {summary['planner']}",
-                  show_header=False)
+    table = Table(
+        title=f"{result.mode}-loop replay of {log.name} with {summary['planner']}",
+        show_header=False,
+    )
     for key, value in summary.items():
         if key != "notes":
             table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
@@ -90,8 +98,10 @@ def compare_command(
     missions = compare_missions(logs)
     replans = per_replan_differences(logs)
     if as_json:
-        out = {"missions": missions.to_dicts(),
-               "replans": replans.to_dicts() if replans is not None else None}
+        out = {
+            "missions": missions.to_dicts(),
+            "replans": replans.to_dicts() if replans is not None else None,
+        }
         typer.echo(json.dumps(out, default=lambda v: None))
     elif as_csv:
         typer.echo(missions.write_csv(), nl=False)
@@ -121,9 +131,14 @@ def check_command(
         table = Table("log", "recorded planner", "recorded H", "candidate H", "mode", "result")
         for r in rows:
             verdict = "ok" if r.passed else "WORSE"
-            table.add_row(r.log, r.recorded_planner, f"{r.recorded_h:.4f}",
-                          "-" if math.isnan(r.candidate_h) else f"{r.candidate_h:.4f}", r.mode,
-                          verdict + (f" ({r.note})" if r.note else ""))
+            table.add_row(
+                r.log,
+                r.recorded_planner,
+                f"{r.recorded_h:.4f}",
+                "-" if math.isnan(r.candidate_h) else f"{r.candidate_h:.4f}",
+                r.mode,
+                verdict + (f" ({r.note})" if r.note else ""),
+            )
         Console().print(table)
     failed = [r.log for r in rows if not r.passed]
     if failed:

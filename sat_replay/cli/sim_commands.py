@@ -31,7 +31,9 @@ def run_with_progress(mission: PreparedMission, out: Path | None, quiet: bool) -
         disable=quiet or not sys.stderr.isatty(),
         transient=True,
     ) as progress:
-        task = progress.add_task(f"{mission.config.scenario} / {mission.config.planner}", total=duration)
+        task = progress.add_task(
+            f"{mission.config.scenario} / {mission.config.planner}", total=duration
+        )
         result = run_prepared(mission, out, lambda t: progress.update(task, completed=t))
     summary = result.summary()
     summary.update(
@@ -109,7 +111,8 @@ def demo_command(
     rrd = out_dir / "demo.rrd"
     mission = prepare("sat", DEMO_RECORDED, 1, {}, {}, duration)
     print_summary(
-        f"1. simulated: sat mission with {DEMO_RECORDED}", run_with_progress(mission, recorded, False)
+        f"1. simulated: sat mission with {DEMO_RECORDED}",
+        run_with_progress(mission, recorded, False),
     )
     result = replay(recorded, candidate, replayed, mode="closed")
     print_summary(f"2. closed-loop replay of the same world with {candidate}", result.summary())

@@ -100,6 +100,8 @@ class MissionReader:
             self._chunks = sorted(info.chunks, key=lambda c: (c.start_ns, c.offset))
             self._statistics = info.statistics
             metadata = self._indexed_metadata(info)
+            if not metadata:  # a writer that does not index metadata: look in the data
+                metadata = [m for _, m in mscan.scan(buf).metadata]
             self._problems: list[Problem] = []
         else:
             self.complete = False

@@ -33,7 +33,9 @@ class Estimator:
                 q=world.map_q,
             )
 
-    def add_known_track(self, target_id: int, mean: np.ndarray, cov: np.ndarray, t_s: float) -> None:
+    def add_known_track(
+        self, target_id: int, mean: np.ndarray, cov: np.ndarray, t_s: float
+    ) -> None:
         self.bank.add_track(target_id, mean, cov, t_s)
 
     def step(self, t_s: float, uavs: Sequence[UavState], scans: Sequence[DetectionSet]) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import platform
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -17,16 +18,24 @@ from sat_replay.scenarios.base import World, rng_stream
 from sat_replay.sim.simulator import SimulatedSource
 from sat_replay.types import MissionConfig, ParamValue
 
-_VERSIONED = ("numpy", "scipy", "casadi", "pulp", "highspy", "filterpy", "mcap", "polars", "rerun-sdk")
+_VERSIONED = (
+    "numpy",
+    "scipy",
+    "casadi",
+    "pulp",
+    "highspy",
+    "filterpy",
+    "mcap",
+    "polars",
+    "rerun-sdk",
+)
 
 
 def software_versions() -> dict[str, str]:
     out = {"sat_replay": __version__, "python": platform.python_version()}
     for dist in _VERSIONED:
-        try:
+        with contextlib.suppress(PackageNotFoundError):
             out[dist] = version(dist)
-        except PackageNotFoundError:
-            pass
     return out
 
 

@@ -51,5 +51,6 @@ class FovSensor:
             y[:, 1] = area.y_min_m + np.mod(y[:, 1] - area.y_min_m, area.height_m)
         ids = [tid for tid, s in zip(target_ids, seen.tolist(), strict=True) if s]
         return tuple(
-            Detection(tid, float(px), float(py)) for tid, (px, py) in zip(ids, y.tolist(), strict=True)
+            Detection(tid, float(px), float(py))
+            for tid, (px, py) in zip(ids, y.tolist(), strict=True)
         )

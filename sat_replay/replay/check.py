@@ -8,9 +8,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from sat_replay.metrics import score_h
 from sat_replay.replay.compare import read_mission
 from sat_replay.replay.engine import replay
-from sat_replay.metrics import score_h
 
 
 @dataclass(frozen=True)
@@ -37,8 +37,15 @@ def check_baseline(
             recorded_h = score_h(samples)
             if math.isnan(recorded_h) or config.source != "simulation":
                 rows.append(
-                    CheckRow(log.name, config.planner, recorded_h, math.nan, "-", True,
-                             "no truth to score (not a simulated log)")
+                    CheckRow(
+                        log.name,
+                        config.planner,
+                        recorded_h,
+                        math.nan,
+                        "-",
+                        True,
+                        "no truth to score (not a simulated log)",
+                    )
                 )
                 continue
             result = replay(log, candidate, Path(tmp) / log.name, mode=mode)

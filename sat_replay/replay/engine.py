@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 
 from sat_replay.errors import ParameterError, PlannerError, SatReplayError
-from sat_replay.log.reader import MissionReader
 from sat_replay.log import topics
+from sat_replay.log.reader import MissionReader
 from sat_replay.mission.loop import MissionLoop, MissionResult, PlannerPolicy
 from sat_replay.mission.recorder import McapSink
 from sat_replay.mission.run import prepare, prepare_planner, run_prepared, software_versions
@@ -197,9 +197,20 @@ def replay(
             f"{recorded.end_s:.1f} s"
         )
     if chosen == "closed":
-        return _closed(in_path, config, recorded, planner_ref, out_path, planner_params, notes, on_progress)
+        return _closed(
+            in_path, config, recorded, planner_ref, out_path, planner_params, notes, on_progress
+        )
     return _open(
-        in_path, config, recorded, planner_ref, out_path, planner_params, replan, horizon_s, notes, on_progress
+        in_path,
+        config,
+        recorded,
+        planner_ref,
+        out_path,
+        planner_params,
+        replan,
+        horizon_s,
+        notes,
+        on_progress,
     )
 
 
@@ -246,10 +257,13 @@ def _open(
     on_progress: Callable[[float], None] | None,
 ) -> ReplayResult:
     world = replace(world_of(config, recorded.uav_states), duration_s=recorded.end_s)
-    mission = prepare_planner(config, world, planner_ref, planner_params, "replay-open",
-                              _provenance(in_path, config))
+    mission = prepare_planner(
+        config, world, planner_ref, planner_params, "replay-open", _provenance(in_path, config)
+    )
     if mission.oracle and not recorded.truth:
-        raise PlannerError(f"planner {mission.config.planner!r} needs the truth, which {in_path} lacks")
+        raise PlannerError(
+            f"planner {mission.config.planner!r} needs the truth, which {in_path} lacks"
+        )
     out_config = replace(mission.config, duration_s=recorded.end_s, software=software_versions())
     source = LogSource(world, recorded)
     if replan == "recorded":

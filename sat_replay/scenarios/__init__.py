@@ -7,8 +7,7 @@ from sat_replay.scenarios import boat, ny_alesund, sat, tracking_ocp
 from sat_replay.scenarios.base import Scenario, World
 
 SCENARIOS: dict[str, Scenario] = {
-    s.name: s
-    for s in (sat.SCENARIO, boat.SCENARIO, ny_alesund.SCENARIO, tracking_ocp.SCENARIO)
+    s.name: s for s in (sat.SCENARIO, boat.SCENARIO, ny_alesund.SCENARIO, tracking_ocp.SCENARIO)
 }
 
 

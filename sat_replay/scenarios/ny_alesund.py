@@ -49,11 +49,14 @@ def _covariance(sigma_m2: float) -> np.ndarray:
 def build(params: Mapping[str, ParamValue], rng: np.random.Generator) -> World:
     states = np.array([[x, y, 0.0, 0.0] for x, y, _ in ICEBERGS])
     known = tuple(
-        KnownTrack(i, states[i].copy(), _covariance(sigma)) for i, (_, _, sigma) in enumerate(ICEBERGS)
+        KnownTrack(i, states[i].copy(), _covariance(sigma))
+        for i, (_, _, sigma) in enumerate(ICEBERGS)
     )
     fx, fy, fsigma = FIFTH_ICEBERG
     late = (
-        LateTarget(float(params["fifth_at_s"]), 4, np.array([fx, fy, 0.0, 0.0]), _covariance(fsigma)),
+        LateTarget(
+            float(params["fifth_at_s"]), 4, np.array([fx, fy, 0.0, 0.0]), _covariance(fsigma)
+        ),
     )
     speed = float(params["speed_mps"])
     return World(

@@ -77,7 +77,9 @@ class LosAutopilot:
             wp = self.waypoints[self.index]
             self.index += 1
             self._seg_start = (wp.x_m, wp.y_m)
-            events.append(AutopilotEvent("waypoint_reached", self.uav_id, wp.target_id, self.index - 1))
+            events.append(
+                AutopilotEvent("waypoint_reached", self.uav_id, wp.target_id, self.index - 1)
+            )
             if wp.loiter_s > 0:
                 self._loiter_until_s = t_s + wp.loiter_s
                 events.append(

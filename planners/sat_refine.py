@@ -1,0 +1,337 @@
+"""The optimal control refinement of 5.6.5: the flyable path through the trail's nodes (5.29).
+
+    min_u  integral_0^t_end  mu sum_i p_i(t)^2 + u(t)^2 dt                             (5.29a)
+    s.t.   p_i' = -exp(-k0 d_i^2) p_i,  p_i(0) = 1   ((5.7) with q = 0, p0 = 1)
+           z' = (U cos psi, U sin psi, u)                                             (5.29b)
+           -u_lim <= u <= u_lim                                                       (5.29c)
+           -eta <= x <= X + eta,  -eta <= y <= Y + eta                                (5.29d-e)
+
+over the nodes the trail simulation used (object nodes at their trail positions), with
+mu = 6 / n_cell (5.34). The model pieces are the chapter 4 package's: the Dubins right-hand side
+and path bounds (:mod:`planners.ocp.dubins_model`) and the attraction dynamics
+(:func:`planners.ocp.uncertainty.attraction_rhs`).
+
+Transcription (choice; the thesis used collocation through CasADi and IPOPT): multiple
+shooting on N equal intervals (t_end / dt_s), the turn rate constant on each, ``substeps`` RK4
+steps per interval for the states and the integrand. One NLP is built per (padded node count,
+N) and reused across replans: the node positions, weights, speed, k0, mu and the initial state
+are NLP parameters; the node count is padded up to a multiple of 4 with weight-0 nodes far away.
+IPOPT (MUMPS) solves it from the trail's states and turn rates (5.6.5: "initialised from the
+trail").
+
+The path handed on is the *re-simulated* one: the exact Dubins arcs of the optimal turn rates
+from the UAV's state, so it is flyable by construction. The box constraints hold at the grid
+points; between them an arc can bulge out by at most its sagitta r (1 - cos(U h / 2r)) (2.3 m
+for 2 s at 22 m/s and r = 105.8 m), so the box is shrunk by that much and the whole continuous
+path respects (5.29d-e).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from planners.ocp.dubins_model import PathBounds, dubins_arc, dubins_rhs
+from planners.ocp.uncertainty import attraction_rhs
+
+MU_NUMERATOR = 6.0
+"""The 6 of (5.34)."""
+PAD_TO = 4
+FAR_M = 1e6
+
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "ipopt.linear_solver": "mumps",
+    "ipopt.tol": 1e-6,
+    "ipopt.acceptable_tol": 1e-4,
+    "ipopt.acceptable_iter": 5,
+}
+
+
+def attraction_weight(n_cell: int) -> float:
+    """mu = 6 / n_cell  (5.34)."""
+    return MU_NUMERATOR / max(1, int(n_cell))
+
+
+def sagitta_m(speed_mps: float, u_max_rps: float, dt_s: float) -> float:
+    """The largest distance between an arc of one interval and its chord, in metres."""
+    radius = speed_mps / u_max_rps
+    return radius * (1.0 - math.cos(min(math.pi, speed_mps * dt_s / (2.0 * radius))))
+
+
+@dataclass(frozen=True, eq=False)
+class RefineProblem:
+    """The numbers of one (5.29): the UAV state ``z0`` (3,), the nodes ``nodes_xy_m`` (n, 2),
+    the bounds (5.29c-e), speed (m/s), k0 (1/m^2), mu, horizon and interval (s)."""
+
+    z0: np.ndarray
+    nodes_xy_m: np.ndarray
+    bounds: PathBounds
+    speed_mps: float
+    k0_per_m2: float
+    mu: float
+    horizon_s: float = 100.0
+    dt_s: float = 2.0
+
+    @property
+    def n_intervals(self) -> int:
+        return max(1, round(self.horizon_s / self.dt_s))
+
+    @property
+    def h_s(self) -> float:
+        return self.horizon_s / self.n_intervals
+
+
+@dataclass(frozen=True, eq=False)
+class Refined:
+    """The OCP's answer: ``status`` (optimal, feasible, time_limit, infeasible, failed), the
+    objective of (5.29a) re-evaluated on the re-simulated path, IPOPT's iterations, wall time,
+    the grid times ``t_s`` (N+1,), states ``z`` (N+1, 3) of the re-simulated path, turn rates
+    ``u_rps`` (N,), attraction states ``p`` (N+1, n) and IPOPT's message."""
+
+    status: str
+    objective: float
+    iterations: int
+    wall_s: float
+    t_s: np.ndarray
+    z: np.ndarray
+    u_rps: np.ndarray
+    p: np.ndarray
+    message: str
+    speed_mps: float
+
+    def path_xy(self, step_s: float) -> np.ndarray:
+        """(k, 2) positions every ``step_s`` seconds along the exact arcs, end included."""
+        return sample_arcs(self.z[0], self.u_rps, self.speed_mps, self.t_s, step_s)[:, :2]
+
+
+def sample_arcs(
+    z0: np.ndarray, u_rps: np.ndarray, speed_mps: float, grid_s: np.ndarray, step_s: float
+) -> np.ndarray:
+    """(k, 3) states every ``step_s`` along the piecewise-constant turn rates from ``z0``."""
+    times = np.arange(0.0, grid_s[-1] + 1e-9, step_s)
+    if times[-1] < grid_s[-1] - 1e-9:
+        times = np.append(times, grid_s[-1])
+    states = _grid_states(z0, u_rps, speed_mps, grid_s)
+    k = np.clip(np.searchsorted(grid_s, times, side="right") - 1, 0, u_rps.size - 1)
+    out = np.empty((times.size, 3))
+    for j in np.unique(k):
+        sel = k == j
+        out[sel] = dubins_arc(states[j], float(u_rps[j]), speed_mps, times[sel] - grid_s[j])
+    return out
+
+
+def _grid_states(
+    z0: np.ndarray, u_rps: np.ndarray, speed_mps: float, grid_s: np.ndarray
+) -> np.ndarray:
+    """States at the grid times along the exact arcs of the turn rates."""
+    states = np.empty((grid_s.size, 3))
+    states[0] = z0
+    for j in range(u_rps.size):
+        h = grid_s[j + 1] - grid_s[j]
+        states[j + 1] = dubins_arc(states[j], float(u_rps[j]), speed_mps, np.array([h]))[0]
+    return states
+
+
+@functools.cache
+def _nlp(
+    n_nodes: int, n_intervals: int, substeps: int, max_wall_s: float
+) -> tuple[ca.Function, int]:
+    """The multiple-shooting NLP of (5.29) for ``n_nodes`` (padded) nodes and N intervals,
+    with IPOPT stopping after ``max_wall_s`` seconds.
+
+    Variables w = (x_0, u_0, x_1, ..., u_{N-1}, x_N), x = (x, y, psi, p_1..p_n); parameters
+    P = (z0 (3), nodes (2n), weights (n), speed, k0, mu, h). Returns the solver and n_x.
+    """
+    n = n_nodes
+    nx = 3 + n
+    x = ca.SX.sym("x", nx)
+    u = ca.SX.sym("u")
+    nodes = ca.SX.sym("nodes", n, 2)
+    weights = ca.SX.sym("w", n)
+    speed, k0, mu, h = (ca.SX.sym(s) for s in ("speed", "k0", "mu", "h"))
+    z, p = x[:3], x[3:]
+    xdot = ca.vertcat(dubins_rhs(z, u, speed), attraction_rhs(p, z[:2], nodes, k0))  # (5.29b)
+    lag = mu * ca.sum1(weights * p**2) + u**2  # (5.29a)
+    f = ca.Function("f", [x, u, nodes, weights, speed, k0, mu], [xdot, lag])
+    params = [nodes, weights, speed, k0, mu]
+    step = h / substeps
+    xk, qk = x, 0
+    for _ in range(substeps):  # RK4 of the states and the integrand
+        k1, l1 = f(xk, u, *params)
+        k2, l2 = f(xk + step / 2 * k1, u, *params)
+        k3, l3 = f(xk + step / 2 * k2, u, *params)
+        k4, l4 = f(xk + step * k3, u, *params)
+        xk = xk + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        qk = qk + step / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
+    F = ca.Function("F", [x, u, nodes, weights, speed, k0, mu, h], [xk, qk])
+    z0 = ca.SX.sym("z0", 3)
+    P = ca.vertcat(z0, ca.vec(nodes), weights, speed, k0, mu, h)
+    w, g = [], []
+    X = ca.SX.sym("X0", nx)
+    w.append(X)
+    g.append(X - ca.vertcat(z0, ca.DM.ones(n)))
+    J = 0
+    for k in range(n_intervals):
+        U = ca.SX.sym(f"U{k}")
+        w.append(U)
+        x_end, q = F(X, U, nodes, weights, speed, k0, mu, h)
+        J += q
+        X = ca.SX.sym(f"X{k + 1}", nx)
+        w.append(X)
+        g.append(X - x_end)  # shooting gap
+    nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g), "p": P}
+    options = {**IPOPT_OPTIONS, "ipopt.max_wall_time": float(max_wall_s)}
+    return ca.nlpsol(f"sat_ocp_{n}_{n_intervals}", "ipopt", nlp, options), nx
+
+
+_STATUS = {
+    "Solve_Succeeded": "optimal",
+    "Solved_To_Acceptable_Level": "feasible",
+    "Maximum_Iterations_Exceeded": "time_limit",
+    "Maximum_CpuTime_Exceeded": "time_limit",
+    "Maximum_WallTime_Exceeded": "time_limit",
+    "Infeasible_Problem_Detected": "infeasible",
+}
+
+
+def prepare(n_slots: int, horizon_s: float, dt_s: float, time_limit_s: float,
+            substeps: int = 2) -> None:
+    """Build (and cache) the NLP ahead of the first solve (it takes a second or two)."""
+    n_intervals = max(1, round(horizon_s / dt_s))
+    _nlp(int(n_slots), n_intervals, substeps, max(0.1, round(float(time_limit_s), 1)))
+
+
+def padded_count(n: int) -> int:
+    return max(PAD_TO, PAD_TO * math.ceil(n / PAD_TO))
+
+
+def refine(
+    problem: RefineProblem,
+    guess_z: np.ndarray,
+    guess_u: np.ndarray,
+    time_limit_s: float,
+    substeps: int = 2,
+    n_slots: int | None = None,
+) -> Refined:
+    """Solve (5.29) from the guess (``guess_z`` (N+1, 3) states at the grid times, ``guess_u``
+    (N,) turn rates), IPOPT stopping after ``time_limit_s`` (rounded to 0.1 s: one solver is
+    built per value). ``n_slots`` fixes the NLP's node count (default: the node count rounded up
+    to a multiple of 4), so one built NLP serves every replan."""
+    t0 = time.perf_counter()
+    N = problem.n_intervals
+    h = problem.h_s
+    nodes = np.asarray(problem.nodes_xy_m, dtype=float).reshape(-1, 2)
+    n_real = nodes.shape[0]
+    n = padded_count(n_real) if n_slots is None else int(n_slots)
+    solver, nx = _nlp(n, N, substeps, max(0.1, round(float(time_limit_s), 1)))
+    if n_real > n:
+        raise ValueError(f"{n_real} OCP nodes but the NLP has room for {n}")
+    node_par = np.full((n, 2), FAR_M)
+    node_par[:n_real] = nodes
+    weights = np.r_[np.ones(n_real), np.zeros(n - n_real)]
+    par = np.r_[problem.z0, node_par.ravel(order="F"), weights]
+    par = np.r_[par, problem.speed_mps, problem.k0_per_m2, problem.mu, h]
+    lbw, ubw = _bounds(problem, N, nx)
+    w0 = _initial(problem, guess_z, guess_u, node_par, N, nx, h)
+    res = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0, p=par)
+    stats = solver.stats()
+    w = np.asarray(res["x"]).ravel()
+    u = np.clip(w[nx :: nx + 1][:N], -problem.bounds.u_max_rps, problem.bounds.u_max_rps)
+    grid = np.arange(N + 1) * h
+    z = _grid_states(problem.z0, u, problem.speed_mps, grid)
+    p = attraction_along(z, u, problem, nodes, grid)
+    objective = objective_value(problem, u, p, grid)
+    status = _STATUS.get(str(stats.get("return_status", "")), "failed")
+    if status == "failed" and stats.get("success", False):
+        status = "optimal"
+    return Refined(
+        status=status,
+        objective=objective,
+        iterations=int(stats.get("iter_count", 0)),
+        wall_s=time.perf_counter() - t0,
+        t_s=grid,
+        z=z,
+        u_rps=u,
+        p=p,
+        message=str(stats.get("return_status", "")),
+        speed_mps=problem.speed_mps,
+    )
+
+
+def _bounds(problem: RefineProblem, N: int, nx: int) -> tuple[np.ndarray, np.ndarray]:
+    """(5.29c-e) as variable bounds, the box shrunk by the sagitta (module docstring)."""
+    b = problem.bounds
+    margin = sagitta_m(problem.speed_mps, b.u_max_rps, problem.h_s)
+    size = (N + 1) * nx + N
+    lbw = np.full(size, -np.inf)
+    ubw = np.full(size, np.inf)
+    for k in range(1, N + 1):
+        base = k * (nx + 1)
+        lbw[base], ubw[base] = b.x_min_m + margin, b.x_max_m - margin  # (5.29d)
+        lbw[base + 1], ubw[base + 1] = b.y_min_m + margin, b.y_max_m - margin  # (5.29e)
+    u_idx = np.arange(N) * (nx + 1) + nx
+    lbw[u_idx], ubw[u_idx] = -b.u_max_rps, b.u_max_rps  # (5.29c)
+    return lbw, ubw
+
+
+def _initial(
+    problem: RefineProblem,
+    guess_z: np.ndarray,
+    guess_u: np.ndarray,
+    node_par: np.ndarray,
+    N: int,
+    nx: int,
+    h: float,
+) -> np.ndarray:
+    grid = np.arange(N + 1) * h
+    p = attraction_along(guess_z, guess_u, problem, node_par, grid)
+    w0 = np.zeros((N + 1) * nx + N)
+    for k in range(N + 1):
+        base = k * (nx + 1)
+        w0[base : base + 3] = guess_z[k]
+        w0[base + 3 : base + nx] = p[k]
+        if k < N:
+            w0[base + nx] = guess_u[k]
+    return w0
+
+
+def attraction_along(
+    z: np.ndarray,
+    u_rps: np.ndarray,
+    problem: RefineProblem,
+    nodes_xy_m: np.ndarray,
+    grid_s: np.ndarray,
+    substeps: int = 8,
+) -> np.ndarray:
+    """p_i at the grid times along the arcs from the grid states (exact decay integral by the
+    trapezoid rule on ``substeps`` points per interval); p_i(0) = 1."""
+    nodes = np.asarray(nodes_xy_m, dtype=float).reshape(-1, 2)
+    n = nodes.shape[0]
+    out = np.ones((grid_s.size, n))
+    log_p = np.zeros(n)
+    for k in range(u_rps.size):
+        h = grid_s[k + 1] - grid_s[k]
+        s = np.linspace(0.0, h, substeps + 1)
+        pts = dubins_arc(z[k], float(u_rps[k]), problem.speed_mps, s)[:, :2]
+        d2 = ((pts[:, None, :] - nodes[None, :, :]) ** 2).sum(axis=2)
+        rate = np.exp(-problem.k0_per_m2 * d2)  # (5.7) with q = 0: p' = -exp(-k0 d^2) p
+        log_p -= np.trapezoid(rate, s, axis=0)
+        out[k + 1] = np.exp(log_p)
+    return out
+
+
+def objective_value(
+    problem: RefineProblem, u_rps: np.ndarray, p: np.ndarray, grid_s: np.ndarray
+) -> float:
+    """(5.29a) by the trapezoid rule on the grid (p) and exactly for the piecewise-constant u."""
+    h = np.diff(grid_s)
+    attraction = problem.mu * np.trapezoid((p**2).sum(axis=1), grid_s)
+    return float(attraction + np.sum(u_rps**2 * h))

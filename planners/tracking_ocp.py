@@ -1,0 +1,285 @@
+"""The Chapter 4 tracking OCP as a receding-horizon planner plug-in (``tracking-ocp``).
+
+At every replanning time the planner states the OCP (4.4), (4.5a)-(4.5f), (4.7) from the
+snapshot: one UAV, each track an iceberg with xi_hat_0 and v from the track mean and p0 from its
+position covariance, the area from ``snapshot.area``, a horizon T_est (4.5). It solves it with a
+named strategy of :mod:`planners.ocp.solve` (``fast`` by default), warm-started from its own
+previous solution shifted by the time elapsed, and returns the path sampled every
+``path_dt_s`` seconds, which the autopilot flies as waypoints.
+
+If the solve fails, or takes longer than ``max_solve_s``, the plan falls back to the rest of the
+previous plan (or, with none, a pursuit of the area centre) and says so: status ``fallback``
+and a message naming the reason.
+
+Choice of p0: the OCP's scalar p is the variance per axis of an isotropic position error
+(Q = q I, R = r I in 4.4). A track's 2 x 2 position covariance is mapped to the isotropic one
+with the same trace, p0 = (P_xx + P_yy) / 2, the mean of the two position variances: it keeps
+the expected squared position error E|e|^2 = tr P, which is what the tracking objective weighs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from planners.base import take_params
+from planners.ocp.dubins_model import PathBounds, dubins_arc, turn_rate_limit_rps
+from planners.ocp.guess import shifted_guess
+from planners.ocp.horizon import estimated_horizon_s
+from planners.ocp.problem import OcpInstance, TrackingParams, intervals_for, tracking_instance
+from planners.ocp.result import OcpSolution
+from planners.ocp.solve import STRATEGIES, solve
+from sat_replay.types import (
+    Area,
+    ParamValue,
+    Plan,
+    PlanStage,
+    SolverStats,
+    TrackEstimate,
+    UavPlan,
+    UavState,
+    Vec2,
+    WorldSnapshot,
+)
+
+DEFAULTS: dict[str, ParamValue] = {
+    "mu1": 1e-4,  # Table 4.1
+    "mu2": 1e-6,
+    "mu3": 1e-3,
+    "q0_m2": 1.0,
+    "r_m2": 5e3,
+    "k0_per_m2": 3.3e-5,
+    "dt_s": 2.0,
+    "max_bank_deg": 25.0,  # u_max = g/U tan(25 deg)
+    "speed_mps": 22.0,  # used when the UAV state reports no speed
+    "eta_m": 0.0,  # margin around the area (5.29d-e); 0 is (4.4c-d)
+    "horizon_s": 0.0,  # 0: T_est (4.5) at every replan
+    "min_horizon_s": 60.0,
+    "interval_multiple": 8,  # round N up to a multiple: fewer distinct NLPs to build
+    "replan_period_s": 20.0,
+    "strategy": "fast",
+    "max_solve_s": 10.0,
+    "path_dt_s": 2.0,
+}
+
+
+@dataclass(frozen=True)
+class _Previous:
+    """The last successful solution and when it was computed."""
+
+    t_s: float
+    solution: OcpSolution
+
+
+class TrackingOcpPlanner:
+    """Receding-horizon tracking OCP of Chapter 4 for one UAV (see the module docstring)."""
+
+    name: ClassVar[str] = "tracking-ocp"
+    version: ClassVar[str] = "1.0.0"
+    description: ClassVar[str] = (
+        "Chapter 4 tracking OCP (4.4)-(4.7) in a receding horizon: one UAV reduces the "
+        "position uncertainty of every track; CasADi/IPOPT, warm-started"
+    )
+    oracle: ClassVar[bool] = False
+
+    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
+        self.params = take_params(self.name, params, DEFAULTS)
+        strategy = str(self.params["strategy"])
+        if strategy not in STRATEGIES:
+            from planners.base import PlannerParameterError
+
+            raise PlannerParameterError(
+                f"planner {self.name!r}: strategy {strategy!r} is unknown "
+                f"(known: {', '.join(sorted(STRATEGIES))})"
+            )
+        self.strategy = strategy
+        self.rng = rng
+        self.replan_period_s = float(self.params["replan_period_s"])
+        self.replan_on: frozenset[str] = frozenset()
+        self._previous: _Previous | None = None
+
+    # ------------------------------------------------------------------ set-up
+
+    def _float(self, key: str) -> float:
+        return float(self.params[key])  # type: ignore[arg-type]
+
+    def tracking_params(self, speed_mps: float) -> TrackingParams:
+        return TrackingParams(
+            mu1=self._float("mu1"),
+            mu2=self._float("mu2"),
+            mu3=self._float("mu3"),
+            speed_mps=speed_mps,
+            u_max_rps=turn_rate_limit_rps(speed_mps, math.radians(self._float("max_bank_deg"))),
+            q0_m2=self._float("q0_m2"),
+            r_m2=self._float("r_m2"),
+            k0_per_m2=self._float("k0_per_m2"),
+            dt_s=self._float("dt_s"),
+        )
+
+    def instance(self, uav: UavState, tracks: tuple[TrackEstimate, ...], area: Area) -> OcpInstance:
+        """The OCP at the snapshot: time 0 is the snapshot time, tracks as icebergs."""
+        speed = uav.speed_mps if uav.speed_mps > 0 else self._float("speed_mps")
+        prm = self.tracking_params(speed)
+        xi0 = np.array([t.mean[:2] for t in tracks], dtype=float)
+        v = np.array([t.mean[2:] for t in tracks], dtype=float)
+        p0 = np.array([0.5 * (t.covariance[0] + t.covariance[5]) for t in tracks])  # tr/2
+        bounds = PathBounds.from_area(area, prm.u_max_rps, self._float("eta_m"))
+        horizon = self._float("horizon_s")
+        if horizon <= 0.0:
+            horizon = estimated_horizon_s(np.array(uav.pose[:2]), xi0, speed)  # (4.5)
+        horizon = max(horizon, self._float("min_horizon_s"))
+        multiple = max(1, int(self.params["interval_multiple"]))
+        n = intervals_for(horizon, prm.dt_s)
+        n = multiple * math.ceil(n / multiple)
+        inst = tracking_instance(
+            xi0, v, p0, z0=np.array(uav.pose), bounds=bounds, horizon_s=n * prm.dt_s, params=prm
+        )
+        return inst.with_intervals(n)
+
+    # ------------------------------------------------------------------ planning
+
+    def plan(self, snapshot: WorldSnapshot) -> Plan:
+        t_start = time.perf_counter()
+        if not snapshot.uavs:
+            return self._plan(snapshot, (), SolverStats("fallback", message="no UAV in the snapshot"))
+        uav = snapshot.uavs[0]
+        others = tuple(self._remainder(snapshot, u) for u in snapshot.uavs[1:])
+        if not snapshot.tracks:
+            path = self._fallback_path(snapshot, uav)
+            stats = SolverStats(
+                "fallback",
+                wall_s=time.perf_counter() - t_start,
+                message="no tracks to plan for; " + path[1],
+            )
+            return self._plan(snapshot, (UavPlan(uav.uav_id, path=path[0]), *others), stats)
+        try:
+            inst = self.instance(uav, snapshot.tracks, snapshot.area)
+            guess = None
+            if self._previous is not None:
+                elapsed = snapshot.t_s - self._previous.t_s
+                guess = shifted_guess(inst, self._previous.solution.trajectory, elapsed)
+            options = {}
+            if STRATEGIES[self.strategy].solver == "ipopt":
+                options["ipopt.max_wall_time"] = self._float("max_solve_s")
+            sol = solve(inst, self.strategy, guess=guess, options=options)
+        except Exception as err:  # never raise for a feasible world: fall back, say why
+            return self._fallback(snapshot, uav, others, t_start, f"OCP set-up or solve failed: {err}")
+        if sol.stats.status not in ("optimal", "feasible"):
+            reason = f"solver status {sol.stats.status} ({sol.stats.message})"
+            return self._fallback(snapshot, uav, others, t_start, reason, sol)
+        if sol.stats.wall_s > self._float("max_solve_s"):
+            reason = f"solve took {sol.stats.wall_s:.2f} s > max_solve_s {self._float('max_solve_s')} s"
+            return self._fallback(snapshot, uav, others, t_start, reason, sol)
+        self._previous = _Previous(snapshot.t_s, sol)
+        path = _as_path(sol.path_xy(self._float("path_dt_s")))
+        order = _closest_approach_order(sol, inst, snapshot.tracks)
+        stats = SolverStats(
+            status=sol.stats.status,
+            objective=sol.objective,
+            wall_s=time.perf_counter() - t_start,
+            iterations=sol.stats.iterations,
+            message=(
+                f"{self.strategy}: {sol.stats.message}; horizon {inst.horizon_s:.0f} s, "
+                f"{inst.n_intervals} intervals, solver {sol.stats.solver_s:.3f} s, "
+                f"build {sol.stats.build_s:.2f} s"
+            ),
+        )
+        stages = (PlanStage("ocp", path=path, nodes=order, stats=stats),)
+        terms = (*sol.terms.items(), ("horizon_s", inst.horizon_s))
+        uavs = (UavPlan(uav.uav_id, path=path, order=order), *others)
+        return self._plan(snapshot, uavs, stats, stages, terms)
+
+    def _plan(
+        self,
+        snapshot: WorldSnapshot,
+        uavs: tuple[UavPlan, ...],
+        stats: SolverStats,
+        stages: tuple[PlanStage, ...] = (),
+        terms: tuple[tuple[str, float], ...] = (),
+    ) -> Plan:
+        return Plan(
+            t_s=snapshot.t_s,
+            planner=self.name,
+            version=self.version,
+            uavs=uavs,
+            stats=stats,
+            stages=stages,
+            terms=tuple((k, float(v)) for k, v in terms),
+        )
+
+    def _fallback(
+        self,
+        snapshot: WorldSnapshot,
+        uav: UavState,
+        others: tuple[UavPlan, ...],
+        t_start: float,
+        reason: str,
+        sol: OcpSolution | None = None,
+    ) -> Plan:
+        prev = self._remainder(snapshot, uav)
+        if prev.path or prev.waypoints:
+            path, what = prev.path, "flying the previous plan's remainder"
+            plan_uav = prev
+        else:
+            path, what = self._fallback_path(snapshot, uav)
+            plan_uav = UavPlan(uav.uav_id, path=path)
+        stats = SolverStats(
+            "fallback",
+            objective=sol.objective if sol is not None else math.nan,
+            wall_s=time.perf_counter() - t_start,
+            iterations=sol.stats.iterations if sol is not None else 0,
+            message=f"{reason}; {what}",
+        )
+        return self._plan(snapshot, (plan_uav, *others), stats)
+
+    @staticmethod
+    def _remainder(snapshot: WorldSnapshot, uav: UavState) -> UavPlan:
+        """The previous plan of this UAV from the path point nearest to it on."""
+        prev = snapshot.previous_plan.for_uav(uav.uav_id) if snapshot.previous_plan else None
+        if prev is None:
+            return UavPlan(uav.uav_id)
+        path = prev.path
+        if path:
+            pts = np.asarray(path)
+            k = int(np.argmin(np.hypot(pts[:, 0] - uav.x_m, pts[:, 1] - uav.y_m)))
+            path = path[k:]
+        return UavPlan(uav.uav_id, waypoints=prev.waypoints, path=path, order=prev.order)
+
+    def _fallback_path(self, snapshot: WorldSnapshot, uav: UavState) -> tuple[tuple[Vec2, ...], str]:
+        """A pure pursuit of the area centre over one replanning period and more."""
+        a = snapshot.area
+        centre = ((a.x_min_m + a.x_max_m) / 2, (a.y_min_m + a.y_max_m) / 2)
+        speed = uav.speed_mps if uav.speed_mps > 0 else self._float("speed_mps")
+        u_max = turn_rate_limit_rps(speed, math.radians(self._float("max_bank_deg")))
+        dt = self._float("path_dt_s")
+        z = np.array(uav.pose, dtype=float)
+        pts: list[Vec2] = [(float(z[0]), float(z[1]))]
+        for _ in range(max(1, math.ceil(2.0 * self.replan_period_s / dt))):
+            bearing = math.atan2(centre[1] - z[1], centre[0] - z[0])
+            err = (bearing - z[2] + math.pi) % (2 * math.pi) - math.pi
+            z = dubins_arc(z, float(np.clip(err, -u_max, u_max)), speed, np.array([dt]))[0]
+            pts.append((float(z[0]), float(z[1])))
+        return tuple(pts), "pursuing the area centre"
+
+
+def _as_path(xy: np.ndarray) -> tuple[Vec2, ...]:
+    return tuple((float(x), float(y)) for x, y in xy)
+
+
+def _closest_approach_order(
+    sol: OcpSolution, inst: OcpInstance, tracks: tuple[TrackEstimate, ...]
+) -> tuple[int, ...]:
+    """Track ids in the order the planned path passes closest to each (estimate moving by
+    (4.5d)), sampled every second."""
+    times = np.arange(0.0, inst.horizon_s + 1e-9, 1.0)
+    xy = sol.trajectory.z_at(times)[:, :2]
+    t_closest = []
+    for i, _ in enumerate(tracks):
+        est = inst.targets.xy0_m[i] + times[:, None] * inst.targets.v_mps[i]
+        t_closest.append(times[int(np.argmin(np.hypot(*(xy - est).T)))])
+    return tuple(tracks[i].target_id for i in np.argsort(t_closest, kind="stable"))
