@@ -26,10 +26,14 @@ fixed) with optional cell nodes, some edges possibly *locked* (y_e = 1 fixed):
   UAV's speed times a search horizon). D is joined to every cell at zero cost and {UAV, D} is
   locked, so the path UAV -> ... -> last cell is closed through D for free.
 
-Nodes and edges that no feasible solution can use are left out before solving: a cell i is kept
-only if a cycle through it and the mandatory nodes can be short enough (Euclidean triangle
-inequality: 2 max_m d(m, i) <= d_max for a cycle; d(UAV, i) + d(i, end) <= d_max for a path),
-and an edge {i, j} likewise with the edge in it.
+Nodes and edges that no feasible solution can use are left out before solving. With Euclidean
+distances, dropping nodes from a cycle never lengthens it, so a cell i can be in a feasible
+cycle only if the shortest cycle through the mandatory nodes and i alone fits the budget, and an
+edge {i, j} only if the shortest such cycle using the edge does. For a path these are
+d(UAV, i) + d(i, end) and d(UAV, i) + d(i, j) + d(j, end) (either way round). For a cycle
+through up to ``EXACT_MANDATORY_MAX`` objects they are computed exactly by Held-Karp dynamic
+programming over the objects (:func:`insertion_lengths`); beyond that the weaker triangle bound
+2 max_m d(m, i) is used.
 """
 
 from __future__ import annotations
@@ -39,6 +43,9 @@ from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
+EXACT_MANDATORY_MAX = 12
+"""Held-Karp over at most this many mandatory nodes (2^11 subsets)."""
 
 NodeKey = tuple[str, int]
 """("object", target_id), ("cell", cell index), ("uav", 0) or ("end", 0) for the dummy D."""
@@ -152,6 +159,88 @@ def _distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
 
 
+def _held_karp_paths(dm: np.ndarray) -> np.ndarray:
+    """g[S, j]: the shortest path from node 0 through exactly the nodes of the bitmask S over
+    nodes 1..m-1 (bit j-1 for node j), ending at j (inf where j is not in S); shape
+    (2^(m-1), m-1). ``dm`` (m, m) is the distance matrix of the mandatory nodes."""
+    m1 = dm.shape[0] - 1
+    size = 1 << m1
+    g = np.full((size, m1), np.inf)
+    for j in range(m1):
+        g[1 << j, j] = dm[0, j + 1]
+    inner = dm[1:, 1:]
+    for mask in range(1, size):
+        row = g[mask]
+        if not np.isfinite(row).any():
+            continue
+        for k in range(m1):
+            if mask >> k & 1:
+                continue
+            nxt = mask | (1 << k)
+            best = float(np.min(row + inner[:, k]))
+            if best < g[nxt, k]:
+                g[nxt, k] = best
+    return g
+
+
+def insertion_lengths(dm: np.ndarray) -> np.ndarray:
+    """P[a, b] (m, m): the shortest cycle through the m mandatory nodes opened between a and b,
+    i.e. the shortest path from b to a through all of them, so that the shortest cycle through
+    the mandatory nodes and any extra block X = (x_1 .. x_r) is min_{a != b} P[a, b] +
+    d(a, x_1) + len(X) + d(x_r, b) (both orientations appear as (a, b) and (b, a)).
+    Exact (Held-Karp); m >= 2."""
+    m = dm.shape[0]
+    if m == 2:
+        return np.array([[np.inf, dm[0, 1]], [dm[0, 1], np.inf]])
+    g = _held_karp_paths(dm)
+    m1 = m - 1
+    full = (1 << m1) - 1
+    P = np.full((m, m), np.inf)
+    # block right after node 0 (a = 0) or right before it (b = 0): the whole path from 0
+    P[0, 1:] = g[full]
+    P[1:, 0] = g[full]
+    # block between a and b, both != 0: 0 -> (S, ends at a) ... b -> (rest, back to 0)
+    masks = np.arange(1, full)
+    comp = full ^ masks
+    pair = g[masks][:, :, None] + g[comp][:, None, :]  # [S, a, b]
+    P[1:, 1:] = np.minimum(P[1:, 1:], pair.min(axis=0))
+    np.fill_diagonal(P, np.inf)
+    return P
+
+
+def _cycle_prune(
+    obj: np.ndarray, xy: np.ndarray, d: np.ndarray, d_max_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(keep (k,) for the k cells in ``xy[m:]``, cost (n, n) with inf for ruled-out edges):
+    the exact single-cell and single-edge tests of the module docstring."""
+    m = obj.shape[0]
+    n = xy.shape[0]
+    tol = 1e-9 * max(1.0, d_max_m)
+    dm = _distances(xy, obj)  # (n, m)
+    if m <= EXACT_MANDATORY_MAX:
+        P = insertion_lengths(_distances(obj, obj))
+        # one node i between a and b: P[a, b] + d(a, i) + d(i, b)
+        single = (P[None, :, :] + dm[:, :, None] + dm[:, None, :]).min(axis=(1, 2))
+        keep = single[m:] <= d_max_m + tol
+        # edge {i, j}: the block (i, j) between a and b, either orientation
+        via = P[None, None, :, :] + dm[:, None, :, None] + dm[None, :, None, :]
+        pair = via.min(axis=(2, 3)) + d
+        pair = np.minimum(pair, pair.T)
+        # an edge at a mandatory node a: the node after (or before) a in the cycle
+        for a in range(m):
+            at_a = (P[a][None, :] + dm).min(axis=1) + d[a]  # d(a, i) + d(i, b) + P[a, b]
+            pair[a, :] = pair[:, a] = at_a
+        allowed = pair <= d_max_m + tol
+        allowed[:m, :m] = True  # edges between mandatory nodes: kept
+    else:
+        keep = 2.0 * dm[m:].max(axis=1) <= d_max_m + tol
+        through = (dm[:, None, :] + dm[None, :, :]).max(axis=2) + d
+        allowed = through <= d_max_m + tol
+    cost = np.where(allowed, d, np.inf)
+    np.fill_diagonal(cost, np.inf)
+    return keep, cost
+
+
 def cycle_problem(
     object_xy_m: np.ndarray,
     object_ids: Sequence[int],
@@ -164,16 +253,11 @@ def cycle_problem(
     if obj.shape[0] < 2:
         raise ValueError("the mPCTSP cycle needs at least two object nodes; use path_problem")
     cells = np.asarray(cell_xy_m, dtype=float).reshape(-1, 2)
-    to_obj = _distances(cells, obj)  # (n_cell, n_obj)
-    keep = 2.0 * to_obj.max(axis=1) <= d_max_m  # a cycle through cell i and every object
+    all_xy = np.concatenate([obj, cells])
+    keep, _ = _cycle_prune(obj, all_xy, _distances(all_xy, all_xy), d_max_m)
     xy = np.concatenate([obj, cells[keep]])
     n_obj = obj.shape[0]
-    d = _distances(xy, xy)
-    # any cycle through edge {i, j} and object m is at least d(m, i) + d(i, j) + d(j, m)
-    dm = _distances(xy, obj)  # (n, n_obj)
-    through = (dm[:, None, :] + dm[None, :, :]).max(axis=2) + d
-    cost = np.where(through <= d_max_m + 1e-9, d, np.inf)
-    np.fill_diagonal(cost, np.inf)
+    _, cost = _cycle_prune(obj, xy, _distances(xy, xy), d_max_m)
     keys = tuple([("object", int(i)) for i in object_ids]) + tuple(
         ("cell", int(i)) for i in np.flatnonzero(keep)
     )

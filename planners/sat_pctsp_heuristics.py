@@ -24,6 +24,17 @@ from planners.sat_pctsp import PrizeCycleProblem
 _BIG = 1e15
 _EPS = 1e-9
 _EXCHANGE_TRIES = 6
+_ILS_ITERATIONS = 30
+
+
+def _succ(a: np.ndarray) -> np.ndarray:
+    """The cyclic successor of each entry (np.roll(a, -1), faster on short arrays)."""
+    return np.concatenate((a[1:], a[:1]))
+
+
+def _pred(a: np.ndarray) -> np.ndarray:
+    """The cyclic predecessor of each entry (np.roll(a, 1))."""
+    return np.concatenate((a[-1:], a[:-1]))
 
 
 class PrizeCycleHeuristics:
@@ -43,7 +54,7 @@ class PrizeCycleHeuristics:
         c = np.asarray(cycle, dtype=np.int64)
         if c.size < 2:
             return 0.0
-        return float(self.c[c, np.roll(c, -1)].sum())
+        return float(self.c[c, _succ(c)].sum())
 
     def value(self, cycle: Sequence[int]) -> tuple[float, float]:
         """(prize, -length): larger is better, lexicographically."""
@@ -56,6 +67,8 @@ class PrizeCycleHeuristics:
         """(L,) True where edge (cycle[k], cycle[k+1]) may be broken by an insertion."""
         L = len(cycle)
         ok = np.ones(L, dtype=bool)
+        if not self._locked:
+            return ok
         for k in range(L):
             if frozenset((cycle[k], cycle[(k + 1) % L])) in self._locked:
                 ok[k] = False
@@ -97,9 +110,15 @@ class PrizeCycleHeuristics:
         chain += [i for i in m if i not in chain]
         return chain
 
-    def insert_greedy(self, cycle: list[int], allowed: np.ndarray | None = None) -> list[int]:
+    def insert_greedy(
+        self,
+        cycle: list[int],
+        allowed: np.ndarray | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> list[int]:
         """Insert optional nodes (``allowed`` mask, default all) by the largest prize per metre
-        of detour, cheapest position, while the budget allows."""
+        of detour, cheapest position, while the budget allows; with ``rng`` the ratios are
+        jittered by up to 30 % (the perturbation of :meth:`iterated_search`)."""
         cycle = list(cycle)
         length = self.length(cycle)
         pool = ~self.mandatory & (self.prize > 0.0)
@@ -109,7 +128,7 @@ class PrizeCycleHeuristics:
         out = np.flatnonzero(pool)
         while out.size and len(cycle) >= 2:
             a = np.asarray(cycle, dtype=np.int64)
-            b = np.roll(a, -1)
+            b = _succ(a)
             delta = self.c[out][:, a] + self.c[out][:, b] - self.c[a, b][None, :]
             delta[:, ~self._open_positions(cycle)] = np.inf
             k = np.argmin(delta, axis=1)
@@ -118,6 +137,8 @@ class PrizeCycleHeuristics:
             if not fits.any():
                 break
             ratio = np.where(fits, self.prize[out] / np.maximum(best, _EPS), -np.inf)
+            if rng is not None:
+                ratio = ratio * (1.0 + 0.3 * rng.random(ratio.size))
             pick = int(np.argmax(ratio))
             node, pos = int(out[pick]), int(k[pick])
             cycle.insert(pos + 1, node)
@@ -135,7 +156,7 @@ class PrizeCycleHeuristics:
                 cycle.append(int(node))
                 continue
             a = np.asarray(cycle, dtype=np.int64)
-            b = np.roll(a, -1)
+            b = _succ(a)
             delta = self.c[node, a] + self.c[node, b] - self.c[a, b]
             delta[~self._open_positions(cycle)] = np.inf
             cycle.insert(int(np.argmin(delta)) + 1, int(node))
@@ -150,7 +171,7 @@ class PrizeCycleHeuristics:
             return list(cycle)
         free = self._open_positions(list(t))
         for _ in range(10 * L):
-            nxt = np.roll(t, -1)
+            nxt = _succ(t)
             old = self.c[t, nxt]
             gain = self.c[t[:, None], t[None, :]] + self.c[nxt[:, None], nxt[None, :]]
             gain = gain - old[:, None] - old[None, :]
@@ -176,9 +197,9 @@ class PrizeCycleHeuristics:
             L = t.size
             if L < 4:
                 break
-            prev, nxt = np.roll(t, 1), np.roll(t, -1)
+            prev, nxt = _pred(t), _succ(t)
             free = self._open_positions(cycle)  # position j is edge (t_j, t_j+1)
-            removable = free & np.roll(free, 1)
+            removable = free & _pred(free)
             saving = self.c[prev, t] + self.c[t, nxt] - self.c[prev, nxt]
             delta = self.c[t[:, None], t[None, :]] + self.c[t[:, None], nxt[None, :]]
             delta = delta - self.c[t, nxt][None, :]
@@ -244,10 +265,49 @@ class PrizeCycleHeuristics:
                     break
         return best
 
+    def replace_runs(self, cycle: list[int], max_run: int = 4, passes: int = 2) -> list[int]:
+        """Drop each run of 2..``max_run`` consecutive optional nodes in turn, refill greedily
+        without them (then with them), keep any improvement and go on scanning; ``passes``
+        sweeps at most. This trades one cluster of cells for another, which single exchanges
+        cannot."""
+        best = list(cycle)
+        best_val = self.value(best)
+        for _ in range(passes):
+            improved = False
+            for size in range(2, max_run + 1):
+                start = 0
+                while start < len(best):
+                    L = len(best)
+                    run = [best[(start + k) % L] for k in range(size)]
+                    start += 1
+                    if size > L or any(self.mandatory[v] for v in run):
+                        continue
+                    rest = [v for v in best if v not in run]
+                    if not self._chain_ok(rest):
+                        continue
+                    banned = np.ones(self.n, dtype=bool)
+                    banned[run] = False
+                    trial = self.insert_greedy(self.two_opt(rest), allowed=banned)
+                    trial = self.insert_greedy(self.two_opt(trial))
+                    if self.feasible(trial) and self.value(trial) > best_val:
+                        best, best_val, improved = trial, self.value(trial), True
+            if not improved:
+                break
+        return best
+
+    def _chain_ok(self, cycle: list[int]) -> bool:
+        """Every locked edge still joins consecutive nodes of ``cycle``."""
+        if len(cycle) < 2:
+            return not self._locked
+        pairs = {frozenset((cycle[k], cycle[(k + 1) % len(cycle)])) for k in range(len(cycle))}
+        return all(e in pairs for e in self._locked) and (
+            len(cycle) > 2 or self.problem.double is not None
+        )
+
     def _weakest(self, cycle: list[int], count: int) -> list[int]:
         """The optional nodes of ``cycle`` giving the least prize per metre of detour."""
         t = np.asarray(cycle, dtype=np.int64)
-        prev, nxt = np.roll(t, 1), np.roll(t, -1)
+        prev, nxt = _pred(t), _succ(t)
         saving = self.c[prev, t] + self.c[t, nxt] - self.c[prev, nxt]
         score = self.prize[t] / np.maximum(saving, _EPS)
         order = [int(t[i]) for i in np.argsort(score, kind="stable") if not self.mandatory[t[i]]]
@@ -264,6 +324,42 @@ class PrizeCycleHeuristics:
             if not self.feasible(trial) or self.value(trial) <= self.value(best):
                 break
             best = trial
+        return best
+
+    def iterated_search(
+        self, cycle: list[int], iterations: int = _ILS_ITERATIONS, seed: int = 0
+    ) -> list[int]:
+        """Iterated local search: remove a random run of optional nodes (or the weakest few),
+        re-insert greedily with jittered ratios, shorten, keep the result if it is better.
+        A fixed number of iterations from a fixed seed, so the answer is reproducible."""
+        rng = np.random.default_rng(seed)
+        best = list(cycle)
+        best_val = self.value(best)
+        for _ in range(iterations):
+            optional = [i for i, v in enumerate(best) if not self.mandatory[v]]
+            if not optional:
+                break
+            trial = list(best)
+            if rng.random() < 0.5:  # a run of consecutive optional nodes
+                size = int(rng.integers(1, max(2, len(optional) // 3) + 1))
+                start = int(rng.integers(0, len(trial)))
+                removed = [
+                    trial[(start + k) % len(trial)]
+                    for k in range(len(trial))
+                    if not self.mandatory[trial[(start + k) % len(trial)]]
+                ][:size]
+            else:  # the weakest few
+                removed = self._weakest(trial, int(rng.integers(1, 4)))
+            if any(frozenset((a, b)) in self._locked for a in removed for b in trial):
+                removed = [v for v in removed if not any(
+                    frozenset((v, b)) in self._locked for b in trial)]
+            trial = [v for v in trial if v not in removed]
+            if len(trial) == 2 and self.problem.double is None:
+                continue
+            trial = self.insert_greedy(self.shorten(trial), rng=rng)
+            trial = self.insert_greedy(self.shorten(trial))
+            if self.feasible(trial) and self.value(trial) > best_val:
+                best, best_val = trial, self.value(trial)
         return best
 
     # --- seeds -------------------------------------------------------------------------------
@@ -297,7 +393,8 @@ class PrizeCycleHeuristics:
                 candidates.append(self.improve(fixed))
         if not candidates:
             return None
-        return max(candidates, key=self.value)
+        best = self.replace_runs(max(candidates, key=self.value))
+        return self.iterated_search(best)
 
     def from_lp(self, node_values: np.ndarray, deep: bool = False) -> list[int] | None:
         """LP-guided: the nodes with x_i >= 1/2, largest first, by cheapest insertion into the

@@ -86,10 +86,14 @@ class BranchAndCut:
         self._root_z = -math.inf
         self._root_rc: np.ndarray | None = None
         self._stale_fixing = False
+        self._timed_out = False  # the deadline was reached (or a solve stopped on it)
 
     # --- bookkeeping -------------------------------------------------------------------------
     def _remaining_s(self) -> float:
-        return self.deadline - time.perf_counter()
+        left = self.deadline - time.perf_counter()
+        if left <= 0:
+            self._timed_out = True
+        return left
 
     def _target(self) -> float:
         """A node is worth exploring only if its bound is below this."""
@@ -135,6 +139,9 @@ class BranchAndCut:
                 return None
             lp = self.relax.model.solve_lp(self._remaining_s())
             self.rounds += 1
+            if lp.status == "time_limit":
+                self._timed_out = True
+                return None
             if lp.status != "optimal" or lp.x is None:
                 return lp
             if prune and lp.objective >= self._target():
@@ -202,6 +209,7 @@ class BranchAndCut:
         self._lp_tour(root)
         self._fix()
         heap = [_Node(root.objective, 0, 0, ())]
+        unresolved: list[_Node] = []  # nodes whose LP failed: their bound stays in the result
         seq = 1
         while heap:
             node = heapq.heappop(heap)
@@ -219,13 +227,21 @@ class BranchAndCut:
             if lp is None:
                 heapq.heappush(heap, node)
                 break
-            if lp.status != "optimal" or lp.x is None or lp.objective >= self._target():
+            if lp.status == "infeasible" or (lp.x is not None and lp.objective >= self._target()):
+                continue
+            if lp.status != "optimal" or lp.x is None:  # solver failure: the node stays open
+                unresolved.append(node)
                 continue
             x = lp.x
-            if np.abs(x - np.round(x)).max() < _INTEGRAL_TOL:  # no subtour row violated: a tour
+            if np.abs(x - np.round(x)).max() < _INTEGRAL_TOL:
                 cycles = cycles_of(self.n, self.relax.cols[x > 0.5])
-                if len(cycles) == 1:
+                if len(cycles) == 1:  # the usual case: separation left no subtour
                     self._offer(cycles[0])
+                else:  # the cut loop ran out of rounds: cut these subtours, visit again
+                    self.relax.add_rows([subtour_handle(self.n, c) for c in cycles])
+                    self.cuts += len(cycles)
+                    heapq.heappush(heap, _Node(lp.objective, node.neg_depth, seq, node.decisions))
+                    seq += 1
                 continue
             if self.nodes % 10 == 1:
                 self._lp_tour(lp)
@@ -236,7 +252,7 @@ class BranchAndCut:
                     child = (*node.decisions, (i, j, value))
                     heapq.heappush(heap, _Node(child_bounds[value], node.neg_depth - 1, seq, child))
                     seq += 1
-        heap = [nd for nd in heap if nd.bound < self._target()]
+        heap = [nd for nd in heap + unresolved if nd.bound < self._target()]
         open_bound = min((nd.bound for nd in heap), default=self.best_len)
         return self._outcome(open_bound, root.objective)
 
@@ -261,7 +277,12 @@ class BranchAndCut:
                 model.set_col_bounds(np.array([col]), np.array([value]), np.array([value]))
                 probe = model.solve_lp(self._remaining_s())
                 self.rounds += 1
-                bounds[value] = probe.objective if probe.status == "optimal" else math.inf
+                if probe.status == "optimal":
+                    bounds[value] = probe.objective
+                elif probe.status == "infeasible":
+                    bounds[value] = math.inf
+                else:  # out of time or a solver failure: only the parent's bound is known
+                    bounds[value] = z
             model.set_col_bounds(np.array([col]), self._lo[col : col + 1], self._hi[col : col + 1])
             low, high = sorted(b - z for b in bounds.values())
             score = 5.0 / 6.0 * low + 1.0 / 6.0 * high
@@ -274,8 +295,7 @@ class BranchAndCut:
     def _outcome(self, bound: float, root_bound: float) -> SearchOutcome:
         bound = self.rule.tidy(max(bound, root_bound), self.best_len)
         optimal = self.rule.proves(bound, self.best_len)
-        timed_out = self._remaining_s() <= 0
-        status = "optimal" if optimal else ("time_limit" if timed_out else "feasible")
+        status = "optimal" if optimal else ("time_limit" if self._timed_out else "feasible")
         return SearchOutcome(
             tour=self.best_tour,
             length=self.best_len,

@@ -125,8 +125,9 @@ def _random_pose_pairs(n_far: int, n_close: int, seed: int):
 def test_matches_ompl_on_random_poses() -> None:
     # OMPL snaps headings within 5e-7 rad of the line of sight to it and returns the straight
     # distance below 1e-6 ρ (its DUBINS_EPS); random poses land there with probability ~1e-6.
-    # (Hypothesis, aimed at those edges, finds them: there OMPL's answer is the exact distance to
-    # its snapped goal, and ours the one to the goal as given.)
+    # Hypothesis, aimed at those edges, finds them: there OMPL's answer is our distance to its
+    # snapped goal or, rarely, about the straight length where a loop is provably needed (see
+    # test_sideways_cases_where_ompl_returns_the_straight_length).
     ompl_distance = _ompl_distance()
     for a, b, rho in _random_pose_pairs(n_far=300, n_close=300, seed=7):
         want = ompl_distance(a, b, rho)
@@ -146,6 +147,12 @@ def test_coincident_poses_have_zero_length(rho: float) -> None:
         assert path.length <= 1e-9 * rho, (pose, same, path)
         point_path = dubins_path_to_point(pose, pose[:2], rho)
         assert point_path.length == 0.0
+        # Closer than the module's tolerance (1e-12 × coordinates): the start itself, never a
+        # loop of 2πρ (the exact answer for a point 1e-13 m behind, beyond what floats resolve).
+        scale_m = max(rho, 2.0 * (abs(pose[0]) + abs(pose[1])))
+        r_m, bearing = 0.5e-12 * scale_m * rng.random(), rng.uniform(0, 7)
+        near = (pose[0] + r_m * math.cos(bearing), pose[1] + r_m * math.sin(bearing))
+        assert dubins_distance_to_point(pose, near, rho) == 0.0
 
 
 def test_straight_ahead_is_the_euclidean_distance() -> None:
@@ -173,6 +180,55 @@ def test_tiny_radius_tends_to_euclidean() -> None:
         assert (
             euclid - 1e-12 <= dubins_distance_to_point(a, b[:2], rho) <= euclid + 2 * math.pi * rho
         )
+
+
+@pytest.mark.parametrize("lateral_unit", [1e-7, -3e-6, 1e-5, -2e-3, 0.05])
+def test_sideways_step_needs_a_loop_unless_there_is_room(lateral_unit: float) -> None:
+    # Goal with the start's heading, δ to the side and f ahead (δ < 2ρ). An S-curve of two arcs
+    # φ and a straight s gives f² − δ(4ρ − δ) = s² ≥ 0, so with f < √(δ(4ρ − δ)) every Dubins
+    # word must loop: LSL / RSR turn 2π in all, LSR / RSL need φ > π, CCC has 2·middle > 2π.
+    # With room, a path of arcs φ0 (2ρ(1 − cos φ0) = δ) and a straight f − √(δ(4ρ − δ)) exists.
+    # (δ stays well above the 1e-12 × coordinates / ρ tolerance of planners/dubins.py.)
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        rho = float(rng.choice([0.5, 1.0, 105.8]))
+        x0, y0, th = rng.uniform(-300, 300), rng.uniform(-300, 300), rng.uniform(-7, 7)
+        delta = abs(lateral_unit) * rho
+        room = math.sqrt(delta * (4 * rho - delta))
+        side = math.copysign(1.0, lateral_unit)
+        for f_m, loops in ((0.5 * room, True), (3.0 * room, False)):
+            goal = _rigid((f_m / rho, side * delta / rho, 0.0), x0, y0, th, rho)
+            length = dubins_distance((x0, y0, th), goal, rho)
+            if loops:
+                assert 2 * math.pi * rho * (1 - 1e-12) <= length <= 2 * math.pi * rho + f_m + delta
+            else:
+                phi0 = math.acos(1.0 - delta / (2.0 * rho))
+                upper = 2.0 * rho * phi0 + f_m - room
+                assert math.hypot(f_m, delta) * (1 - 1e-12) <= length <= upper * (1 + 1e-9)
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "rho"),
+    [
+        (
+            (-24.0413217661888, -12.558130419121724, 6.103515625e-05),
+            (-24.034864246657552, -12.558130419121724, 6.103515625e-05),
+            105.8,
+        ),
+        (
+            (-28.26223552696557, 0.0, 0.00012321910198690993),
+            (-28.262112307863582, 0.0, 0.00012321910198690993),
+            1.0,
+        ),
+    ],
+)
+def test_sideways_cases_where_ompl_returns_the_straight_length(start, goal, rho) -> None:
+    # Found by hypothesis against OMPL, which returns about the straight distance here.
+    c, s = math.cos(start[2]), math.sin(start[2])
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    f_m, delta = c * dx + s * dy, abs(-s * dx + c * dy)
+    assert goal[2] == start[2] and f_m < math.sqrt(delta * (4 * rho - delta))  # must loop
+    assert dubins_distance(start, goal, rho) >= 2 * math.pi * rho
 
 
 # Hand-built tangencies, in units of ρ from a start pose (0, 0, 0), moved by random rigid motions

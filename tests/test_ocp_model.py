@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 
-import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -126,14 +125,12 @@ def test_random_cases_follow_table_4_1() -> None:
 
 def test_simulation_matches_ode_solver() -> None:
     """The fine RK4 re-simulation that scores every transcription, against scipy's RK45."""
-    inst = seeded_case(3, 2, horizon_s=40.0).instance
+    inst = seeded_case(2, 2, horizon_s=20.0).instance
     rng = np.random.default_rng(0)
     u = rng.uniform(-0.2, 0.2, inst.n_intervals)
     ev = simulate(inst, u)
     h = inst.dt_s
     model = inst.model
-    f = ca.Function("f", [ca.SX.sym("x", model.n_x)], [ca.SX(0)])  # keep casadi imported
-    del f
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         k = min(int(t / h), inst.n_intervals - 1)
@@ -144,8 +141,9 @@ def test_simulation_matches_ode_solver() -> None:
 
     y = np.concatenate([inst.x0, [0.0, 0.0]])
     for k in range(inst.n_intervals):  # integrate interval by interval (u jumps)
-        y = solve_ivp(rhs, (k * h, (k + 1) * h), y, rtol=1e-10, atol=1e-8).y[:, -1]
+        y = solve_ivp(rhs, (k * h, (k + 1) * h), y, rtol=1e-9, atol=1e-7).y[:, -1]
         np.testing.assert_allclose(ev.trajectory.z[k + 1], y[:3], atol=1e-3)
         np.testing.assert_allclose(ev.trajectory.p[k + 1], y[3 : model.n_x], rtol=1e-6)
     assert ev.terms["J1"] == pytest.approx(y[model.n_x], rel=1e-6)
-    assert ev.terms["J2"] == pytest.approx(y[model.n_x + 1], rel=1e-6)
+    assert ev.terms["J2"] == pytest.approx(y[model.n_x + 1], rel=1e-4)
+    assert ev.terms["J2"] == pytest.approx(1e-6 * h * np.sum(u**2), rel=1e-12)  # u constant

@@ -30,7 +30,7 @@ from planners.ocp.problem import (
     stack_model,
 )
 from planners.ocp.result import OcpSolution, Trajectory
-from planners.ocp.solve import solve
+from planners.ocp.solve import STRATEGIES, solve
 from planners.ocp.uncertainty import attraction_rhs
 from sat_replay.types import Area
 
@@ -120,14 +120,26 @@ def solve_attraction_ocp(
     over ``t_end_s`` seconds on a ``dt_s`` grid; ``mu`` weighs attraction against turn rate
     (5.34 suggests 6 / n_cell), ``k0`` in m^-2 (5.30), ``u_max`` in rad/s, ``speed`` in m/s.
 
-    ``initial_guess``: a trajectory (e.g. the previous solution shifted) to start from; by
-    default a pure pursuit of the nodes in order.
+    ``initial_guess``: a trajectory (e.g. the previous solution shifted) to start from, or a
+    previous solution (of the same number of nodes and intervals: a primal-dual warm start);
+    by default a pure pursuit of the nodes in order. The attraction kernel of (5.7) is narrow
+    (1/sqrt(2 k0) = 32 m, 1.4 s of flight, for Table 5.1's k0), so each interval is integrated
+    with :func:`attraction_substeps` RK4 steps (4 for dt_s = 2 s).
     """
     bounds = PathBounds.from_area(area, u_max, eta_m)  # (5.29c-e)
+    substeps = attraction_substeps(dt_s, speed, k0)
     inst = attraction_instance(
         z0, nodes, bounds, t_end_s=t_end_s, mu=mu, k0_per_m2=k0, speed_mps=speed, dt_s=dt_s
     )
-    if isinstance(initial_guess, OcpSolution):
-        initial_guess = initial_guess.trajectory
     guess = initial_guess if initial_guess is not None else order_guess(inst, list(range(len(inst.p0))))
-    return solve(inst, strategy, guess=guess, options=options)
+    return solve(inst, STRATEGIES[strategy].with_substeps(substeps), guess=guess, options=options)
+
+
+KERNEL_STEP = 0.35
+"""Largest RK4 step, as a fraction of the kernel width 1/sqrt(2 k0) flown, that keeps the
+attraction states within about 1e-4 of an exact integration."""
+
+
+def attraction_substeps(dt_s: float, speed_mps: float, k0_per_m2: float) -> int:
+    """RK4 steps per interval so that one step flies at most KERNEL_STEP kernel widths."""
+    return max(1, math.ceil(dt_s * speed_mps * math.sqrt(2.0 * k0_per_m2) / KERNEL_STEP))

@@ -73,6 +73,13 @@ class SolveStats:
     guess_s: float
     solver: str
     message: str = ""
+    cpu_s: float = 0.0
+    """Process CPU time of the solve call (on a shared machine wall time can be far larger)."""
+    variables: int = 0
+    """Number of NLP decision variables."""
+    timings: dict[str, float] = field(default_factory=dict)
+    """Solver-reported ``t_proc_<fn>``/``t_wall_<fn>`` seconds and ``n_call_<fn>`` counts of
+    the NLP functions (nlp_f, nlp_g, nlp_grad_f, nlp_jac_g, nlp_hess_l)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,7 +96,10 @@ class OcpSolution:
     terms: dict[str, float]
     stats: SolveStats
     n_intervals: int
+    substeps: int = 1
+    model_key: tuple[object, ...] = ()
     primal: np.ndarray | None = field(default=None, repr=False)
+    """The NLP's variables at the solution (in its own, possibly scaled, coordinates)."""
     multipliers: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import casadi as ca
@@ -16,7 +16,7 @@ from planners.ocp.nlp import TranscribedNlp
 from planners.ocp.problem import OcpInstance, OcpModel
 from planners.ocp.result import OcpSolution, SolveStats, Trajectory
 from planners.ocp.shooting import transcribe_multiple_shooting
-from planners.ocp.structured import transcribe_structured
+from planners.ocp.structured import stage_functions, transcribe_structured
 
 Transcribe = Callable[[OcpModel, int], TranscribedNlp]
 
@@ -46,6 +46,14 @@ class Strategy:
     solver: str = "ipopt"
     options: Mapping[str, Any] = field(default_factory=dict)
     guess: str = "centre"
+    substeps: int = 1
+    """RK4 steps per control interval, for the shooting transcriptions."""
+
+    def with_substeps(self, substeps: int) -> Strategy:
+        """The same strategy with ``substeps`` RK4 steps per interval (shooting only)."""
+        if self.transcribe not in (transcribe_multiple_shooting, transcribe_structured):
+            return self
+        return replace(self, substeps=int(substeps))
 
 
 THESIS_STRATEGIES = ("collocation", "combined", "bfgs", "bfgs-loose")
@@ -176,33 +184,74 @@ def initial_guess(instance: OcpInstance, kind: str) -> Trajectory:
     raise ValueError(f"unknown initial guess {kind!r} (known: centre, order)")
 
 
+IPOPT_WARM: dict[str, Any] = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.mu_init": 1e-4,
+    "ipopt.warm_start_bound_push": 1e-6,
+    "ipopt.warm_start_mult_bound_push": 1e-6,
+    "ipopt.warm_start_slack_bound_push": 1e-6,
+}
+"""Primal-dual warm start (a previous solution of the same NLP)."""
+
+
+def _same_nlp(sol: OcpSolution, strat: Strategy, instance: OcpInstance, tn: TranscribedNlp) -> bool:
+    return (
+        sol.strategy == strat.name
+        and sol.substeps == strat.substeps
+        and sol.model_key == instance.model.key
+        and sol.n_intervals == instance.n_intervals
+        and sol.primal is not None
+        and sol.primal.shape == (tn.n_w,)
+        and sol.multipliers is not None
+    )
+
+
 def solve(
     instance: OcpInstance,
     strategy: str | Strategy = "fast",
-    guess: Trajectory | None = None,
+    guess: Trajectory | OcpSolution | None = None,
     *,
     options: Mapping[str, Any] | None = None,
 ) -> OcpSolution:
     """Solve ``instance`` with a named strategy (see :data:`STRATEGIES`).
 
-    ``guess`` overrides the strategy's initial guess (e.g. the shifted previous solution of a
-    receding horizon); ``options`` are merged over the strategy's solver options. Never raises
-    for a solver failure: the status says so.
+    ``guess`` overrides the strategy's initial guess: a trajectory (e.g. the shifted previous
+    solution of a receding horizon), or a solution; a solution of the same NLP (same strategy,
+    model and grid) warm-starts IPOPT with its primal and dual values. ``options`` are merged
+    over the strategy's solver options. Never raises for a solver failure: the status says so.
     """
     strat = STRATEGIES[strategy] if isinstance(strategy, str) else strategy
     t_start = time.perf_counter()
+    c_start = time.process_time()
     tb = time.perf_counter()
-    tn = strat.transcribe(instance.model, instance.n_intervals)
+    cb = time.process_time()
+    if strat.substeps != 1:
+        tn = strat.transcribe(instance.model, instance.n_intervals, strat.substeps)  # type: ignore[call-arg]
+    else:
+        tn = strat.transcribe(instance.model, instance.n_intervals)
     opts = {**strat.options, **(options or {})}
-    fn, build_solver_s = solver_for(tn, strat.solver, opts)
+    exact = isinstance(guess, OcpSolution) and _same_nlp(guess, strat, instance, tn)
+    if exact and strat.solver == "ipopt":
+        opts = {**opts, **IPOPT_WARM}
+    fn, _ = solver_for(tn, strat.solver, opts)
+    stage_functions(instance.model, 1, True)  # compiled once per model: the rollouts use it
     build_s = time.perf_counter() - tb
+    build_cpu_s = time.process_time() - cb
     tg = time.perf_counter()
-    traj0 = guess if guess is not None else initial_guess(instance, strat.guess)
-    w0 = tn.initial(instance, traj0)
+    warm: dict[str, Any] = {}
+    if isinstance(guess, OcpSolution) and exact:
+        assert guess.primal is not None and guess.multipliers is not None
+        w0 = guess.primal
+        warm = {"lam_x0": guess.multipliers[0], "lam_g0": guess.multipliers[1]}
+    else:
+        if isinstance(guess, OcpSolution):
+            guess = guess.trajectory
+        traj0 = guess if guess is not None else initial_guess(instance, strat.guess)
+        w0 = tn.initial(instance, traj0)
     lbw, ubw = tn.bounds(instance)
     guess_s = time.perf_counter() - tg
     ts = time.perf_counter()
-    res = fn(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0, p=tn.parameters(instance))
+    res = fn(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0, p=tn.parameters(instance), **warm)
     solver_s = time.perf_counter() - ts
     try:
         st = fn.stats()
@@ -211,16 +260,22 @@ def solve(
     w = np.asarray(res["x"]).ravel()
     traj, terms = tn.read(w, instance)
     wall_s = time.perf_counter() - t_start - build_s
+    cpu_s = time.process_time() - c_start - build_cpu_s
     stats = SolveStats(
         status=_status(st),
         success=bool(st.get("success", False)),
         iterations=int(st.get("iter_count", 0)),
         wall_s=wall_s,
         solver_s=solver_s,
-        build_s=build_s if build_solver_s > 0 else 0.0,
+        build_s=build_s,
         guess_s=guess_s,
         solver=strat.solver,
         message=str(st.get("return_status", "")),
+        cpu_s=max(0.0, cpu_s),
+        variables=tn.n_w,
+        timings={
+            k: float(v) for k, v in st.items() if k.startswith(("t_proc_", "t_wall_", "n_call_"))
+        },
     )
     return OcpSolution(
         strategy=strat.name,
@@ -229,6 +284,8 @@ def solve(
         terms=terms,
         stats=stats,
         n_intervals=instance.n_intervals,
+        substeps=strat.substeps,
+        model_key=instance.model.key,
         primal=w,
         multipliers=(np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()),
     )

@@ -6,6 +6,7 @@ Failed runs (``error`` set) are left out of every statistic and counted in ``fai
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -81,7 +82,7 @@ def plot_campaign(
     spread: str = "std",
     title: str | None = None,
 ) -> Path:
-    """Draw H against ``x`` per planner, mean line with a band (mean ± std, or the
+    """Draw H against ``x`` per planner, mean with bars (± one std, or the
     interquartile range for ``spread="iqr"``), one panel per combination of the ``facet``
     columns; save to ``out_path`` (format from its suffix, e.g. .png)."""
     if spread not in SPREADS:
@@ -97,6 +98,8 @@ def plot_campaign(
         1, len(panels), figsize=(6.4 * len(panels), 4.4), squeeze=False, sharey=True
     )
     planners = frame["planner"].unique(maintain_order=True).to_list()
+    values = sorted(frame[x].unique().to_list())
+    step = min((b - a for a, b in itertools.pairwise(values)), default=1.0)
     for ax, panel in zip(axes[0], panels, strict=True):
         sub = frame
         for key, value in zip(facet, panel, strict=True):
@@ -106,27 +109,39 @@ def plot_campaign(
             s = stats.filter((pl.col("planner") == planner) & (pl.col("n") > 0))
             if s.is_empty():
                 continue
-            xs, mean = s[x].to_numpy(), s["mean"].to_numpy()
+            mean = s["mean"].to_numpy()
             if spread == "std":
                 std = s["std"].fill_null(0.0).to_numpy()
                 lo, hi = mean - std, mean + std
             else:
                 lo, hi = s["q25"].to_numpy(), s["q75"].to_numpy()
+            # planners side by side around each x value, so the bars do not hide each other
+            xs = s[x].to_numpy() + (i - (len(planners) - 1) / 2) * 0.06 * step
             style, width = _STYLE.get(planner, ("--", 1.4))
-            color = f"C{i}"
-            ax.plot(xs, mean, style, lw=width, marker="o", ms=4, color=color, label=planner)
-            ax.fill_between(xs, lo, hi, color=color, alpha=0.15, lw=0)
+            ax.errorbar(
+                xs,
+                mean,
+                yerr=[mean - lo, hi - mean],
+                fmt=style,
+                lw=width,
+                marker="o",
+                ms=4,
+                capsize=3,
+                elinewidth=1.0,
+                color=f"C{i}",
+                label=planner,
+            )
         ax.set_xlabel(_LABELS.get(x, x))
         ax.grid(alpha=0.3)
         if facet:
             ax.set_title(", ".join(f"{k} = {v}" for k, v in zip(facet, panel, strict=True)))
     axes[0][0].set_ylabel(_LABELS["score_H"])
-    band = "mean ± 1 std" if spread == "std" else "mean, band = interquartile range"
+    band = "mean ± 1 std" if spread == "std" else "mean, bars: interquartile range"
     axes[0][-1].legend(title=f"planner ({band})", fontsize=8, title_fontsize=8)
     counts = frame.filter(pl.col("error").is_null()).group_by("planner", x).len()["len"]
     lo_n, hi_n = int(counts.min() or 0), int(counts.max() or 0)  # type: ignore[arg-type]
     n_text = f"{lo_n}" if lo_n == hi_n else f"{lo_n}–{hi_n}"
-    fig.suptitle(title or f"H against {x}, {n_text} runs per point")
+    fig.suptitle(title or f"Score H against {_LABELS.get(x, x)}: {n_text} runs per point")
     fig.tight_layout()
     out_path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_path, dpi=120)
