@@ -72,8 +72,8 @@ from planners.sat_pctsp import (
 )
 from planners.sat_pctsp_bc import solve_prize_cycle
 from planners.sat_refine import (
-    RefineProblem,
     Refined,
+    RefineProblem,
     attraction_weight,
     prepare,
     refine,
@@ -97,12 +97,13 @@ DEFAULTS: dict[str, ParamValue] = {
     "dt_sim_s": 40.0,
     "event_based": False,
     "time_budget_s": 3.0,
-    "pctsp_time_s": 1.0,
+    "pctsp_time_s": 0.5,
     "ocp_time_s": 1.0,
     "t_end_s": 100.0,
     "eta_m": 150.0,
     "ocp_dt_s": 2.0,
     "ocp_max_nodes": 12,
+    "ocp_substeps": 1,
     "p_ideal_cap": P_IDEAL_CAP,
     "lost_probability": 0.2,
     "t_ideal_max_s": 600.0,
@@ -184,6 +185,7 @@ class SatPlanner:
             float(self.params["t_end_s"]),
             float(self.params["ocp_dt_s"]),
             float(self.params["ocp_time_s"]),
+            int(self.params["ocp_substeps"]),
         )
 
     # --- the pipeline -------------------------------------------------------------------------
@@ -234,7 +236,9 @@ class SatPlanner:
             return run
         self._ocp(snapshot, uav, seq, traversal, trail, cells, run, deadline)
         if bool(self.params["event_based"]):
-            run.path = _cut_after_first_object(run.path, seq, trail, float(self.params["path_step_s"]))
+            run.path = _cut_after_first_object(
+                run.path, seq, trail, float(self.params["path_step_s"])
+            )
         return run
 
     # --- 1. object nodes ------------------------------------------------------------------------
@@ -264,7 +268,9 @@ class SatPlanner:
                 SolverStats("optimal", objective=p_ideal, wall_s=wall),
             )
         )
-        run.terms += [("p_ideal", p_ideal)] + [(f"t_ideal.{o.target_id}", o.t_ideal_s) for o in objects]
+        run.terms += [("p_ideal", p_ideal)] + [
+            (f"t_ideal.{o.target_id}", o.t_ideal_s) for o in objects
+        ]
         run.terms.append(("wall.object_nodes", wall))
         if objects:
             run.path = [(uav.x_m, uav.y_m), *_xy(np.array([o.ideal_m for o in objects]))]
@@ -292,8 +298,12 @@ class SatPlanner:
             if limit <= 0.05:
                 raise StageFailed("no time left in the planner's budget")
             budget = distance_limit(
-                uav.pose, objects, speed, float(self.params["search_horizon_s"]),
-                snapshot.area, eta,
+                uav.pose,
+                objects,
+                speed,
+                float(self.params["search_horizon_s"]),
+                snapshot.area,
+                eta,
             )
             problem = self._problem(uav, objects, cells, budget)
             warm = None
@@ -352,7 +362,9 @@ class SatPlanner:
         prizes = cells.prizes if cells is not None else np.zeros(0)
         if len(objects) >= 2:
             xy = np.array([o.ideal_m for o in objects])
-            return cycle_problem(xy, [o.target_id for o in objects], cell_xy, prizes, budget.d_max_m)
+            return cycle_problem(
+                xy, [o.target_id for o in objects], cell_xy, prizes, budget.d_max_m
+            )
         end = objects[0].ideal_m if objects else None
         end_id = objects[0].target_id if objects else -1
         return path_problem(uav.position, cell_xy, prizes, budget.d_max_m, end, end_id)
@@ -524,8 +536,14 @@ class SatPlanner:
         nodes = self._ocp_nodes(snapshot, seq, trav, trail)[: int(self.params["ocp_max_nodes"])]
         bounds = PathBounds.from_area(snapshot.area, u_max, float(self.params["eta_m"]))
         problem = RefineProblem(
-            np.array(uav.pose), nodes, bounds, speed,
-            float(snapshot.params.get("k0_per_m2", 5e-4)), mu, horizon, dt,
+            np.array(uav.pose),
+            nodes,
+            bounds,
+            speed,
+            float(snapshot.params.get("k0_per_m2", 5e-4)),
+            mu,
+            horizon,
+            dt,
         )
         grid = np.arange(problem.n_intervals + 1) * problem.h_s
         guess_z = trail.z_at(grid)
@@ -535,7 +553,12 @@ class SatPlanner:
             if deadline - t0 < 0.5 * float(self.params["ocp_time_s"]):
                 raise StageFailed("no time left in the planner's budget")
             result = refine(
-                problem, guess_z, guess_u, float(self.params["ocp_time_s"]), n_slots=slots
+                problem,
+                guess_z,
+                guess_u,
+                float(self.params["ocp_time_s"]),
+                substeps=int(self.params["ocp_substeps"]),
+                n_slots=slots,
             )
             if result.status in ("infeasible", "failed"):
                 raise StageFailed(f"IPOPT: {result.message}")

@@ -19,8 +19,8 @@ The periodic area of 5.7.1 (choice, the thesis does not treat it): the node's po
 is first mapped into the area; the UAV may also meet one of the eight images of the node across
 the edges when that meeting point lies within the OCP's flyable box (the area widened by eta,
 (5.29d-e)); the earliest meeting wins. If the plain image's meeting point has drifted out of
-the area (the object crossed an edge on the way), it is clipped onto the edge: the sensor sees
-across it (5.7.1).
+the area (the object crossed an edge on the way), it is clipped onto the edge, and the UAV
+flies there (tau = distance / U): the sensor sees across the edge (5.7.1).
 """
 
 from __future__ import annotations
@@ -94,9 +94,10 @@ def intercept(
             image = here + torus.period_m * np.array([kx, ky], dtype=float)
             tau = intercept_time_s(image - p, v, speed_mps)
             point = image + v * tau
-            if (kx, ky) == (0, 0):
+            if (kx, ky) == (0, 0) and not _inside(point, area, 0.0):
                 point = _clip(point, area, 0.0)
-            elif not _inside(point, area, eta_m):
+                tau = float(np.hypot(*(point - p))) / speed_mps  # flown to the edge point
+            elif (kx, ky) != (0, 0) and not _inside(point, area, eta_m):
                 continue
             if best is None or tau < best.tau_s:
                 best = Intercept(tau, point)
@@ -118,3 +119,59 @@ def _clip(point: np.ndarray, area: Area, margin_m: float) -> np.ndarray:
             min(max(point[1], area.y_min_m - margin_m), area.y_max_m + margin_m),
         ]
     )
+
+
+def intercept_times_s(w_m: np.ndarray, v_mps: np.ndarray, speed_mps: float) -> np.ndarray:
+    """Vectorised :func:`intercept_time_s`: ``w_m`` and ``v_mps`` (..., 2) -> tau (...,) s."""
+    w = np.asarray(w_m, dtype=float)
+    v = np.asarray(v_mps, dtype=float)
+    a = speed_mps**2 - np.einsum("...i,...i->...", v, v)
+    if np.any(a <= 0.0):
+        raise ValueError(f"a node is not slower than the UAV's {speed_mps:.3g} m/s: no intercept")
+    wv = np.einsum("...i,...i->...", w, v)
+    ww = np.einsum("...i,...i->...", w, w)
+    root = np.sqrt(wv * wv + a * ww)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.where(wv >= 0.0, (wv + root) / a, ww / (root - wv))
+    return np.where(ww == 0.0, 0.0, tau)
+
+
+def intercept_batch(
+    p_uav_m: np.ndarray,
+    t_k_s: np.ndarray,
+    s0_m: np.ndarray,
+    v_mps: np.ndarray,
+    speed_mps: float,
+    area: Area | None = None,
+    eta_m: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorised :func:`intercept` over rows: ``p_uav_m`` (r, 2), ``t_k_s`` (r,), ``s0_m`` and
+    ``v_mps`` (r, 2) -> (tau (r,), meeting points (r, 2)), the same rules for the images."""
+    p = np.asarray(p_uav_m, dtype=float).reshape(-1, 2)
+    t = np.asarray(t_k_s, dtype=float).reshape(-1)
+    s0 = np.asarray(s0_m, dtype=float).reshape(-1, 2)
+    v = np.asarray(v_mps, dtype=float).reshape(-1, 2)
+    if area is None or not area.wrap:
+        tau = intercept_times_s(s0 + v * t[:, None] - p, v, speed_mps)
+        return tau, s0 + v * (t + tau)[:, None]
+    torus = Torus.from_area(area)
+    here = torus.wrap(s0 + v * t[:, None])
+    shifts = np.array([[kx, ky] for kx in (-1, 0, 1) for ky in (-1, 0, 1)], dtype=float)
+    images = here[:, None, :] + shifts[None, :, :] * torus.period_m  # (r, 9, 2)
+    tau = intercept_times_s(
+        images - p[:, None, :], np.broadcast_to(v[:, None, :], images.shape), speed_mps
+    )
+    points = images + v[:, None, :] * tau[:, :, None]
+    lo = np.array([area.x_min_m, area.y_min_m])
+    hi = np.array([area.x_max_m, area.y_max_m])
+    inside = np.all((points >= lo - eta_m) & (points <= hi + eta_m), axis=2)
+    centre = 4  # (0, 0) in the shift list: always a candidate, clipped onto the area
+    inside[:, centre] = True
+    clipped = np.clip(points[:, centre], lo, hi)
+    moved = np.any(clipped != points[:, centre], axis=1)
+    points[:, centre] = clipped
+    tau[moved, centre] = np.hypot(*(clipped[moved] - p[moved]).T) / speed_mps
+    tau = np.where(inside, tau, np.inf)
+    best = np.argmin(tau, axis=1)
+    rows = np.arange(p.shape[0])
+    return tau[rows, best], points[rows, best]

@@ -214,7 +214,7 @@ def _cycle_prune(
     """(keep (k,) for the k cells in ``xy[m:]``, cost (n, n) with inf for ruled-out edges):
     the exact single-cell and single-edge tests of the module docstring."""
     m = obj.shape[0]
-    n = xy.shape[0]
+    xy.shape[0]
     tol = 1e-9 * max(1.0, d_max_m)
     dm = _distances(xy, obj)  # (n, m)
     if m <= EXACT_MANDATORY_MAX:
@@ -354,7 +354,7 @@ def map_warm_start(problem: PrizeCycleProblem, previous: Sequence[Hashable]) -> 
     locked edges hold); missing object nodes of a cycle problem are left for the heuristics'
     repair to insert."""
     index = {k: i for i, k in enumerate(problem.keys)}
-    kept = [index[k] for k in previous if k in index]  # type: ignore[index]
+    kept = [index[k] for k in previous if k in index]
     if ("end", 0) not in index:
         return kept
     cells = [i for i in kept if not problem.mandatory[i]]

@@ -117,7 +117,7 @@ class PrizeCycleSearch:
         self.cuts = 0
         self.nodes = 0
 
-    # --- bookkeeping ----------------------------------------------------------------------------
+    # --- bookkeeping -----------------------------------------------------------------------------
     def _remaining(self) -> float:
         return self.deadline - time.perf_counter()
 
@@ -157,7 +157,7 @@ class PrizeCycleSearch:
         self.lp.set_bounds(changed, lo[changed], hi[changed])
         self.cur_lo, self.cur_hi = lo, hi
 
-    # --- separation -----------------------------------------------------------------------------
+    # --- separation ------------------------------------------------------------------------------
     def _separate(self, values: np.ndarray, exact: bool) -> list[Row]:
         lp, p = self.lp, self.problem
         y = lp.edge_values(values)
@@ -233,7 +233,7 @@ class PrizeCycleSearch:
             self.lp.add_edges(pairs)
             self._grow()
 
-    # --- primal side ------------------------------------------------------------------------------
+    # --- primal side -----------------------------------------------------------------------------
     def _cycle_of(self, values: np.ndarray) -> list[int] | None:
         """The cycle of an integral LP solution without violated subtour constraints."""
         y = np.round(self.lp.edge_values(values)).astype(int)
@@ -267,7 +267,7 @@ class PrizeCycleSearch:
             return self._offer(self.heur.from_lp(self.lp.node_values(values), deep=depth == 0))
         return False
 
-    # --- branching ---------------------------------------------------------------------------------
+    # --- branching -------------------------------------------------------------------------------
     def _branch(self, values: np.ndarray) -> tuple[int, float] | None:
         """(column, value) to branch on: the most fractional cell x, else edge y."""
         k = self.lp.k
@@ -307,7 +307,7 @@ class PrizeCycleSearch:
         self.lp.add_edges(self.lp.missing_edges(keep))
         self._grow()
 
-    # --- the search --------------------------------------------------------------------------------
+    # --- the search ------------------------------------------------------------------------------
     def run(self) -> PrizeCycle:
         t0 = time.perf_counter()
         root = self._root()
@@ -379,7 +379,14 @@ class PrizeCycleSearch:
             # no cycle: proved infeasible when the search ran to the end, else out of time
             status = "time_limit" if heap or (math.isinf(bound_z) and bound_z < 0) else "infeasible"
             return PrizeCycle(
-                (), math.nan, math.nan, math.nan, status, wall, self.nodes, self.cuts,
+                (),
+                math.nan,
+                math.nan,
+                math.nan,
+                status,
+                wall,
+                self.nodes,
+                self.cuts,
                 self.lp_solves,
             )
         prize = p.cycle_prize(self.best)

@@ -351,8 +351,9 @@ class PrizeCycleHeuristics:
             else:  # the weakest few
                 removed = self._weakest(trial, int(rng.integers(1, 4)))
             if any(frozenset((a, b)) in self._locked for a in removed for b in trial):
-                removed = [v for v in removed if not any(
-                    frozenset((v, b)) in self._locked for b in trial)]
+                removed = [
+                    v for v in removed if not any(frozenset((v, b)) in self._locked for b in trial)
+                ]
             trial = [v for v in trial if v not in removed]
             if len(trial) == 2 and self.problem.double is None:
                 continue

@@ -52,14 +52,17 @@ def violated_gsecs(
     root: int = 0,
     tol: float = 1e-6,
     max_sets: int = 30,
+    skip_covered: bool = True,
 ) -> list[Gsec]:
     """Violated GSECs of the point (``edges`` (m, 2), ``y`` (m,), ``x`` (n,)), most violated
-    first, at most ``max_sets``; empty when the point satisfies every GSEC (up to ``tol``)."""
+    first, at most ``max_sets``; empty when the point satisfies every GSEC (up to ``tol``).
+    ``skip_covered=False`` runs the flow for every group (then the most violated set of the
+    min-cut stage is always among the answers)."""
     keep = y > SUPPORT_EPS
     e, w = edges[keep], y[keep]
     found = _components(n, e, x, root, tol)
     if not found:
-        found = _min_cuts(n, e, w, x, root, tol, max_sets)
+        found = _min_cuts(n, e, w, x, root, tol, max_sets, skip_covered)
     unique: dict[bytes, Gsec] = {}
     for g in found:
         unique.setdefault(g.nodes.tobytes(), g)
@@ -175,6 +178,7 @@ def _min_cuts(
     root: int,
     tol: float,
     max_sets: int,
+    skip_covered: bool = True,
 ) -> list[Gsec]:
     label, k = _shrink(n, e, w, x, root)
     weights = np.zeros((k, k))
@@ -200,7 +204,8 @@ def _min_cuts(
         if violation <= tol:
             continue
         sink_groups = np.flatnonzero(~reach)
-        covered[sink_groups] = True
+        if skip_covered:
+            covered[sink_groups] = True
         nodes = np.flatnonzero(np.isin(label, sink_groups))
         key = int(nodes[np.argmax(x[nodes])])
         cut = float(weights[np.ix_(reach, ~reach)].sum())

@@ -13,9 +13,11 @@ and path bounds (:mod:`planners.ocp.dubins_model`) and the attraction dynamics
 
 Transcription (choice; the thesis used collocation through CasADi and IPOPT): multiple
 shooting on N equal intervals (t_end / dt_s), the turn rate constant on each, ``substeps`` RK4
-steps per interval for the states and the integrand. One NLP is built per (padded node count,
-N) and reused across replans: the node positions, weights, speed, k0, mu and the initial state
-are NLP parameters; the node count is padded up to a multiple of 4 with weight-0 nodes far away.
+steps per interval for the states and the integrand (one 2 s step gives the same optimum as
+two, to 1e-5 of the objective re-evaluated finely, in half the time). One NLP is built per
+(padded node count, N) and reused across replans: the node positions, weights, speed, k0, mu
+and the initial state are NLP parameters; the node count is padded (to a multiple of 4, or to
+the caller's fixed count) with weight-0 nodes far away.
 IPOPT (MUMPS) solves it from the trail's states and turn rates (5.6.5: "initialised from the
 trail").
 
@@ -32,6 +34,7 @@ import functools
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -44,7 +47,7 @@ MU_NUMERATOR = 6.0
 PAD_TO = 4
 FAR_M = 1e6
 
-IPOPT_OPTIONS = {
+IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",
     "print_time": False,
@@ -52,6 +55,10 @@ IPOPT_OPTIONS = {
     "ipopt.tol": 1e-6,
     "ipopt.acceptable_tol": 1e-4,
     "ipopt.acceptable_iter": 5,
+    # MUMPS's default scaling mis-scales these KKT systems (the chapter 4 package's finding,
+    # planners.ocp.solve), and the iterative refinement is not needed here
+    "ipopt.mumps_scaling": 0,
+    "ipopt.min_refinement_steps": 0,
 }
 
 
@@ -163,7 +170,7 @@ def _nlp(
     f = ca.Function("f", [x, u, nodes, weights, speed, k0, mu], [xdot, lag])
     params = [nodes, weights, speed, k0, mu]
     step = h / substeps
-    xk, qk = x, 0
+    xk, qk = x, ca.SX(0)
     for _ in range(substeps):  # RK4 of the states and the integrand
         k1, l1 = f(xk, u, *params)
         k2, l2 = f(xk + step / 2 * k1, u, *params)
@@ -178,7 +185,7 @@ def _nlp(
     X = ca.SX.sym("X0", nx)
     w.append(X)
     g.append(X - ca.vertcat(z0, ca.DM.ones(n)))
-    J = 0
+    J = ca.SX(0)
     for k in range(n_intervals):
         U = ca.SX.sym(f"U{k}")
         w.append(U)
@@ -188,7 +195,7 @@ def _nlp(
         w.append(X)
         g.append(X - x_end)  # shooting gap
     nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g), "p": P}
-    options = {**IPOPT_OPTIONS, "ipopt.max_wall_time": float(max_wall_s)}
+    options: dict[str, Any] = {**IPOPT_OPTIONS, "ipopt.max_wall_time": float(max_wall_s)}
     return ca.nlpsol(f"sat_ocp_{n}_{n_intervals}", "ipopt", nlp, options), nx
 
 
@@ -202,8 +209,9 @@ _STATUS = {
 }
 
 
-def prepare(n_slots: int, horizon_s: float, dt_s: float, time_limit_s: float,
-            substeps: int = 2) -> None:
+def prepare(
+    n_slots: int, horizon_s: float, dt_s: float, time_limit_s: float, substeps: int = 2
+) -> None:
     """Build (and cache) the NLP ahead of the first solve (it takes a second or two)."""
     n_intervals = max(1, round(horizon_s / dt_s))
     _nlp(int(n_slots), n_intervals, substeps, max(0.1, round(float(time_limit_s), 1)))
@@ -323,9 +331,16 @@ def attraction_along(
         pts = dubins_arc(z[k], float(u_rps[k]), problem.speed_mps, s)[:, :2]
         d2 = ((pts[:, None, :] - nodes[None, :, :]) ** 2).sum(axis=2)
         rate = np.exp(-problem.k0_per_m2 * d2)  # (5.7) with q = 0: p' = -exp(-k0 d^2) p
-        log_p -= np.trapezoid(rate, s, axis=0)
+        log_p -= _trapezoid(rate, s)
         out[k + 1] = np.exp(log_p)
     return out
+
+
+def _trapezoid(values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The trapezoid rule along axis 0 (numpy's is np.trapezoid from 2.0, np.trapz before)."""
+    dt = np.diff(t)
+    mid = 0.5 * (values[1:] + values[:-1])
+    return np.tensordot(dt, mid, axes=(0, 0))
 
 
 def objective_value(
@@ -333,5 +348,5 @@ def objective_value(
 ) -> float:
     """(5.29a) by the trapezoid rule on the grid (p) and exactly for the piecewise-constant u."""
     h = np.diff(grid_s)
-    attraction = problem.mu * np.trapezoid((p**2).sum(axis=1), grid_s)
+    attraction = problem.mu * _trapezoid((p**2).sum(axis=1), grid_s)
     return float(attraction + np.sum(u_rps**2 * h))

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.sat_intercept import intercept
+from planners.sat_intercept import intercept, intercept_batch
 from sat_replay.types import Area
 
 TIE_REL = 1e-9
@@ -116,6 +116,43 @@ def traversal_costs(
     return costs[0], costs[1], float(c3)
 
 
+def time_sequences(
+    uav_xy_m: np.ndarray,
+    nodes: Sequence[MovingNode],
+    orders: np.ndarray,
+    speed_mps: float,
+    area: Area | None = None,
+    eta_m: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`time_sequence` for many visiting orders at once: ``orders`` (r, L) indices into
+    ``nodes`` -> times (r, L) and meeting points (r, L, 2)."""
+    orders = np.asarray(orders, dtype=np.int64)
+    r, L = orders.shape
+    s0 = np.array([nd.s0_m for nd in nodes], dtype=float).reshape(-1, 2)
+    v = np.array([nd.v_mps for nd in nodes], dtype=float).reshape(-1, 2)
+    moving = np.array([nd.is_object for nd in nodes], dtype=bool)
+    p = np.broadcast_to(np.asarray(uav_xy_m, dtype=float), (r, 2)).copy()
+    t = np.zeros(r)  # (5.27c)
+    times = np.empty((r, L))
+    points = np.empty((r, L, 2))
+    for k in range(L):
+        idx = orders[:, k]
+        target = s0[idx].copy()
+        tau = np.hypot(*(target - p).T) / speed_mps  # a cell node: straight flight
+        obj = moving[idx]
+        if obj.any():  # (5.27a-b) for object nodes
+            tau_o, point_o = intercept_batch(
+                p[obj], t[obj], s0[idx[obj]], v[idx[obj]], speed_mps, area, eta_m
+            )
+            tau[obj] = tau_o
+            target[obj] = point_o
+        t = t + tau
+        p = target
+        times[:, k] = t
+        points[:, k] = p
+    return times, points
+
+
 def all_traversals(
     uav_pose: tuple[float, float, float],
     cycle: Sequence[MovingNode],
@@ -126,15 +163,25 @@ def all_traversals(
     """Every one of the 2 n_cycle traversals of ``cycle``, timed, with its costs."""
     n = len(cycle)
     xy = np.array(uav_pose[:2])
+    starts = np.repeat(np.arange(n), 2)
+    forward = np.tile([True, False], n)
+    steps = np.where(forward, 1, -1)
+    orders = (starts[:, None] + steps[:, None] * np.arange(n)[None, :]) % n
+    times, points = time_sequences(xy, cycle, orders, speed_mps, area, eta_m)
     out = []
-    for start in range(n):
-        for forward in (True, False):
-            step = 1 if forward else -1
-            order = tuple((start + step * k) % n for k in range(n))
-            nodes = [cycle[i] for i in order]
-            times, points = time_sequence(xy, nodes, speed_mps, area, eta_m)
-            costs = traversal_costs(uav_pose, nodes, times, points)
-            out.append(Traversal(order, times, points, costs, start, forward))
+    for j in range(orders.shape[0]):
+        nodes = [cycle[i] for i in orders[j]]
+        costs = traversal_costs(uav_pose, nodes, times[j], points[j])
+        out.append(
+            Traversal(
+                tuple(int(i) for i in orders[j]),
+                times[j],
+                points[j],
+                costs,
+                int(starts[j]),
+                bool(forward[j]),
+            )
+        )
     return out
 
 

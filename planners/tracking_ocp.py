@@ -106,7 +106,7 @@ class TrackingOcpPlanner:
     # ------------------------------------------------------------------ set-up
 
     def _float(self, key: str) -> float:
-        return float(self.params[key])  # type: ignore[arg-type]
+        return float(self.params[key])
 
     def tracking_params(self, speed_mps: float) -> TrackingParams:
         return TrackingParams(
@@ -146,34 +146,36 @@ class TrackingOcpPlanner:
     def plan(self, snapshot: WorldSnapshot) -> Plan:
         t_start = time.perf_counter()
         if not snapshot.uavs:
-            return self._plan(snapshot, (), SolverStats("fallback", message="no UAV in the snapshot"))
+            return self._plan(
+                snapshot, (), SolverStats("fallback", message="no UAV in the snapshot")
+            )
         uav = snapshot.uavs[0]
         others = tuple(self._remainder(snapshot, u) for u in snapshot.uavs[1:])
         if not snapshot.tracks:
-            path = self._fallback_path(snapshot, uav)
+            loiter, what = self._fallback_path(snapshot, uav)
             stats = SolverStats(
                 "fallback",
                 wall_s=time.perf_counter() - t_start,
-                message="no tracks to plan for; " + path[1],
+                message=f"no tracks to plan for; {what}",
             )
-            return self._plan(snapshot, (UavPlan(uav.uav_id, path=path[0]), *others), stats)
+            return self._plan(snapshot, (UavPlan(uav.uav_id, path=loiter), *others), stats)
         try:
             inst = self.instance(uav, snapshot.tracks, snapshot.area)
-            guess = None
-            if self._previous is not None:
-                elapsed = snapshot.t_s - self._previous.t_s
-                guess = shifted_guess(inst, self._previous.solution.trajectory, elapsed)
             options = {}
             if STRATEGIES[self.strategy].solver == "ipopt":
                 options["ipopt.max_wall_time"] = self._float("max_solve_s")
-            sol = solve(inst, self.strategy, guess=guess, options=options)
+            sol = self._solve(inst, snapshot, options)
         except Exception as err:  # never raise for a feasible world: fall back, say why
-            return self._fallback(snapshot, uav, others, t_start, f"OCP set-up or solve failed: {err}")
+            return self._fallback(
+                snapshot, uav, others, t_start, f"OCP set-up or solve failed: {err}"
+            )
         if sol.stats.status not in ("optimal", "feasible"):
             reason = f"solver status {sol.stats.status} ({sol.stats.message})"
             return self._fallback(snapshot, uav, others, t_start, reason, sol)
         if sol.stats.wall_s > self._float("max_solve_s"):
-            reason = f"solve took {sol.stats.wall_s:.2f} s > max_solve_s {self._float('max_solve_s')} s"
+            reason = (
+                f"solve took {sol.stats.wall_s:.2f} s > max_solve_s {self._float('max_solve_s')} s"
+            )
             return self._fallback(snapshot, uav, others, t_start, reason, sol)
         self._previous = _Previous(snapshot.t_s, sol)
         path = _as_path(sol.path_xy(self._float("path_dt_s")))
@@ -193,6 +195,22 @@ class TrackingOcpPlanner:
         terms = (*sol.terms.items(), ("horizon_s", inst.horizon_s))
         uavs = (UavPlan(uav.uav_id, path=path, order=order), *others)
         return self._plan(snapshot, uavs, stats, stages, terms)
+
+    def _solve(
+        self, inst: OcpInstance, snapshot: WorldSnapshot, options: dict[str, float]
+    ) -> OcpSolution:
+        """Warm-started from the previous solution: its turn rates from the elapsed time on,
+        flown from the UAV's state now, then the visiting-order pursuit (``shifted_guess``).
+
+        Shifting the previous NLP's primal and dual values instead (an exact IPOPT warm start)
+        was tried and saved nothing: over a 200 s horizon the new 20 s of tail and the moved
+        icebergs shift the optimum enough that IPOPT needs as many iterations either way.
+        """
+        prev = self._previous
+        if prev is None:
+            return solve(inst, self.strategy, options=options)
+        guess = shifted_guess(inst, prev.solution.trajectory, snapshot.t_s - prev.t_s)
+        return solve(inst, self.strategy, guess=guess, options=options)
 
     def _plan(
         self,
@@ -250,7 +268,9 @@ class TrackingOcpPlanner:
             path = path[k:]
         return UavPlan(uav.uav_id, waypoints=prev.waypoints, path=path, order=prev.order)
 
-    def _fallback_path(self, snapshot: WorldSnapshot, uav: UavState) -> tuple[tuple[Vec2, ...], str]:
+    def _fallback_path(
+        self, snapshot: WorldSnapshot, uav: UavState
+    ) -> tuple[tuple[Vec2, ...], str]:
         """A pure pursuit of the area centre over one replanning period and more."""
         a = snapshot.area
         centre = ((a.x_min_m + a.x_max_m) / 2, (a.y_min_m + a.y_max_m) / 2)

@@ -39,8 +39,10 @@ class TspResult:
     ``tour``: node order starting at node 0, each node once (the return to 0 implied);
     ``length``: its length in the input's unit; ``optimal``: True only when proved;
     ``bound``: a proven lower bound on the optimal length (≤ ``length``; −inf if none);
-    ``wall_s``: wall time of the whole call; ``rounds``: LP and MIP solves; ``cuts``: subtour rows
-    added (DFJ); ``status``: optimal, time_limit, feasible (stopped unproved for another reason).
+    ``wall_s``: wall time of the whole call; ``rounds``: LP solves (DFJ, strong-branching probes
+    included) or MILP solves (MTZ); ``cuts``: rows added (DFJ: subtour rows (3.13e) and
+    blossoms); ``status``: optimal, time_limit, or feasible (stopped unproved for another reason,
+    e.g. a solver failure).
     """
 
     tour: tuple[int, ...]
@@ -138,6 +140,8 @@ def solve_tsp(
     t0 = time.perf_counter()
     if method not in ("dfj", "mtz"):
         raise ValueError(f"method must be 'dfj' or 'mtz', got {method!r}")
+    if solver not in ("highs", "cbc"):
+        raise ValueError(f"solver must be 'highs' or 'cbc', got {solver!r}")
     if time_limit_s is not None and not time_limit_s > 0:
         raise ValueError(f"time_limit_s must be positive, got {time_limit_s}")
     d = distance_matrix(points_or_distances, input_kind)
@@ -148,8 +152,6 @@ def solve_tsp(
     rule = ProofRule.for_matrix(d)
     fallback_bound = one_tree_bound(d)
     if method == "dfj":
-        if solver not in ("highs", "cbc"):
-            raise ValueError(f"solver must be 'highs' or 'cbc', got {solver!r}")
         out = BranchAndCut(d, start, deadline, solver).run()
         tour, length, bound, status = out.tour, out.length, out.bound, out.status
         rounds, cuts = out.rounds, out.cuts
@@ -177,6 +179,7 @@ def solve_tsp(
 def _solve_mtz(
     d: np.ndarray, start: np.ndarray, deadline: float, solver: Solver, rule: ProofRule
 ) -> tuple[np.ndarray, float, float, str]:
+    """One MILP of (3.13a)–(3.13d) from the start tour; returns (tour, length, bound, status)."""
     n = d.shape[0]
     prob, variables, arcs = build_mtz_problem(d)
     model = make_model(prob, variables, solver)
@@ -189,9 +192,8 @@ def _solve_mtz(
         found = mtz_tour(mip.x, arcs, n)
         if found is not None and tour_length(d, found) < best_len:
             best, best_len = found, tour_length(d, found)
-    if mip.status == "infeasible":  # the start tour was within the gap of every tour
-        return best, best_len, best_len, "optimal"
-    status = "optimal" if mip.status == "optimal" else mip.status
-    if status not in ("optimal", "time_limit"):
-        status = "feasible"
-    return best, best_len, mip.bound, status
+    if mip.status in ("optimal", "time_limit"):
+        return best, best_len, mip.bound, mip.status
+    # "infeasible" cannot happen for a TSP with n ≥ 4 (the start tour is feasible): treat it,
+    # like any other solver failure, as no proof.
+    return best, best_len, -math.inf, "feasible"

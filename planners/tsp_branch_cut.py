@@ -31,11 +31,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planners.tsp_blossom import separate_blossoms
 from planners.tsp_bounds import ProofRule
 from planners.tsp_dfj import DfjRelaxation, HandleRow, candidate_edges, cycles_of, subtour_handle
-from planners.tsp_heuristics import greedy_edge_tour, local_search, tour_length
+from planners.tsp_heuristics import (
+    greedy_edge_tour,
+    iterated_local_search,
+    local_search,
+    tour_length,
+)
 from planners.tsp_lp import LpOutcome
-from planners.tsp_separation import SupportGraph, separate_blossoms, separate_subtour_sets
+from planners.tsp_separation import SupportGraph, separate_subtour_sets
 
 _INTEGRAL_TOL = 1e-6
 _FIX_MARGIN = 1e-6  # reduced-cost fixing must clear its target by this (relative)
@@ -43,6 +49,8 @@ _TAIL_ROUNDS = 3  # blossom rounds stop when the bound rose less than _TAIL_REL 
 _TAIL_REL = 1e-5
 _MAX_CUT_ROUNDS = 50
 STRONG_CANDIDATES = 5
+PURGE_AGE = 30
+ILS_ROOT_GAP = 0.01  # after the root, an iterated local search if (UB − z_root)/UB exceeds this
 
 Decision = tuple[int, int, float]  # edge (i, j), i < j, fixed to the value
 
@@ -87,6 +95,7 @@ class BranchAndCut:
         self._root_rc: np.ndarray | None = None
         self._stale_fixing = False
         self._timed_out = False  # the deadline was reached (or a solve stopped on it)
+        self._row_age = np.zeros(0, dtype=int)
 
     # --- bookkeeping -------------------------------------------------------------------------
     def _remaining_s(self) -> float:
@@ -157,6 +166,20 @@ class BranchAndCut:
             self.cuts += len(rows)
         return lp
 
+    def _age_rows(self) -> None:
+        """Row purging: a cut row whose slack stayed basic (inactive) after PURGE_AGE node LPs
+        in a row is deleted; it is separated again if it is ever violated. Keeps the LP small."""
+        inactive = self.relax.model.inactive_rows()
+        if inactive is None:
+            return
+        cuts = inactive[self.n :]
+        self._row_age = np.r_[self._row_age, np.zeros(cuts.size - self._row_age.size, dtype=int)]
+        self._row_age = np.where(cuts, self._row_age + 1, 0)
+        old = np.flatnonzero(self._row_age >= PURGE_AGE)
+        if old.size:
+            self.relax.drop_rows(old)
+            self._row_age = np.delete(self._row_age, old)
+
     def _root(self) -> LpOutcome | None:
         """Cut and price until the LP over the columns is optimal over all edges."""
         while True:
@@ -207,6 +230,10 @@ class BranchAndCut:
         self._root_z = root.objective
         self._root_rc = self.relax.reduced_costs(root)
         self._lp_tour(root)
+        if self.best_len - root.objective > ILS_ROOT_GAP * self.best_len:
+            kicks = min(self.n, 100)
+            better = iterated_local_search(self.d, self.best_tour, kicks, np.random.default_rng(0))
+            self._offer(better)
         self._fix()
         heap = [_Node(root.objective, 0, 0, ())]
         unresolved: list[_Node] = []  # nodes whose LP failed: their bound stays in the result
@@ -224,6 +251,8 @@ class BranchAndCut:
                 continue
             lp = self._cut_loop(prune=True)
             self.nodes += 1
+            if lp is not None and lp.status == "optimal":
+                self._age_rows()
             if lp is None:
                 heapq.heappush(heap, node)
                 break
@@ -272,17 +301,7 @@ class BranchAndCut:
             return best[1], best[2]
         model = self.relax.model
         for col in order[:STRONG_CANDIDATES].tolist():
-            bounds = {}
-            for value in (0.0, 1.0):
-                model.set_col_bounds(np.array([col]), np.array([value]), np.array([value]))
-                probe = model.solve_lp(self._remaining_s())
-                self.rounds += 1
-                if probe.status == "optimal":
-                    bounds[value] = probe.objective
-                elif probe.status == "infeasible":
-                    bounds[value] = math.inf
-                else:  # out of time or a solver failure: only the parent's bound is known
-                    bounds[value] = z
+            bounds = {value: self._probe(col, value, z) for value in (0.0, 1.0)}
             model.set_col_bounds(np.array([col]), self._lo[col : col + 1], self._hi[col : col + 1])
             low, high = sorted(b - z for b in bounds.values())
             score = 5.0 / 6.0 * low + 1.0 / 6.0 * high
@@ -291,6 +310,18 @@ class BranchAndCut:
             if min(bounds.values()) >= self._target():
                 break  # both children pruned
         return best[1], best[2]
+
+    def _probe(self, col: int, value: float, parent_bound: float) -> float:
+        """The LP bound with column ``col`` fixed to ``value`` (no new cuts)."""
+        model = self.relax.model
+        model.set_col_bounds(np.array([col]), np.array([value]), np.array([value]))
+        probe = model.solve_lp(self._remaining_s())
+        self.rounds += 1
+        if probe.status == "optimal":
+            return probe.objective
+        if probe.status == "infeasible":
+            return math.inf
+        return parent_bound  # out of time or a solver failure: only the parent's bound holds
 
     def _outcome(self, bound: float, root_bound: float) -> SearchOutcome:
         bound = self.rule.tidy(max(bound, root_bound), self.best_len)

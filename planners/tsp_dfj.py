@@ -4,10 +4,12 @@ Undirected form of (3.13a)–(3.13c) and (3.13e): one binary x_e per edge e = {i
 
     min Σ_e d_e x_e                              (3.13a)
     Σ_{e∈δ(i)} x_e = 2            for all i      (3.13b)+(3.13c): enter once and leave once
-    Σ_{e∈E(S)} x_e ≤ |S| − 1      for S ⊂ V      (3.13e), added only when violated,
+    Σ_{e∈E(S)} x_e ≤ |S| − 1      for S ⊂ V      (3.13e), added only when violated.
 
-plus blossom inequalities x(E(H)) + x(T) ≤ |H| + (|T| − 1)/2, valid for every tour, which tighten
-the LP (they are not in the thesis; they only make the search smaller).
+The thesis writes (3.13) with a directed y(i, j); for a symmetric TSP x_e = y(i, j) + y(j, i)
+gives this form with half the variables, and (3.13e) over both directions of E(S) is the same
+inequality. Blossom inequalities x(E(H)) + x(F) ≤ |H| + (|F| − 1)/2, valid for every tour, are
+added too (not in the thesis; they only tighten the LP, so the search is smaller).
 
 :class:`DfjRelaxation` holds the model in one solver object (built once with PuLP) over a subset
 of the edges (columns) and a pool of rows. Missing edges are priced: with degree duals u_i and
@@ -16,7 +18,9 @@ row duals π_r (≤ 0 for ≤ rows), the reduced cost of edge {i, j} is
     rc_ij = d_ij − u_i − u_j − Σ_r π_r [i ∈ H_r and j ∈ H_r],
 
 so the LP over the columns is optimal over all edges when no missing edge has rc < 0, and an edge
-with z_LP + rc_ij above the incumbent cannot be in a better tour (reduced-cost argument).
+with z_LP + rc_ij above the incumbent cannot be in a better tour (reduced-cost argument). Reduced
+costs computed from a solver's duals are trusted only to ``dual_error`` (CBC prints its duals with
+about eight digits), so pricing and fixing keep that much margin.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from planners.tsp_lp import CutRow, LpMipModel, LpOutcome, NewColumn, make_model
 @dataclass(frozen=True)
 class HandleRow:
     """A row Σ_{e∈E(H)} x_e + Σ_{e∈T} x_e ≤ rhs: a subtour row (3.13e) has no teeth and
-    rhs = |H| − 1; a blossom has teeth T (an odd number of disjoint edges leaving H)."""
+    rhs = |H| − 1; a blossom has teeth T, an odd number (≥ 3) of edges leaving H."""
 
     handle: np.ndarray
     teeth: np.ndarray
@@ -125,6 +129,16 @@ class DfjRelaxation:
         first = self.n_cols
         self.cols = np.concatenate([self.cols, edges])
         self._index_cols(first)
+
+    def drop_rows(self, cuts: np.ndarray) -> None:
+        """Delete pool rows ``cuts`` (indices into ``rows``; degree rows are never dropped)."""
+        if cuts.size == 0:
+            return
+        self.model.delete_rows(cuts + self.n)
+        keep = np.ones(len(self.rows), dtype=bool)
+        keep[cuts] = False
+        self.rows = [r for r, k in zip(self.rows, keep.tolist(), strict=True) if k]
+        self._handles = self._handles[keep]
 
     def drop_edges(self, cols: np.ndarray) -> None:
         """Delete the columns ``cols`` (they stay out: only used for edges proved useless)."""

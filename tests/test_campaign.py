@@ -296,3 +296,21 @@ def test_unknown_planner_fails_before_any_run(tmp_path: Path) -> None:
     with pytest.raises(PlannerError, match="no_such_planner"):
         run_campaign(spec, tmp_path / "r.parquet")
     assert not (tmp_path / "r.parquet").exists()
+
+
+def test_select_campaign_keeps_only_the_asked_runs(tmp_path: Path) -> None:
+    from sat_replay.campaign.store import select_campaign
+
+    big = spec_of("lawnmower,random", runs=3, area_x="1000,1400")
+    out = tmp_path / "r.parquet"
+    open_store(out, big, resume=False)
+    writer = PartWriter(out, result_schema("sat", big.axis_keys))
+    for row in rows_for(big):
+        writer.add(row)
+    writer.close()
+    small = spec_of("random", runs=2, area_x="1400")
+    got = select_campaign(load_results(out), small)
+    assert sorted(got.select("planner", "setting", "run").rows()) == [
+        ("random", "area_x=1400.0", 0),
+        ("random", "area_x=1400.0", 1),
+    ]

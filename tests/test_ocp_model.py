@@ -69,7 +69,9 @@ def test_tracking_rhs_matches_the_written_out_equations() -> None:
     inst = tracking_instance(xi0, v, p0, z0=np.array(Z0), bounds=bounds, horizon_s=50.0)
     ref = {"xi0": xi0, "v": v, "k0": 3.3e-5, "q0": 1.0, "r": 5e3, "d_max": 1000.0**2}
     for _ in range(5):
-        x = np.concatenate([rng.uniform(-500, 500, 2), [rng.uniform(-3, 3)], rng.uniform(50, 300, 4)])
+        x = np.concatenate(
+            [rng.uniform(-500, 500, 2), [rng.uniform(-3, 3)], rng.uniform(50, 300, 4)]
+        )
         u, t = float(rng.uniform(-0.2, 0.2)), float(rng.uniform(0, 100))
         got = np.asarray(inst.model.rhs(x, u, t, inst.theta)).ravel()
         np.testing.assert_allclose(got, _numpy_tracking_rhs(x, u, t, ref), rtol=1e-12)
@@ -81,8 +83,12 @@ def test_uncertainty_falls_near_the_uav_and_grows_far_away() -> None:
     model = tracking_model(1)
     bounds = PathBounds(-500.0, 500.0, -500.0, 500.0, 0.2)
     inst = tracking_instance(
-        np.array([[0.0, 0.0]]), np.zeros((1, 2)), np.array([200.0]),
-        z0=np.array(Z0), bounds=bounds, horizon_s=10.0,
+        np.array([[0.0, 0.0]]),
+        np.zeros((1, 2)),
+        np.array([200.0]),
+        z0=np.array(Z0),
+        bounds=bounds,
+        horizon_s=10.0,
     )
     near = float(model.rhs([0.0, 0.0, 0.0, 200.0], 0.0, 0.0, inst.theta)[3])
     far = float(model.rhs([500.0, 500.0, 0.0, 200.0], 0.0, 0.0, inst.theta)[3])

@@ -60,7 +60,8 @@ def test_plan_is_valid_and_warm_starts() -> None:
     steps = np.hypot(*np.diff(path, axis=0).T)
     assert np.all(steps <= 22.0 * 2.0 + 1e-6) and np.median(steps) > 40.0  # every 2 s
     assert sorted(plan.uavs[0].order) == [3, 7, 9]
-    assert plan.term("J1") is not None and plan.term("J1") > 0.0
+    j1 = plan.term("J1")
+    assert j1 is not None and j1 > 0.0
     assert plan.stats.objective == pytest.approx(
         sum(plan.term(k) or 0.0 for k in ("J1", "J2", "J3")), rel=1e-6
     )

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from planners.tsp import Method, TspResult, distance_matrix, solve_tsp
+from planners.tsp_blossom import separate_blossoms
 from planners.tsp_bounds import one_tree_bound
 from planners.tsp_dfj import DfjRelaxation, candidate_edges, subtour_handle
 from planners.tsp_heuristics import (
@@ -25,7 +26,7 @@ from planners.tsp_heuristics import (
     tour_length,
     two_opt_move,
 )
-from planners.tsp_separation import SupportGraph, separate_blossoms, separate_subtour_sets
+from planners.tsp_separation import SupportGraph, separate_subtour_sets
 from planners.tsplib import TsplibFormatError, euc2d_matrix, read_tour, read_tsp
 
 SLOW_TSPLIB = {"pr76", "kroA100", "ch130"}
@@ -321,6 +322,14 @@ def test_blossoms_are_valid_for_every_tour() -> None:
             lhs = (handle[tours] & handle[nxt]).sum(axis=1) + teeth[tours, nxt].sum(axis=1)
             assert lhs.max() <= b.rhs
     assert checked > 5
+
+
+def test_blocks_split_a_bowtie_and_its_bridge() -> None:
+    from planners.tsp_blossom import _blocks
+
+    edges = np.array([(0, 1), (1, 2), (0, 2), (2, 3), (3, 4), (2, 4), (4, 5)])
+    blocks = sorted(_blocks(6, edges))
+    assert blocks == [[0, 1, 2], [2, 3, 4], [4, 5]]
 
 
 def test_pricing_reduced_costs_match_the_solver() -> None:

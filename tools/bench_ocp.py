@@ -30,11 +30,11 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from planners.ocp.cases import seeded_case  # noqa: E402
-from planners.ocp.problem import OcpInstance  # noqa: E402
-from planners.ocp.result import OcpSolution  # noqa: E402
-from planners.ocp.simulate import simulate  # noqa: E402
-from planners.ocp.solve import STRATEGIES, THESIS_STRATEGIES, solve  # noqa: E402
+from planners.ocp.cases import seeded_case
+from planners.ocp.problem import OcpInstance
+from planners.ocp.result import OcpSolution
+from planners.ocp.simulate import simulate
+from planners.ocp.solve import STRATEGIES, THESIS_STRATEGIES, solve
 
 EQUAL_J1_M2 = 5.0
 
@@ -153,11 +153,37 @@ def summarise(strategy: str, icebergs: int, cases: list[CaseResult]) -> dict[str
         "iterations_median": _median([float(r.iterations) for r in acc if r is not None]),
         "median_s_first": _median([r.wall_s for r in first]),
         "cpu_median_s_first": _median([r.cpu_s for r in first]),
-        "J1_excess_median": _median([r.j1 - c.winner_j1 for r, c in zip(first, cases, strict=True)]),
+        "J1_excess_median": _median(
+            [r.j1 - c.winner_j1 for r, c in zip(first, cases, strict=True)]
+        ),
         "failed": sum(not solved_ok(r) for r in first),
         "build_s_median": _median([r.build_s for r in first]),
         "thesis_s": THESIS_TABLE_4_2.get(strategy, [None] * 10)[idx] if idx < 10 else None,
         "thesis_first_s": THESIS_TABLE_4_3.get(strategy, [None] * 10)[idx] if idx < 10 else None,
+    }
+    return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()}
+
+
+def case_row(strategy: str, icebergs: int, seed: int, res: CaseResult) -> dict[str, Any]:
+    """One case: the first run and the accepted (equal-objective) run of a strategy."""
+    first, acc = res.first[strategy], res.accepted[strategy]
+    row: dict[str, Any] = {
+        "kind": "case",
+        "strategy": strategy,
+        "icebergs": icebergs,
+        "seed": seed,
+        "winner_J1": res.winner_j1,
+        "status": first.status,
+        "intervals": first.n_intervals,
+        "wall_s": first.wall_s,
+        "cpu_s": first.cpu_s,
+        "iterations": first.iterations,
+        "J1": first.j1,
+        "objective": first.objective,
+        "matched": acc is not None,
+        "accepted_intervals": acc.n_intervals if acc else None,
+        "accepted_wall_s": acc.wall_s if acc else None,
+        "accepted_J1": acc.j1 if acc else None,
     }
     return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()}
 
@@ -186,7 +212,7 @@ def profile_row(strategy: str, cases: list[CaseResult]) -> dict[str, Any]:
         )
 
     def mean(key: str) -> float | None:
-        vals = [r[key] for r in rows if r[key] is not None]
+        vals = [float(v) for r in rows if (v := r[key]) is not None]
         return round(statistics.fmean(vals), 4) if vals else None
 
     return {
@@ -213,12 +239,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-wall-s", type=float, default=120.0, help="IPOPT wall-time cap")
     ap.add_argument("--seed0", type=int, default=0, help="first case seed")
     ap.add_argument("--profile", action="store_true", help="also print Table 4.4 (7 icebergs)")
+    ap.add_argument("--per-case", action="store_true", help="also print one line per case run")
     args = ap.parse_args(argv)
     for n in args.icebergs:
         cases = []
         for k in range(args.cases):
             inst = seeded_case(n, args.seed0 + k).instance
-            cases.append(bench_case(inst, args.strategies, args.max_refine, args.max_wall_s))
+            res = bench_case(inst, args.strategies, args.max_refine, args.max_wall_s)
+            cases.append(res)
+            if args.per_case:
+                for s in args.strategies:
+                    print(json.dumps(case_row(s, n, args.seed0 + k, res)), flush=True)
         for s in args.strategies:
             print(json.dumps(summarise(s, n, cases)), flush=True)
         if args.profile and n == 7:

@@ -7,11 +7,13 @@ runs (and prints) ``sat-replay campaign --scenario sat --planners ... --runs 10
 --set area_x=1000,...,2200 --duration 1800 --seed 2018 --workers 2 --resume --out ...
 --plot docs/img/fig_5_10.png``; ``--resume`` makes the script continue a campaign cut short
 (or extend one: more runs, more planners) without flying finished runs again. ``--report-only``
-skips the campaign and only reads the folder. Lines printed: ``{"kind": "command"}``, then
-``{"kind": "summary"}`` per planner and grid value (mean, std, quartiles of H over the runs),
-``{"kind": "gain"}`` per compared planner pair and grid value (SaT over each base case, SaT under
-the perfect-information case: ratio of means - 1 and mean of the paired ratios - 1), and
-``{"kind": "campaign"}`` with the totals (runs, failures, mission wall time per planner).
+skips the campaign: it reads the folder and draws the figure itself.
+
+Lines printed: ``{"kind": "command"}``; ``{"kind": "summary"}`` per planner and grid value
+(mean, std, quartiles of H over the runs); ``{"kind": "gain"}`` per compared planner pair and
+grid value (SaT over each base case, SaT under the perfect-information case: ratio of means - 1
+and mean of the paired ratios - 1); ``{"kind": "campaign"}`` with the totals (runs, failures,
+mission wall time per planner).
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ from pathlib import Path
 
 import polars as pl
 
-from sat_replay.campaign.plot import paired_gain, summarize
-from sat_replay.campaign.store import load_results
+from sat_replay.campaign.plot import paired_gain, plot_campaign, summarize
+from sat_replay.campaign.spec import CampaignSpec, parse_axes
+from sat_replay.campaign.store import load_results, select_campaign
 
 REPO = Path(__file__).resolve().parents[1]
 FIGURES = {
@@ -92,6 +95,51 @@ def report(frame: pl.DataFrame, x: str) -> None:
     emit("campaign", rows=frame.height, per_planner=walls.sort("planner").to_dicts())
 
 
+def markdown(frame: pl.DataFrame, x: str, order: list[str]) -> None:
+    """The tables of docs/results.md: H per planner (in ``order``) and grid value, mean ± std
+    (runs), then SaT's gains."""
+    stats = summarize(frame, x)
+    found = set(stats["planner"].to_list())
+    planners = [p for p in order if p in found]
+    values = sorted(stats[x].unique().to_list())
+    print("| planner | " + " | ".join(f"{v:g}" for v in values) + " |")
+    print("|---|" + "---:|" * len(values))
+    for planner in planners:
+        cells = []
+        for v in values:
+            row = stats.filter((pl.col("planner") == planner) & (pl.col(x) == v))
+            if row.is_empty() or row["n"].item() == 0:
+                cells.append("")
+                continue
+            std = row["std"].item()
+            spread = "" if std is None else f" ± {std:.3f}"
+            cells.append(f"{row['mean'].item():.3f}{spread} ({row['n'].item()})")
+        print(f"| {planner} | " + " | ".join(cells) + " |")
+    print()
+    names = set(planners)
+    pairs = [
+        (a, b)
+        for a, b in [("sat", c) for c in (*BASE_CASES, "oracle")]
+        if a in names and b in names
+    ]
+    if not pairs:
+        return
+    print("| SaT against | " + " | ".join(f"{v:g}" for v in values) + " | all |")
+    print("|---|" + "---:|" * (len(values) + 1))
+    for a, b in pairs:
+        gain = paired_gain(frame, a, b, x)
+        cells = []
+        for v in values:
+            row = gain.filter(pl.col(x) == v)
+            cells.append("" if row.is_empty() else f"{100 * row['gain_of_means'].item():+.1f} %")
+        ok = frame.filter(pl.col("error").is_null())
+        common = ok.filter(pl.col("planner") == a).join(
+            ok.filter(pl.col("planner") == b), on=["setting", "run"]
+        )
+        total = common["score_H"].mean() / common["score_H_right"].mean() - 1  # type: ignore[operator]
+        print(f"| {b} | " + " | ".join(cells) + f" | {100 * total:+.1f} % |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--figure", choices=sorted(FIGURES), default="5.10")
@@ -103,6 +151,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="default out/campaign_fig_<figure>.parquet")
     parser.add_argument("--fig", type=Path, help="default docs/img/fig_<figure>.png")
     parser.add_argument("--report-only", action="store_true", help="read --out, run nothing")
+    parser.add_argument("--markdown", action="store_true", help="print the tables as markdown")
     args = parser.parse_args()
     tag = args.figure.replace(".", "_")
     # paths relative to the repository, where the campaign runs
@@ -114,7 +163,19 @@ def main() -> None:
         done = subprocess.run([*cli_prefix(), *argv], stdout=sys.stderr, cwd=REPO)
         if done.returncode != 0:
             sys.exit(done.returncode)
-    report(load_results(REPO / out), FIGURES[args.figure][0])
+    x, grid = FIGURES[args.figure]
+    sets = [grid] + (["area_x=2000"] if x == "objects" else [])
+    spec = CampaignSpec(
+        "sat", tuple(args.planners.split(",")), parse_axes("sat", sets), args.runs, args.seed,
+        args.duration,
+    )  # fmt: skip
+    frame = select_campaign(load_results(REPO / out), spec)
+    if args.report_only:  # the campaign command draws the figure; here the script does
+        plot_campaign(frame, REPO / fig, x)
+    if args.markdown:
+        markdown(frame, x, args.planners.split(","))
+    else:
+        report(frame, x)
 
 
 if __name__ == "__main__":

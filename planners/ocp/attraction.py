@@ -25,6 +25,7 @@ from planners.ocp.problem import (
     N_Z,
     OcpInstance,
     OcpModel,
+    TargetFunctions,
     Targets,
     intervals_for,
     stack_model,
@@ -39,7 +40,7 @@ ATTRACTION_PER_NODE = ("x_m", "y_m")
 
 
 @functools.cache
-def _attraction_functions() -> tuple[ca.Function, ...]:
+def _attraction_functions() -> TargetFunctions:
     """Per-node functions of (5.29a), (5.29b), (5.7) with q = 0."""
     z = ca.SX.sym("z", N_Z)
     p = ca.SX.sym("p")
@@ -131,7 +132,9 @@ def solve_attraction_ocp(
     inst = attraction_instance(
         z0, nodes, bounds, t_end_s=t_end_s, mu=mu, k0_per_m2=k0, speed_mps=speed, dt_s=dt_s
     )
-    guess = initial_guess if initial_guess is not None else order_guess(inst, list(range(len(inst.p0))))
+    guess = (
+        initial_guess if initial_guess is not None else order_guess(inst, list(range(len(inst.p0))))
+    )
     return solve(inst, STRATEGIES[strategy].with_substeps(substeps), guess=guess, options=options)
 
 

@@ -104,7 +104,9 @@ def transcribe_collocation(
     for k in range(n_intervals):
         uk = lay.u_var(f"u_{k}")
         zs, z_end = _uav_collocation(lay, model, k, zk, uk, h, theta, cz, g)
-        ps = [pk] + [lay.p_var(f"P_{k}_{j}", model.n_p, k + cp.tau[j]) for j in range(1, len(cp.tau))]
+        ps = [pk] + [
+            lay.p_var(f"P_{k}_{j}", model.n_p, k + cp.tau[j]) for j in range(1, len(cp.tau))
+        ]
         for m in range(len(cp.tau)):
             z_m = sum(lz_at_p[j, m] * zs[j] for j in range(len(cz.tau)))
             t_m = (k + cp.tau[m]) * h

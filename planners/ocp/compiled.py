@@ -49,7 +49,7 @@ def compile_functions(name: str, functions: Sequence[ca.Function]) -> list[ca.Fu
         gen.add(f)
     source = gen.dump()
     digest = hashlib.sha256(
-        "\n".join([source, ca.__version__, cc, *CC_FLAGS]).encode()
+        "\n".join([source, ca.CasadiMeta.version(), cc, *CC_FLAGS]).encode()
     ).hexdigest()[:20]
     directory = cache_dir()
     library = directory / f"{name}_{digest}.so"

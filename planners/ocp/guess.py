@@ -57,7 +57,9 @@ def rollout(instance: OcpInstance, law: ControlLaw) -> Trajectory:
     )
 
 
-def _heading_law(instance: OcpInstance, aim: Callable[[float, np.ndarray], np.ndarray]) -> ControlLaw:
+def _heading_law(
+    instance: OcpInstance, aim: Callable[[float, np.ndarray], np.ndarray]
+) -> ControlLaw:
     """Pure pursuit of the point ``aim(t, x)``, with a geofence: if the point one turn radius
     ahead is outside the bounds, aim at the centre of the bounds instead."""
     b = instance.bounds
@@ -96,11 +98,14 @@ def _route_cost(
     return cost
 
 
-def visiting_order(instance: OcpInstance, x: np.ndarray | None = None, t_s: float = 0.0) -> list[int]:
+def visiting_order(
+    instance: OcpInstance, x: np.ndarray | None = None, t_s: float = 0.0
+) -> list[int]:
     """An open route over every target from the UAV that minimises the weighted latency
     sum_i w_i T_i (T_i the arrival time, w_i the target's priority; for the tracking OCP w_i =
-    p_i^2, the integrand of (4.7) that waits until a visit). Brute force up to BRUTE_FORCE_MAX targets,
-    otherwise greedy insertion by weight/time improved by 2-opt and or-opt moves.
+    p_i^2, the integrand of (4.7) that waits until a visit). Every order is tried up to
+    BRUTE_FORCE_MAX targets; beyond, a greedy route (best weight per unit of travel time next)
+    is improved by 2-opt and or-opt moves.
 
     Travel times are straight-line distances at the UAV speed between the targets' positions
     at ``t_s``; the first leg adds the turn from the UAV's heading (radius x angle).
@@ -116,7 +121,9 @@ def visiting_order(instance: OcpInstance, x: np.ndarray | None = None, t_s: floa
     start = (np.hypot(off[:, 0], off[:, 1]) + radius * turn) / instance.speed_mps
     legs = np.hypot(*(pos[:, None, :] - pos[None, :, :]).transpose(2, 0, 1)) / instance.speed_mps
     if n <= BRUTE_FORCE_MAX:
-        best = min(itertools.permutations(range(n)), key=lambda o: _route_cost(o, start, legs, weight))
+        best = min(
+            itertools.permutations(range(n)), key=lambda o: _route_cost(o, start, legs, weight)
+        )
         return list(best)
     order: list[int] = []
     left = set(range(n))
@@ -153,7 +160,7 @@ def _improve(
                 if i == j:
                     continue
                 rest = order[:i] + order[i + 1 :]
-                cand = rest[:j] + [order[i]] + rest[j:]
+                cand = [*rest[:j], order[i], *rest[j:]]
                 c = _route_cost(cand, start, legs, weight)
                 if c < best - 1e-9:
                     order, best, improved = cand, c, True
@@ -195,7 +202,9 @@ class _OrderPursuit:
 
 def order_guess(instance: OcpInstance, order: Sequence[int] | None = None) -> Trajectory:
     """Fly the visiting order (default :func:`visiting_order`) by pure pursuit."""
-    return rollout(instance, _OrderPursuit(instance, visiting_order(instance) if order is None else order))
+    return rollout(
+        instance, _OrderPursuit(instance, visiting_order(instance) if order is None else order)
+    )
 
 
 def shifted_guess(instance: OcpInstance, previous: Trajectory, elapsed_s: float) -> Trajectory:

@@ -39,5 +39,9 @@ def rk4_interval(model: OcpModel, substeps: int = 1) -> ca.Function:
         xk = xk + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         q = q + step / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
     return ca.Function(
-        f"rk4_{substeps}", [x, u, t0, theta, h], [xk, q], ["x", "u", "t0", "theta", "h"], ["xf", "q"]
+        f"rk4_{substeps}",
+        [x, u, t0, theta, h],
+        [xk, q],
+        ["x", "u", "t0", "theta", "h"],
+        ["xf", "q"],
     )

@@ -10,6 +10,7 @@ All constraints are equalities (lbg = ubg = 0); the path bounds (4.1d) are varia
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -33,7 +34,8 @@ class TranscribedNlp:
     transcription: str
     model: OcpModel
     n_intervals: int
-    nlp: dict[str, ca.SX | ca.MX]
+    nlp: dict[str, Any]
+    """The NLP for nlpsol: x, f, g, p (SX or MX expressions)."""
     extract: ca.Function
     z_index: np.ndarray
     z_frac: np.ndarray
@@ -159,9 +161,7 @@ class VariableLayout:
         extract = ca.Function("extract", [w, params], [states, controls, terms])
         z_index = np.array([[s, s + 1, s + 2] for s, _, _ in self.z], dtype=int)
         n_p = model.n_p
-        p_index = np.array([list(range(s, s + n_p)) for s, _ in self.p], dtype=int).reshape(
-            -1, n_p
-        )
+        p_index = np.array([list(range(s, s + n_p)) for s, _ in self.p], dtype=int).reshape(-1, n_p)
         return TranscribedNlp(
             transcription=transcription,
             model=model,
@@ -192,8 +192,6 @@ def actuator_rhs(model: OcpModel, z: ca.SX, u: ca.SX, theta: ca.SX) -> ca.SX:
     return model.rhs(ca.vertcat(z, ca.SX.zeros(model.n_p)), u, 0.0, theta)[:N_Z]
 
 
-def system_rhs(
-    model: OcpModel, p: ca.SX, z: ca.SX, u: ca.SX, t: ca.SX, theta: ca.SX
-) -> ca.SX:
+def system_rhs(model: OcpModel, p: ca.SX, z: ca.SX, u: ca.SX, t: ca.SX, theta: ca.SX) -> ca.SX:
     """f1(p, z, u, t) (4.1b): the system-state rows of the model's right-hand side."""
     return model.rhs(ca.vertcat(z, p), u, t, theta)[N_Z:]

@@ -223,8 +223,12 @@ TRACKING_SHARED = ("speed_mps", "k0_per_m2", "d_max_m2", "mu1", "mu2", "mu3")
 TRACKING_PER_ICEBERG = ("x0_m", "y0_m", "vx_mps", "vy_mps", "r_m2", "q0_m2")
 
 
+TargetFunctions = tuple[ca.Function, ca.Function, ca.Function, ca.Function, ca.Function]
+"""(uav_rhs, target_rhs, uav_lagrange, target_lagrange, target_mayer), see OcpModel."""
+
+
 @functools.cache
-def _tracking_functions() -> tuple[ca.Function, ...]:
+def _tracking_functions() -> TargetFunctions:
     """Per-iceberg functions of (4.4), (4.5a)-(4.5f), (4.7)."""
     z = ca.SX.sym("z", N_Z)
     p = ca.SX.sym("p")

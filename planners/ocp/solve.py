@@ -20,11 +20,16 @@ from planners.ocp.structured import stage_functions, transcribe_structured
 
 Transcribe = Callable[[OcpModel, int], TranscribedNlp]
 
-IPOPT_QUIET: dict[str, Any] = {
+IPOPT_BASE: dict[str, Any] = {
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",
     "print_time": False,
     "ipopt.linear_solver": "mumps",
+    # MUMPS's default scaling (77) mis-scales these KKT systems: IPOPT then sees a wrong
+    # inertia, regularises the Hessian heavily and crawls (`collocation` on seeded_case(2, 1):
+    # 2330 iterations instead of 33). It is a linear-solver artefact (the thesis used MA57), so
+    # every IPOPT strategy runs with MUMPS scaling off; `collocation-mumps77` shows it.
+    "ipopt.mumps_scaling": 0,
 }
 
 
@@ -59,12 +64,8 @@ class Strategy:
 THESIS_STRATEGIES = ("collocation", "combined", "bfgs", "bfgs-loose")
 
 FAST_IPOPT: dict[str, Any] = {
-    # MUMPS's default scaling (77) mis-scales these KKT systems: IPOPT then sees a wrong
-    # inertia, regularises the Hessian heavily and crawls (221 instead of 17 iterations for
-    # `collocation` on a 3-iceberg case).
-    "ipopt.mumps_scaling": 0,
-    "ipopt.tol": 1e-6,
-    "ipopt.min_refinement_steps": 0,
+    "ipopt.tol": 1e-6,  # J1 is settled to far below 5 m^2 well before 1e-8
+    "ipopt.min_refinement_steps": 0,  # skip the back-solve refinement IPOPT does not need
 }
 
 STRATEGIES: dict[str, Strategy] = {
@@ -93,10 +94,10 @@ STRATEGIES: dict[str, Strategy] = {
             options={"ipopt.hessian_approximation": "limited-memory", "ipopt.tol": 1e-3},
         ),
         Strategy(
-            "collocation-tuned",
+            "collocation-mumps77",
             transcribe_collocation,
-            "collocation with MUMPS scaling off (the one IPOPT option that matters for it)",
-            options={"ipopt.mumps_scaling": 0},
+            "collocation with MUMPS's default scaling (77), to show its inertia trouble",
+            options={"ipopt.mumps_scaling": 77},
         ),
         Strategy(
             "ms-rk4",
@@ -141,7 +142,9 @@ def _options_key(opts: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
 _SOLVERS: dict[tuple[int, str, tuple[tuple[str, str], ...]], ca.Function] = {}
 
 
-def solver_for(tn: TranscribedNlp, solver: str, options: Mapping[str, Any]) -> tuple[ca.Function, float]:
+def solver_for(
+    tn: TranscribedNlp, solver: str, options: Mapping[str, Any]
+) -> tuple[ca.Function, float]:
     """The nlpsol Function for a transcribed NLP (cached); also the seconds spent building it."""
     key = (id(tn), solver, _options_key(options))
     if key in _SOLVERS:
@@ -149,7 +152,7 @@ def solver_for(tn: TranscribedNlp, solver: str, options: Mapping[str, Any]) -> t
     t0 = time.perf_counter()
     opts = dict(options)
     if solver == "ipopt":
-        opts = {**IPOPT_QUIET, **opts}
+        opts = {**IPOPT_BASE, **opts}
     if tn.oracle and solver == "ipopt":
         opts = {**opts, **tn.oracle, "calc_lam_p": False, "calc_lam_x": False}
     if solver == "fatrop":

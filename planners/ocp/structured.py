@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -97,7 +98,7 @@ def stage_functions(model: OcpModel, substeps: int, compiled: bool) -> StageFunc
         ca.Function(
             f"ocp_jac_{tag}",
             [v, t0, theta, h],
-            [ca.vertcat(*jac.nonzeros()), ca.densify(ca.jacobian(ca.sum1(q_s), v))],
+            [_nz(jac), ca.densify(ca.jacobian(ca.sum1(q_s), v))],
         ),
         ca.Function(f"ocp_hess_{tag}", [v, t0, theta, h, sigma, lam], [_nz(hess)]),
         ca.Function(
@@ -111,10 +112,21 @@ def stage_functions(model: OcpModel, substeps: int, compiled: bool) -> StageFunc
         # differentiates f and g once at set-up even when handed their derivatives.
         extra = [value.jacobian(), funcs[3].jacobian()]
         funcs = compile_functions(f"ocp_stages_{tag}", [*funcs, *extra])[: len(funcs)]
-    return StageFunctions(*funcs, jac.sparsity(), hess.sparsity(), e_hess.sparsity())
+    value_f, jac_f, hess_f, end_f = funcs
+    return StageFunctions(
+        value=value_f,
+        jac=jac_f,
+        hess=hess_f,
+        end=end_f,
+        jac_sparsity=jac.sparsity(),
+        hess_sparsity=hess.sparsity(),
+        end_sparsity=e_hess.sparsity(),
+    )
 
 
-def stage_stepper(model: OcpModel) -> Callable[[np.ndarray, float, float, np.ndarray, float], np.ndarray]:
+def stage_stepper(
+    model: OcpModel,
+) -> Callable[[np.ndarray, float, float, np.ndarray, float], np.ndarray]:
     """x(t0 + h) from x(t0) under a constant turn rate u: one compiled RK4 step, as a plain
     function of numpy values for rollouts, which call it once per interval. It goes through
     CasADi's buffer interface: a call then costs microseconds instead of the ~0.4 ms of
@@ -128,10 +140,11 @@ def stage_stepper(model: OcpModel) -> Callable[[np.ndarray, float, float, np.nda
     x_out = np.zeros(model.n_x)
     q_out = np.zeros(len(model.lagrange_names))
     buf, trigger = value.buffer()
+    binder: Any = buf  # the stubs ask for a byte size that the Python wrapper supplies itself
     for i, arr in enumerate((v, t_arg, theta_arg, h_arg)):
-        buf.set_arg(i, memoryview(arr))
-    buf.set_res(0, memoryview(x_out))
-    buf.set_res(1, memoryview(q_out))
+        binder.set_arg(i, arr.data)
+    binder.set_res(0, x_out.data)
+    binder.set_res(1, q_out.data)
 
     def step(x: np.ndarray, u: float, t0: float, theta: np.ndarray, h: float) -> np.ndarray:
         v[: model.n_x] = x / scale
@@ -146,16 +159,17 @@ def stage_stepper(model: OcpModel) -> Callable[[np.ndarray, float, float, np.nda
 
 
 def _nz(m: ca.SX) -> ca.SX:
-    """The structural nonzeros of ``m`` as a column (column-major order), at least one."""
-    nz = m.nonzeros()
-    return ca.vertcat(*nz) if nz else ca.SX.zeros(0, 1)
+    """The structural nonzeros of ``m`` as a column (column-major order)."""
+    return m.nz[:] if m.nnz() else ca.SX.zeros(0, 1)
 
 
 def _triplets(sp: ca.Sparsity) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(sp.get_triplet()[0], dtype=int), np.asarray(sp.get_triplet()[1], dtype=int)
 
 
-def _gather(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray) -> tuple[ca.Sparsity, list[int]]:
+def _gather(
+    n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray
+) -> tuple[ca.Sparsity, list[int]]:
     """The sparsity of triplets (rows, cols), all distinct, and the order that sorts values
     given in triplet order into its nonzeros."""
     sp, mapping = ca.Sparsity.triplet(n_rows, n_cols, rows.tolist(), cols.tolist(), True)

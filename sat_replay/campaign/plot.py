@@ -82,9 +82,9 @@ def plot_campaign(
     spread: str = "std",
     title: str | None = None,
 ) -> Path:
-    """Draw H against ``x`` per planner, mean with bars (± one std, or the
-    interquartile range for ``spread="iqr"``), one panel per combination of the ``facet``
-    columns; save to ``out_path`` (format from its suffix, e.g. .png)."""
+    """Draw H against ``x`` per planner: the mean with bars of ± one std, or (``spread="iqr"``)
+    the median with bars over the interquartile range; one panel per combination of the
+    ``facet`` columns; save to ``out_path`` (format from its suffix, e.g. .png)."""
     if spread not in SPREADS:
         raise ParameterError(f"--spread must be one of {', '.join(SPREADS)}, got {spread!r}")
     _need(frame, x, "score_H", *facet)
@@ -109,11 +109,12 @@ def plot_campaign(
             s = stats.filter((pl.col("planner") == planner) & (pl.col("n") > 0))
             if s.is_empty():
                 continue
-            mean = s["mean"].to_numpy()
             if spread == "std":
+                mean = s["mean"].to_numpy()
                 std = s["std"].fill_null(0.0).to_numpy()
                 lo, hi = mean - std, mean + std
-            else:
+            else:  # the mean can lie outside the quartiles: the median is the centre here
+                mean = s["median"].to_numpy()
                 lo, hi = s["q25"].to_numpy(), s["q75"].to_numpy()
             # planners side by side around each x value, so the bars do not hide each other
             xs = s[x].to_numpy() + (i - (len(planners) - 1) / 2) * 0.06 * step
@@ -136,7 +137,7 @@ def plot_campaign(
         if facet:
             ax.set_title(", ".join(f"{k} = {v}" for k, v in zip(facet, panel, strict=True)))
     axes[0][0].set_ylabel(_LABELS["score_H"])
-    band = "mean ± 1 std" if spread == "std" else "mean, bars: interquartile range"
+    band = "mean ± 1 std" if spread == "std" else "median, bars: interquartile range"
     axes[0][-1].legend(title=f"planner ({band})", fontsize=8, title_fontsize=8)
     counts = frame.filter(pl.col("error").is_null()).group_by("planner", x).len()["len"]
     lo_n, hi_n = int(counts.min() or 0), int(counts.max() or 0)  # type: ignore[arg-type]

@@ -150,6 +150,17 @@ def load_results(out: Path) -> pl.DataFrame:
     return frame.sort("_part", "_order").drop("_part", "_order")
 
 
+def select_campaign(frame: pl.DataFrame, spec: CampaignSpec) -> pl.DataFrame:
+    """The rows of ``frame`` that belong to ``spec`` (its planners, settings and runs): a folder
+    extended by earlier resumes may hold more, e.g. more runs of some planners."""
+    if frame.is_empty():
+        return frame
+    keys = pl.DataFrame([t.key for t in spec.tasks()], schema=list(KEY), orient="row").with_columns(
+        pl.col("run").cast(frame.schema["run"])
+    )
+    return frame.join(keys, on=list(KEY), how="semi", maintain_order="left")
+
+
 def finished_keys(out: Path, retry_failed: bool) -> set[tuple[str, str, int]]:
     """Keys already in ``out``; with ``retry_failed``, only those of successful runs."""
     frame = load_results(out)

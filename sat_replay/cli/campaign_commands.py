@@ -24,7 +24,7 @@ from rich.table import Table
 from sat_replay.campaign.plot import plot_campaign, summarize, varying_axes
 from sat_replay.campaign.runner import CampaignCallbacks, run_campaign
 from sat_replay.campaign.spec import CampaignSpec, parse_axes, parse_planner_params
-from sat_replay.campaign.store import load_results
+from sat_replay.campaign.store import load_results, select_campaign
 from sat_replay.cli.app import app
 from sat_replay.errors import ParameterError
 
@@ -135,7 +135,7 @@ def campaign_command(
             batch_rows=batch,
             callbacks=_ProgressBar(progress),
         )
-    frame = load_results(out)
+    frame = select_campaign(load_results(out), spec)
     x = plot_x or _default_x(frame, spec)
     if plot is not None and not frame.is_empty():
         facet = [k for k in varying_axes(frame, spec.axis_keys) if k != x]
