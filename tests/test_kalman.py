@@ -229,7 +229,6 @@ def test_initial_covariance_is_5_4b() -> None:
         ({"r": np.array([[1.0, 2.0], [2.0, 1.0]])}, "r must be positive definite"),
         ({"q_continuous": np.ones((3, 3))}, "q_continuous"),
         ({"v_range_mps": (3.0, -3.0)}, "v_range_mps"),
-        ({"dt_s": 1.0}, "P_0"),  # Table 5.1's R and v_R give an indefinite P_0 at dt = 1 s
     ],
 )
 def test_bad_parameters(kwargs: dict[str, object], match: str) -> None:
@@ -242,6 +241,15 @@ def test_bad_parameters(kwargs: dict[str, object], match: str) -> None:
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         KalmanBank(**args)  # type: ignore[arg-type]
+
+
+def test_an_indefinite_p0_is_refused_when_a_track_would_start_from_it() -> None:
+    # Table 5.1's R and v_R give an indefinite P_0 at dt = 1 s
+    bank = KalmanBank(Q_TABLE, R_TABLE, 1.0, V_RANGE)
+    bank.add_track(1, np.zeros(4), np.eye(4), 0.0)  # known tracks do not need P_0
+    bank.step(1.0, [Detection(1, 0.5, 0.5)])
+    with pytest.raises(ValueError, match="P_0"):
+        bank.step(2.0, [Detection(2, 10.0, 10.0)])
 
 
 def test_add_track_starts_from_a_known_estimate_and_predicts_like_the_others() -> None:

@@ -89,7 +89,7 @@ def simulate_command(
 
 
 DEMO_RECORDED = "lawnmower"
-DEMO_CANDIDATE = "loop"  # becomes "sat" once the SaT planner lands
+DEMO_CANDIDATE = "sat"
 
 
 @app.command("demo")

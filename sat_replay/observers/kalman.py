@@ -95,8 +95,12 @@ class KalmanBank:
         self._q_k = self._dt_s * _check_covariance("q_continuous", q_continuous, 4, strict=False)
         self._r = _check_covariance("r", r, 2, strict=True)
         self._p0 = initial_covariance(self._r, self._dt_s, v_range_mps)
+        # (5.4b) as printed is not positive semi-definite for every R, dt and v_R (e.g. Table
+        # 4.1's R = 5e3 I with v_R = 0.2). Only a track started from a detection uses it, so a
+        # bank whose tracks are all known in advance (add_track) works; starting one raises.
+        self._p0_problem: str | None = None
         if np.linalg.eigvalsh(self._p0).min() < -1e-12 * np.abs(self._p0).max():
-            raise ValueError(
+            self._p0_problem = (
                 f"P_0 of (5.4b) is not positive semi-definite for r, dt_s={dt_s} and "
                 f"v_range_mps={v_range_mps}; reduce dt_s or widen v_range_mps"
             )
@@ -272,6 +276,8 @@ class KalmanBank:
         self._last_update_s[rows] = self._t_s
 
     def _initialise(self, detections: list[Detection]) -> None:
+        if self._p0_problem is not None:
+            raise ValueError(self._p0_problem)
         ids = np.array([d.target_id for d in detections], dtype=np.int64)
         z = np.array([(d.x_m, d.y_m) for d in detections])
         if self._torus is not None:
