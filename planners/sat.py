@@ -38,6 +38,15 @@ limit with a cycle is not a fallback: its stats say ``time_limit`` with the prov
 Process noise: the snapshot does not carry the Kalman filter's Q and step, which Theorem 1
 needs; they are planner parameters (``process_noise``: 16 comma-separated numbers, row-major,
 empty for Table 5.1's Q; ``filter_dt_s``).
+
+Parameters (``defaults``): ``dt_sim_s`` replanning period (40 s, Table 5.1), ``event_based``;
+``time_budget_s`` the whole replan's budget (3 s): the mPCTSP gets ``pctsp_time_s`` (0.5 s) of
+it, IPOPT stops after ``ocp_time_s`` (1 s; the NLP is built once, in the constructor, for
+``ocp_max_nodes`` nodes and ``ocp_substeps`` RK4 steps per ``ocp_dt_s`` interval), a stage
+that no longer fits is skipped (a fallback); ``t_end_s`` and ``eta_m`` of (5.29) (100 s,
+150 m); ``p_ideal_cap`` the 0.85 of (5.32); ``lost_probability`` and ``t_ideal_max_s``
+(:mod:`planners.sat_nodes`); ``search_horizon_s`` (pure search); ``accept_radius_m`` of the
+trail (0: the turn radius); ``path_step_s`` the plan's sampling; ``warm_start``.
 """
 
 from __future__ import annotations
@@ -274,6 +283,7 @@ class SatPlanner:
         run.terms.append(("wall.object_nodes", wall))
         if objects:
             run.path = [(uav.x_m, uav.y_m), *_xy(np.array([o.ideal_m for o in objects]))]
+            run.order = tuple(o.target_id for o in objects)
         elif cells is not None and cells.n:
             best = int(np.argmax(cells.prizes))
             run.path = [(uav.x_m, uav.y_m), *_xy(cells.centres_m[best])]
@@ -457,7 +467,7 @@ class SatPlanner:
     ) -> Trail | None:
         t0 = time.perf_counter()
         speed = float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0))
-        u_max = float(snapshot.params["max_turn_rate_rps"])
+        u_max = _turn_rate_limit(snapshot, speed)
         radius = speed / u_max
         accept = float(self.params["accept_radius_m"]) or radius
         model, p_cells = self._cell_model(snapshot, cells)
@@ -528,7 +538,7 @@ class SatPlanner:
     ) -> Refined | None:
         t0 = time.perf_counter()
         speed = float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0))
-        u_max = float(snapshot.params["max_turn_rate_rps"])
+        u_max = _turn_rate_limit(snapshot, speed)
         horizon = float(self.params["t_end_s"])
         dt = float(self.params["ocp_dt_s"])
         n_cell = cells.n if cells is not None else max(1, len(seq))
@@ -606,6 +616,13 @@ class SatPlanner:
             else:
                 out.append(trav.points_m[i])
         return np.array(out).reshape(-1, 2)
+
+
+def _turn_rate_limit(snapshot: WorldSnapshot, speed_mps: float) -> float:
+    """u_lim of (5.29c): the snapshot's, else U / the minimum turn radius (105.8 m, Table 5.1)."""
+    if "max_turn_rate_rps" in snapshot.params:
+        return float(snapshot.params["max_turn_rate_rps"])
+    return speed_mps / float(snapshot.params.get("turn_radius_m", 105.8))
 
 
 def _cut_after_first_object(

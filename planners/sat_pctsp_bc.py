@@ -106,7 +106,9 @@ class PrizeCycleSearch:
         self.abs_tol = abs_tol
         self.heuristics = heuristics
         self.heur = PrizeCycleHeuristics(problem)
-        self.best: list[int] | None = self.heur.initial(warm) if heuristics else None
+        # the heuristics may use up to half the time limit
+        soft = time.perf_counter() + 0.5 * (deadline - time.perf_counter())
+        self.best: list[int] | None = self.heur.initial(warm, soft) if heuristics else None
         self.best_z = -problem.cycle_prize(self.best) if self.best is not None else math.inf
         self.lp = PctspLp(problem, initial_edges(problem, self.best))
         self.base_lo = self.lp.lower.copy()

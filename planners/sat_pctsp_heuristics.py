@@ -15,6 +15,8 @@ number here so that vectorised deltas never produce nan.
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -265,18 +267,24 @@ class PrizeCycleHeuristics:
                     break
         return best
 
-    def replace_runs(self, cycle: list[int], max_run: int = 4, passes: int = 2) -> list[int]:
+    def replace_runs(
+        self,
+        cycle: list[int],
+        max_run: int = 4,
+        passes: int = 2,
+        deadline: float = math.inf,
+    ) -> list[int]:
         """Drop each run of 2..``max_run`` consecutive optional nodes in turn, refill greedily
         without them (then with them), keep any improvement and go on scanning; ``passes``
-        sweeps at most. This trades one cluster of cells for another, which single exchanges
-        cannot."""
+        sweeps at most, stopping at ``deadline`` (time.perf_counter()). This trades one cluster
+        of cells for another, which single exchanges cannot."""
         best = list(cycle)
         best_val = self.value(best)
         for _ in range(passes):
             improved = False
             for size in range(2, max_run + 1):
                 start = 0
-                while start < len(best):
+                while start < len(best) and time.perf_counter() < deadline:
                     L = len(best)
                     run = [best[(start + k) % L] for k in range(size)]
                     start += 1
@@ -327,15 +335,22 @@ class PrizeCycleHeuristics:
         return best
 
     def iterated_search(
-        self, cycle: list[int], iterations: int = _ILS_ITERATIONS, seed: int = 0
+        self,
+        cycle: list[int],
+        iterations: int = _ILS_ITERATIONS,
+        seed: int = 0,
+        deadline: float = math.inf,
     ) -> list[int]:
         """Iterated local search: remove a random run of optional nodes (or the weakest few),
         re-insert greedily with jittered ratios, shorten, keep the result if it is better.
-        A fixed number of iterations from a fixed seed, so the answer is reproducible."""
+        A fixed number of iterations from a fixed seed, so the answer is reproducible (unless
+        ``deadline`` cuts it short)."""
         rng = np.random.default_rng(seed)
         best = list(cycle)
         best_val = self.value(best)
         for _ in range(iterations):
+            if time.perf_counter() >= deadline:
+                break
             optional = [i for i, v in enumerate(best) if not self.mandatory[v]]
             if not optional:
                 break
@@ -381,9 +396,12 @@ class PrizeCycleHeuristics:
             return None
         return fixed
 
-    def initial(self, warm: Sequence[int] | None = None) -> list[int] | None:
+    def initial(
+        self, warm: Sequence[int] | None = None, deadline: float = math.inf
+    ) -> list[int] | None:
         """The best of: the greedy construction from the mandatory cycle, and the repaired
-        ``warm`` start (the previous replan's cycle)."""
+        ``warm`` start (the previous replan's cycle), improved by run replacement and the
+        iterated local search until ``deadline``."""
         candidates = []
         base = self.repair(self.mandatory_cycle())
         if base is not None:
@@ -394,8 +412,8 @@ class PrizeCycleHeuristics:
                 candidates.append(self.improve(fixed))
         if not candidates:
             return None
-        best = self.replace_runs(max(candidates, key=self.value))
-        return self.iterated_search(best)
+        best = self.replace_runs(max(candidates, key=self.value), deadline=deadline)
+        return self.iterated_search(best, deadline=deadline)
 
     def from_lp(self, node_values: np.ndarray, deep: bool = False) -> list[int] | None:
         """LP-guided: the nodes with x_i >= 1/2, largest first, by cheapest insertion into the

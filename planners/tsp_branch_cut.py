@@ -139,11 +139,12 @@ class BranchAndCut:
 
     # --- cutting planes ----------------------------------------------------------------------
     def _cut_loop(self, prune: bool) -> LpOutcome | None:
-        """Solve the LP, add violated subtour rows (3.13e), then blossoms, repeat. Returns the
-        last LP (None when out of time); stops early once the bound reaches the target."""
+        """Solve the LP, add violated subtour rows (3.13e), then blossoms, repeat (at most
+        _MAX_CUT_ROUNDS solves). Returns the last LP, which matches the rows now in the model
+        (None when out of time); stops early once the bound reaches the target."""
         history: list[float] = []
         lp: LpOutcome | None = None
-        for _ in range(_MAX_CUT_ROUNDS):
+        for round_no in range(_MAX_CUT_ROUNDS):
             if self._remaining_s() <= 0:
                 return None
             lp = self.relax.model.solve_lp(self._remaining_s())
@@ -155,6 +156,8 @@ class BranchAndCut:
                 return lp
             if prune and lp.objective >= self._target():
                 return lp
+            if round_no == _MAX_CUT_ROUNDS - 1:
+                return lp  # no more rows: the caller's reduced costs need this LP's rows
             history.append(lp.objective)
             graph = SupportGraph.from_edges(self.n, self.relax.cols, lp.x)
             rows = [subtour_handle(self.n, vs.nodes) for vs in separate_subtour_sets(graph, 0)]

@@ -155,6 +155,8 @@ class DfjRelaxation:
         """(n, n) reduced cost of every edge from the row duals (teeth entries, which only
         columns have, are taken from the solver's reduced costs)."""
         assert lp.row_duals is not None and lp.reduced_costs is not None
+        if lp.row_duals.size != self.n + len(self.rows) or lp.reduced_costs.size != self.n_cols:
+            raise ValueError("reduced costs need the LP solved with the current rows and columns")
         u = lp.row_duals[: self.n]
         pi = lp.row_duals[self.n : self.n + len(self.rows)]
         h = self._handles.astype(float)

@@ -11,8 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from helpers import messages
+
 from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
 from sat_replay.registry import get

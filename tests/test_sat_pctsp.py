@@ -252,3 +252,48 @@ def test_heuristics_repair_a_warm_start_to_feasibility() -> None:
     assert {problem.keys[i] for i in fixed} >= {("object", 10), ("object", 11), ("object", 12)}
     sol = solve_prize_cycle(problem, warm=warm)
     assert sol.prize == pytest.approx(brute_force_cycle(obj, cells, prizes, base + 600), abs=1e-7)
+
+
+def mtz_prize(obj: np.ndarray, cells: np.ndarray, prizes: np.ndarray, d_max: float) -> float:
+    """A second, directed formulation solved by HiGHS's MILP: arcs a_ij, in- and out-degree
+    x_i (1 for objects), the budget, and Miller-Tucker-Zemlin order variables from object 0."""
+    import pulp
+
+    from planners.milp_backend import milp_solver
+
+    pts = np.concatenate([obj, cells])
+    n, m = pts.shape[0], obj.shape[0]
+    d = _dist(pts, pts)
+    prob = pulp.LpProblem("pctsp_mtz", pulp.LpMaximize)
+    a = {
+        (i, j): prob.add_variable(f"a_{i}_{j}", 0, 1, pulp.LpBinary)
+        for i in range(n)
+        for j in range(n)
+        if i != j
+    }
+    x = [1 if i < m else prob.add_variable(f"x_{i}", 0, 1, pulp.LpBinary) for i in range(n)]
+    u = [None] + [prob.add_variable(f"u_{i}", 1, n - 1) for i in range(1, n)]
+    prob += pulp.lpSum(float(prizes[i - m]) * x[i] for i in range(m, n))
+    prob += pulp.lpSum(float(d[i, j]) * v for (i, j), v in a.items()) <= d_max
+    for i in range(n):
+        prob += pulp.lpSum(a[i, j] for j in range(n) if j != i) == x[i]
+        prob += pulp.lpSum(a[j, i] for j in range(n) if j != i) == x[i]
+    for (i, j), v in a.items():
+        if i != 0 and j != 0:
+            prob += u[i] - u[j] + (n - 1) * v <= n - 2
+    prob.solve(milp_solver("highs", 120.0))
+    return float(pulp.value(prob.objective) or 0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(3))
+def test_cycle_matches_a_directed_mtz_milp_at_medium_size(seed: int) -> None:
+    """Beyond enumeration: 3 objects and 14 cells against an independent MILP (HiGHS)."""
+    rng = np.random.default_rng(300 + seed)
+    obj = rng.uniform(0, 1500, (3, 2))
+    cells = rng.uniform(0, 1500, (14, 2))
+    prizes = rng.uniform(0.01, 0.1, 14)
+    d_max = shortest_cycle(_dist(obj, obj), [0, 1, 2]) + rng.uniform(800, 1600)
+    sol = solve_prize_cycle(cycle_problem(obj, range(3), cells, prizes, d_max))
+    assert sol.status == "optimal"
+    assert sol.prize == pytest.approx(mtz_prize(obj, cells, prizes, d_max), abs=1e-6)

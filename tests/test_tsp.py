@@ -160,6 +160,19 @@ def test_random_60_cities_bound_and_tour() -> None:
     assert mtz.length >= dfj.length * (1 - 1e-9)
 
 
+def test_search_is_exact_with_few_cut_rounds(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With at most two LP solves per cut loop the search must still be exact: nodes branch
+    or come back with their subtours cut, and pricing runs on an LP matching its rows."""
+    import planners.tsp_branch_cut as branch_cut
+
+    points = random_points(np.random.default_rng(61), 50)
+    reference = solve_tsp(points)
+    monkeypatch.setattr(branch_cut, "_MAX_CUT_ROUNDS", 2)
+    limited = solve_tsp(points)
+    assert reference.optimal and limited.optimal
+    assert limited.length == pytest.approx(reference.length, rel=1e-9)
+
+
 # --- time limits ---------------------------------------------------------------------------
 @pytest.mark.parametrize("method", ["dfj", "mtz"])
 def test_time_limit_never_claims_an_unproved_optimum(method: Method) -> None:

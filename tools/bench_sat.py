@@ -124,6 +124,11 @@ def run_mission(
         "stage_wall_median_s": {k: quantile(v, 0.5) for k, v in stages.items()},
         "stage_wall_p95_s": {k: quantile(v, 0.95) for k, v in stages.items()},
         "stage_status": {k: dict(v) for k, v in statuses.items()},
+        "fallback_messages": [
+            [plan.t_s, plan.stats.message]
+            for plan in result.plans
+            if plan.stats.status == "fallback"
+        ],
         "mpctsp_gap_median": quantile(gaps, 0.5),
         "mpctsp_gap_p95": quantile(gaps, 0.95),
         "_walls": planner.wall,

@@ -25,7 +25,9 @@ SAMPLES = [
 def main() -> None:
     LOGS.mkdir(exist_ok=True)
     for name, scenario, planner, seed, overrides, duration in SAMPLES:
-        result = run_prepared(prepare(scenario, planner, seed, overrides, {}, duration), LOGS / name)
+        result = run_prepared(
+            prepare(scenario, planner, seed, overrides, {}, duration), LOGS / name
+        )
         summary = result.summary()
         print(json.dumps({"log": name, "bytes": (LOGS / name).stat().st_size, **summary}))
 
