@@ -40,13 +40,14 @@ needs; they are planner parameters (``process_noise``: 16 comma-separated number
 empty for Table 5.1's Q; ``filter_dt_s``).
 
 Parameters (``defaults``): ``dt_sim_s`` replanning period (40 s, Table 5.1), ``event_based``;
-``time_budget_s`` the whole replan's budget (3 s): the mPCTSP gets ``pctsp_time_s`` (0.5 s) of
-it, IPOPT stops after ``ocp_time_s`` (1 s; the NLP is built once, in the constructor, for
-``ocp_max_nodes`` nodes and ``ocp_substeps`` RK4 steps per ``ocp_dt_s`` interval), a stage
-that no longer fits is skipped (a fallback); ``t_end_s`` and ``eta_m`` of (5.29) (100 s,
-150 m); ``p_ideal_cap`` the 0.85 of (5.32); ``lost_probability`` and ``t_ideal_max_s``
-(:mod:`planners.sat_nodes`); ``search_horizon_s`` (pure search); ``accept_radius_m`` of the
-trail (0: the turn radius); ``path_step_s`` the plan's sampling; ``warm_start``.
+``time_budget_s`` the whole replan's budget (3 s), of which the mPCTSP gets ``pctsp_time_s``
+(0.5 s; it stops early at the relative gap ``pctsp_rel_gap``, 0: exact); IPOPT stops after
+``ocp_time_s`` (1 s; the NLP is built once, in the constructor, for ``ocp_max_nodes`` nodes and
+``ocp_substeps`` RK4 steps per ``ocp_dt_s`` interval); a stage that no longer fits the budget
+is skipped (a fallback); ``t_end_s`` and ``eta_m`` of (5.29) (100 s, 150 m); ``p_ideal_cap``
+the 0.85 of (5.32); ``lost_probability`` and ``t_ideal_max_s`` (:mod:`planners.sat_nodes`);
+``search_horizon_s`` (pure search); ``accept_radius_m`` of the trail (0: the turn radius);
+``path_step_s`` the plan's sampling; ``warm_start``.
 """
 
 from __future__ import annotations
@@ -80,14 +81,7 @@ from planners.sat_pctsp import (
     path_problem,
 )
 from planners.sat_pctsp_bc import solve_prize_cycle
-from planners.sat_refine import (
-    Refined,
-    RefineProblem,
-    attraction_weight,
-    prepare,
-    refine,
-    sagitta_m,
-)
+from planners.sat_refine import Refined, RefineProblem, attraction_weight, prepare, refine
 from planners.sat_trail import CellModel, Trail, simulate_trail
 from planners.sat_traversal import MovingNode, Traversal, best_traversal, path_traversal
 from sat_replay.observers.probability_map import GridGeometry, default_probability
@@ -107,6 +101,7 @@ DEFAULTS: dict[str, ParamValue] = {
     "event_based": False,
     "time_budget_s": 3.0,
     "pctsp_time_s": 0.5,
+    "pctsp_rel_gap": 0.0,
     "ocp_time_s": 1.0,
     "t_end_s": 100.0,
     "eta_m": 150.0,
@@ -319,7 +314,9 @@ class SatPlanner:
             warm = None
             if bool(self.params["warm_start"]) and uav.uav_id in self._previous:
                 warm = map_warm_start(problem, self._previous[uav.uav_id])
-            solution = solve_prize_cycle(problem, limit, warm)
+            solution = solve_prize_cycle(
+                problem, limit, warm, rel_gap=float(self.params["pctsp_rel_gap"])
+            )
             if not solution.cycle:
                 raise StageFailed(f"no cycle found ({solution.status})")
         except (StageFailed, ValueError, RuntimeError) as exc:
@@ -572,13 +569,12 @@ class SatPlanner:
             )
             if result.status in ("infeasible", "failed"):
                 raise StageFailed(f"IPOPT: {result.message}")
+            if result.status == "time_limit" and result.merit > result.guess_merit:
+                raise StageFailed(
+                    f"IPOPT stopped ({result.message}) worse than the trail it started from"
+                )
             step = float(self.params["path_step_s"])
             path = result.path_xy(step)
-            margin = sagitta_m(speed, u_max, problem.h_s) + 1e-6
-            inside = bounds.contains(path, tol_m=margin)
-            start_inside = bounds.contains(path[:1], tol_m=margin)[0]
-            if start_inside and not inside.all():
-                raise StageFailed(f"IPOPT stopped ({result.message}) with a path outside the box")
         except (StageFailed, RuntimeError) as exc:
             run.fail("ocp", str(exc))
             return None
@@ -593,7 +589,12 @@ class SatPlanner:
                     objective=result.objective,
                     wall_s=wall,
                     iterations=result.iterations,
-                    message=f"{nodes.shape[0]} nodes, mu {mu:.4g}; {result.message}",
+                    message=f"{nodes.shape[0]} nodes, mu {mu:.4g}; {result.message}"
+                    + (
+                        f"; leaves the box by {result.outside_m:.0f} m (from the start state)"
+                        if result.outside_m > 1.0
+                        else ""
+                    ),
                 ),
             )
         )

@@ -24,7 +24,8 @@ no lazy-constraint callback either (see :mod:`planners.tsp_lp`), so the search i
    An LP-guided heuristic (cells with x_i >= 1/2) runs at the first nodes and every few after.
 
 A solution is reported optimal when no open node can beat the incumbent by more than
-``abs_tol`` (the prize is a sum of probabilities; 1e-7 by default, above the LP tolerances);
+``abs_tol`` (the prize is a sum of probabilities; 1e-7 by default, above the LP tolerances) or,
+if the caller asks for it, by more than ``rel_gap`` of the incumbent;
 with a deadline the best cycle is returned with the largest open bound as its proven bound.
 Cuts are valid globally and stay in the LP.
 
@@ -100,10 +101,12 @@ class PrizeCycleSearch:
         warm: Sequence[int] | None = None,
         abs_tol: float = 1e-7,
         heuristics: bool = True,
+        rel_gap: float = 0.0,
     ) -> None:
         self.problem = problem
         self.deadline = deadline
         self.abs_tol = abs_tol
+        self.rel_gap = rel_gap
         self.heuristics = heuristics
         self.heur = PrizeCycleHeuristics(problem)
         # the heuristics may use up to half the time limit
@@ -125,7 +128,9 @@ class PrizeCycleSearch:
 
     def _target(self) -> float:
         """A node is worth exploring only if its LP value is below this."""
-        return self.best_z - self.abs_tol
+        if not math.isfinite(self.best_z):
+            return self.best_z
+        return self.best_z - max(self.abs_tol, self.rel_gap * abs(self.best_z))
 
     def _offer(self, cycle: list[int] | None) -> bool:
         if cycle is None or not self.problem.is_feasible(cycle):
@@ -393,7 +398,7 @@ class PrizeCycleSearch:
             )
         prize = p.cycle_prize(self.best)
         bound = max(prize, -bound_z) if math.isfinite(bound_z) else math.inf
-        optimal = bound <= prize + self.abs_tol
+        optimal = bound <= prize + max(self.abs_tol, self.rel_gap * abs(prize))
         status = "optimal" if optimal else ("time_limit" if self._remaining() <= 0 else "feasible")
         cycle = self.best
         start = cycle.index(0)
@@ -417,13 +422,16 @@ def solve_prize_cycle(
     warm: Sequence[int] | None = None,
     abs_tol: float = 1e-7,
     heuristics: bool = True,
+    rel_gap: float = 0.0,
 ) -> PrizeCycle:
     """Solve ``problem`` exactly, or to ``time_limit_s`` (None: no limit), from the incumbent
     the heuristics build (``warm``: a previous cycle as node indices, repaired if needed).
-    ``heuristics=False`` leaves every cycle to the LP search (for testing its exactness)."""
+    ``heuristics=False`` leaves every cycle to the LP search (for testing its exactness);
+    ``rel_gap`` > 0 stops once the proven relative gap is that small (reported optimal then
+    means optimal within it)."""
     t0 = time.perf_counter()
     deadline = t0 + (math.inf if time_limit_s is None else float(time_limit_s))
-    result = PrizeCycleSearch(problem, deadline, warm, abs_tol, heuristics).run()
+    result = PrizeCycleSearch(problem, deadline, warm, abs_tol, heuristics, rel_gap).run()
     return PrizeCycle(
         result.cycle,
         result.prize,

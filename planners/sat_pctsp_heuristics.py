@@ -3,10 +3,12 @@
 They give the branch-and-cut its incumbents: the cycle through the mandatory nodes (nearest
 neighbour + 2-opt, or the locked chain of a path problem), greedy insertion of cell nodes by
 prize per metre of detour while the budget (5.24b) allows, 2-opt and node relocation to shorten
-it (which frees budget for more insertions), and 1-for-k exchanges (drop a cell, insert greedily
-again). A previous cycle (the warm start) or an LP solution (cells with x_i >= 1/2 first) can
-seed the construction; a seed over the budget is repaired by dropping the cells that give the
-least prize per metre saved.
+it (which frees budget for more insertions), 1-for-k exchanges (drop a cell, insert greedily
+again), run replacement (drop 2-4 consecutive cells, refill without them: one cluster of cells
+for another) and a short iterated local search (random runs removed, jittered re-insertion;
+fixed seed and iteration count). A previous cycle (the warm start) or an LP solution (cells
+with x_i >= 1/2 first) can seed the construction; a seed over the budget is repaired by
+dropping the cells that give the least prize per metre saved.
 
 Cycles are Python lists of node indices, the closing edge implied. A locked edge is never
 removed by a move. Costs of missing edges are infinite; they are replaced by a large finite
@@ -365,11 +367,7 @@ class PrizeCycleHeuristics:
                 ][:size]
             else:  # the weakest few
                 removed = self._weakest(trial, int(rng.integers(1, 4)))
-            if any(frozenset((a, b)) in self._locked for a in removed for b in trial):
-                removed = [
-                    v for v in removed if not any(frozenset((v, b)) in self._locked for b in trial)
-                ]
-            trial = [v for v in trial if v not in removed]
+            trial = [v for v in trial if v not in removed]  # optional nodes: never locked
             if len(trial) == 2 and self.problem.double is None:
                 continue
             trial = self.insert_greedy(self.shorten(trial), rng=rng)

@@ -21,6 +21,12 @@ the caller's fixed count) with weight-0 nodes far away.
 IPOPT (MUMPS) solves it from the trail's states and turn rates (5.6.5: "initialised from the
 trail").
 
+The box (5.29d-e) is imposed through slacks s_k >= 0, x_min - s_k <= x_k <= x_max + s_k (and
+y), with the exact penalty 1e3 sum s_k in the objective: a path inside the box costs nothing
+extra and is found whenever the box can be kept (the penalty is far above the multipliers of
+this objective), while a UAV that starts outside it, or at its edge heading out (the receding
+horizon can leave it there), still gets the least violating path instead of an infeasible NLP.
+
 The path handed on is the *re-simulated* one: the exact Dubins arcs of the optimal turn rates
 from the UAV's state, so it is flyable by construction. The box constraints hold at the grid
 points; between them an arc can bulge out by at most its sagitta r (1 - cos(U h / 2r)) (2.3 m
@@ -44,6 +50,8 @@ from planners.ocp.uncertainty import attraction_rhs
 
 MU_NUMERATOR = 6.0
 """The 6 of (5.34)."""
+BOX_PENALTY_PER_M = 1e3
+"""Weight of the box slack (exact L1 penalty, module docstring), per metre of violation."""
 PAD_TO = 4
 FAR_M = 1e6
 
@@ -113,6 +121,19 @@ class Refined:
     p: np.ndarray
     message: str
     speed_mps: float
+    guess_objective: float = math.nan
+    outside_m: float = 0.0
+    """How far the re-simulated path (sampled every 0.5 s) leaves the box (5.29d-e), metres."""
+    guess_outside_m: float = 0.0
+
+    @property
+    def merit(self) -> float:
+        """(5.29a) plus the box penalty on the largest violation: for comparing with the guess."""
+        return self.objective + BOX_PENALTY_PER_M * self.outside_m
+
+    @property
+    def guess_merit(self) -> float:
+        return self.guess_objective + BOX_PENALTY_PER_M * self.guess_outside_m
 
     def path_xy(self, step_s: float) -> np.ndarray:
         """(k, 2) positions every ``step_s`` seconds along the exact arcs, end included."""
@@ -154,8 +175,11 @@ def _nlp(
     """The multiple-shooting NLP of (5.29) for ``n_nodes`` (padded) nodes and N intervals,
     with IPOPT stopping after ``max_wall_s`` seconds.
 
-    Variables w = (x_0, u_0, x_1, ..., u_{N-1}, x_N), x = (x, y, psi, p_1..p_n); parameters
-    P = (z0 (3), nodes (2n), weights (n), speed, k0, mu, h). Returns the solver and n_x.
+    Variables w = (x_0, u_0, x_1, ..., u_{N-1}, x_N, s_1..s_N), x = (x, y, psi, p_1..p_n),
+    s_k >= 0 the box slack of grid point k; parameters P = (z0 (3), nodes (2n), weights (n),
+    speed, k0, mu, h). Constraints: the initial state and shooting gaps (= 0), then for each
+    k = 1..N the four rows x_k + s_k, x_k - s_k, y_k + s_k, y_k - s_k against the box (bounds
+    given at solve time). Returns the solver and n_x.
     """
     n = n_nodes
     nx = 3 + n
@@ -186,6 +210,7 @@ def _nlp(
     w.append(X)
     g.append(X - ca.vertcat(z0, ca.DM.ones(n)))
     J = ca.SX(0)
+    states = []
     for k in range(n_intervals):
         U = ca.SX.sym(f"U{k}")
         w.append(U)
@@ -194,6 +219,12 @@ def _nlp(
         X = ca.SX.sym(f"X{k + 1}", nx)
         w.append(X)
         g.append(X - x_end)  # shooting gap
+        states.append(X)
+    slack = ca.SX.sym("s", n_intervals)
+    w.append(slack)
+    for k, Xk in enumerate(states):  # (5.29d-e), softened by s_k (module docstring)
+        g.append(ca.vertcat(Xk[0] + slack[k], Xk[0] - slack[k], Xk[1] + slack[k], Xk[1] - slack[k]))
+    J += BOX_PENALTY_PER_M * ca.sum1(slack)
     nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g), "p": P}
     options: dict[str, Any] = {**IPOPT_OPTIONS, "ipopt.max_wall_time": float(max_wall_s)}
     return ca.nlpsol(f"sat_ocp_{n}_{n_intervals}", "ipopt", nlp, options), nx
@@ -248,8 +279,9 @@ def refine(
     par = np.r_[problem.z0, node_par.ravel(order="F"), weights]
     par = np.r_[par, problem.speed_mps, problem.k0_per_m2, problem.mu, h]
     lbw, ubw = _bounds(problem, N, nx)
+    lbg, ubg = _constraint_bounds(problem, N, nx)
     w0 = _initial(problem, guess_z, guess_u, node_par, N, nx, h)
-    res = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0, p=par)
+    res = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, p=par)
     stats = solver.stats()
     w = np.asarray(res["x"]).ravel()
     u = np.clip(w[nx :: nx + 1][:N], -problem.bounds.u_max_rps, problem.bounds.u_max_rps)
@@ -257,6 +289,9 @@ def refine(
     z = _grid_states(problem.z0, u, problem.speed_mps, grid)
     p = attraction_along(z, u, problem, nodes, grid)
     objective = objective_value(problem, u, p, grid)
+    p_guess = attraction_along(guess_z, guess_u, problem, nodes, grid)
+    guess_objective = objective_value(problem, guess_u, p_guess, grid)
+    dense = sample_arcs(problem.z0, u, problem.speed_mps, grid, 0.5)[1:, :2]
     status = _STATUS.get(str(stats.get("return_status", "")), "failed")
     if status == "failed" and stats.get("success", False):
         status = "optimal"
@@ -271,23 +306,49 @@ def refine(
         p=p,
         message=str(stats.get("return_status", "")),
         speed_mps=problem.speed_mps,
+        guess_objective=guess_objective,
+        outside_m=_outside_m(problem.bounds, dense),
+        guess_outside_m=_outside_m(problem.bounds, guess_z[1:, :2]),
     )
 
 
+def _outside_m(b: PathBounds, xy: np.ndarray) -> float:
+    """The largest distance of the points ``xy`` (k, 2) outside the box, metres."""
+    out = np.maximum.reduce(
+        [
+            b.x_min_m - xy[:, 0],
+            xy[:, 0] - b.x_max_m,
+            b.y_min_m - xy[:, 1],
+            xy[:, 1] - b.y_max_m,
+            np.zeros(xy.shape[0]),
+        ]
+    )
+    return float(out.max(initial=0.0))
+
+
 def _bounds(problem: RefineProblem, N: int, nx: int) -> tuple[np.ndarray, np.ndarray]:
-    """(5.29c-e) as variable bounds, the box shrunk by the sagitta (module docstring)."""
+    """(5.29c) on the turn rates, s_k >= 0 on the slacks."""
     b = problem.bounds
-    margin = sagitta_m(problem.speed_mps, b.u_max_rps, problem.h_s)
-    size = (N + 1) * nx + N
+    size = (N + 1) * nx + N + N
     lbw = np.full(size, -np.inf)
     ubw = np.full(size, np.inf)
-    for k in range(1, N + 1):
-        base = k * (nx + 1)
-        lbw[base], ubw[base] = b.x_min_m + margin, b.x_max_m - margin  # (5.29d)
-        lbw[base + 1], ubw[base + 1] = b.y_min_m + margin, b.y_max_m - margin  # (5.29e)
     u_idx = np.arange(N) * (nx + 1) + nx
     lbw[u_idx], ubw[u_idx] = -b.u_max_rps, b.u_max_rps  # (5.29c)
+    lbw[(N + 1) * nx + N :] = 0.0
     return lbw, ubw
+
+
+def _constraint_bounds(problem: RefineProblem, N: int, nx: int) -> tuple[np.ndarray, np.ndarray]:
+    """Shooting gaps = 0, then the softened box rows (5.29d-e), the box shrunk by the sagitta
+    (module docstring)."""
+    b = problem.bounds
+    margin = sagitta_m(problem.speed_mps, b.u_max_rps, problem.h_s)
+    gaps = (N + 1) * nx
+    lo, hi = b.x_min_m + margin, b.x_max_m - margin
+    ylo, yhi = b.y_min_m + margin, b.y_max_m - margin
+    box_lb = np.tile([lo, -np.inf, ylo, -np.inf], N)
+    box_ub = np.tile([np.inf, hi, np.inf, yhi], N)
+    return np.r_[np.zeros(gaps), box_lb], np.r_[np.zeros(gaps), box_ub]
 
 
 def _initial(
@@ -301,7 +362,8 @@ def _initial(
 ) -> np.ndarray:
     grid = np.arange(N + 1) * h
     p = attraction_along(guess_z, guess_u, problem, node_par, grid)
-    w0 = np.zeros((N + 1) * nx + N)
+    w0 = np.zeros((N + 1) * nx + N + N)
+    w0[(N + 1) * nx + N :] = box_violation_m(problem, guess_z[1:, :2], per_point=True)
     for k in range(N + 1):
         base = k * (nx + 1)
         w0[base : base + 3] = guess_z[k]
@@ -309,6 +371,26 @@ def _initial(
         if k < N:
             w0[base + nx] = guess_u[k]
     return w0
+
+
+def box_violation_m(
+    problem: RefineProblem, xy_m: np.ndarray, per_point: bool = False
+) -> np.ndarray:
+    """How far each point lies outside the (sagitta-shrunk) box, metres (0 inside); the max
+    over the points unless ``per_point``."""
+    b = problem.bounds
+    margin = sagitta_m(problem.speed_mps, b.u_max_rps, problem.h_s)
+    xy = np.atleast_2d(xy_m)
+    out = np.maximum.reduce(
+        [
+            b.x_min_m + margin - xy[:, 0],
+            xy[:, 0] - (b.x_max_m - margin),
+            b.y_min_m + margin - xy[:, 1],
+            xy[:, 1] - (b.y_max_m - margin),
+            np.zeros(xy.shape[0]),
+        ]
+    )
+    return out if per_point else np.asarray(out.max(initial=0.0))
 
 
 def attraction_along(

@@ -66,11 +66,13 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         pytest.skip(f"dask command line not found at {DASK}")
     folder = tmp_path_factory.mktemp("dask")
     info = folder / "scheduler.json"
-    common = {"cwd": folder, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    quiet = subprocess.DEVNULL
     sched = subprocess.Popen(
         [DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
          "--scheduler-file", str(info)],
-        **common,
+        cwd=folder,
+        stdout=quiet,
+        stderr=quiet,
     )  # fmt: skip
     procs = [sched]
     try:
@@ -82,7 +84,9 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         address = json.loads(info.read_text())["address"]
         worker = subprocess.Popen(
             [DASK, "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
-            **common,
+            cwd=folder,
+            stdout=quiet,
+            stderr=quiet,
         )
         procs.append(worker)
         yield address

@@ -158,7 +158,7 @@ def select_campaign(frame: pl.DataFrame, spec: CampaignSpec) -> pl.DataFrame:
     keys = pl.DataFrame([t.key for t in spec.tasks()], schema=list(KEY), orient="row").with_columns(
         pl.col("run").cast(frame.schema["run"])
     )
-    return frame.join(keys, on=list(KEY), how="semi", maintain_order="left")
+    return frame.join(keys, on=list(KEY), how="semi")
 
 
 def finished_keys(out: Path, retry_failed: bool) -> set[tuple[str, str, int]]:

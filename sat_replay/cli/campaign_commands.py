@@ -57,7 +57,7 @@ class _ProgressBar(CampaignCallbacks):
 @app.command("campaign")
 def campaign_command(
     planners: Annotated[
-        str, typer.Option("--planners", help="Comma list of planners, NAME[@VERSION].")
+        str, typer.Option("--planners", help="Comma list of planners, NAME or NAME@VERSION.")
     ],
     runs: Annotated[int, typer.Option("--runs", help="Runs per setting (world seeds).")],
     out: Annotated[
@@ -77,7 +77,9 @@ def campaign_command(
     plot_x: Annotated[
         str | None, typer.Option("--plot-x", help="Axis on x (default: first varying).")
     ] = None,
-    spread: Annotated[str, typer.Option("--spread", help="Plot band: std or iqr.")] = "std",
+    spread: Annotated[
+        str, typer.Option("--spread", help="Plot bars: std (mean ± std) or iqr (quartiles).")
+    ] = "std",
     logs: Annotated[
         Path | None, typer.Option("--logs", help="Write each run's MCAP log under DIR.")
     ] = None,
