@@ -135,6 +135,7 @@ class _Run:
     path: list[Vec] = field(default_factory=list)
     order: tuple[int, ...] = ()
     fallback: str = ""
+    current: str = "object_nodes"
 
     def fail(self, stage: str, why: str) -> None:
         if not self.fallback:
@@ -227,17 +228,28 @@ class SatPlanner:
 
     def _plan_uav(self, snapshot: WorldSnapshot, uav: UavState, deadline: float) -> _Run:
         run = _Run(path=[(uav.x_m, uav.y_m)])
+        try:
+            self._pipeline(snapshot, uav, deadline, run)
+        except Exception as exc:  # a bug in a stage must not end the mission (DESIGN.md)
+            run.fail(run.current, f"unexpected {type(exc).__name__}: {exc}")
+        return run
+
+    def _pipeline(self, snapshot: WorldSnapshot, uav: UavState, deadline: float, run: _Run) -> _Run:
         objects, cells = self._object_nodes(snapshot, uav, run)
+        run.current = "mpctsp"
         solution = self._mpctsp(snapshot, uav, objects, cells, run, deadline)
         if solution is None:
             return run
         problem, cycle = solution
+        run.current = "traversal"
         traversal, seq = self._traversal(snapshot, uav, objects, cells, problem, cycle, run)
         if traversal is None:
             return run
+        run.current = "trail"
         trail = self._trail(snapshot, uav, seq, traversal, cells, run, deadline)
         if trail is None:
             return run
+        run.current = "ocp"
         self._ocp(snapshot, uav, seq, traversal, trail, cells, run, deadline)
         if bool(self.params["event_based"]):
             run.path = _cut_after_first_object(

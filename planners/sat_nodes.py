@@ -16,6 +16,7 @@ Choices (the thesis leaves them open):
   treated as lost and gets no node: visiting it is unlikely to help, and the thesis drops
   targets "not likely to be found" (5.9). The map search may find it again.
 * t_ideal is capped at ``t_ideal_max_s`` (the NVP is infinite only without velocity noise).
+* A track whose covariance is not finite, or has a negative variance, is left out.
 """
 
 from __future__ import annotations
@@ -86,6 +87,12 @@ def place_in_area(point_m: np.ndarray, area: Area) -> np.ndarray:
     return np.clip(point, lo, hi)
 
 
+def _valid_covariance(P: np.ndarray) -> bool:
+    """Theorem 1 needs a finite covariance with non-negative variances (a track that has not
+    got one is left out rather than stopping the planner)."""
+    return bool(np.all(np.isfinite(P)) and np.all(np.diag(P) >= 0.0))
+
+
 def object_nodes(
     tracks: Sequence[TrackEstimate],
     q_process: np.ndarray,
@@ -102,6 +109,7 @@ def object_nodes(
     ``q_process`` is the continuous process noise Q of (5.1) and ``filter_dt_s`` the Kalman
     filter's step; t_ideal is Theorem 1's t_nvp at probability ``p_ideal`` (5.13).
     """
+    tracks = [t for t in tracks if _valid_covariance(t.covariance_matrix)]
     if not tracks:
         return []
     covs = np.stack([t.covariance_matrix for t in tracks])

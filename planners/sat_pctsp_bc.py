@@ -1,11 +1,14 @@
 """Exact solution of the mPCTSP (5.24)-(5.25) by branch-and-cut on one warm LP.
 
 Why not the thesis's loop (solve the MILP, add the subtour constraints its integer solution
-violates, solve again): with HiGHS it takes 5-25 s for 5 objects and 80 cells. HiGHS 1.16 has
-no lazy-constraint callback either (see :mod:`planners.tsp_lp`), so the search is done here:
+violates, solve again): with HiGHS that takes 5-25 s for 5 objects and 80 cells (issue 6), and
+HiGHS's MIP run on the model with this module's root cuts still took 10-36 s of CPU here. HiGHS
+1.16 has no usable lazy-constraint callback either (see :mod:`planners.tsp_lp`), so the search
+is done here:
 
 1. an incumbent from the heuristics (:mod:`planners.sat_pctsp_heuristics`): the best of a fresh
-   greedy construction and the previous replan's cycle repaired (the warm start);
+   greedy construction and the previous replan's cycle repaired (the warm start), improved by
+   local search for at most half the time limit;
 2. the root LP (:mod:`planners.sat_pctsp_lp`) over a sparse set of edges (each node's nearest
    neighbours, every edge at an object node, the incumbent's edges): the logical bounds
    y_e <= x_i and the generalized subtour elimination constraints (GSEC) violated by the

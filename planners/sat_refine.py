@@ -22,7 +22,7 @@ IPOPT (MUMPS) solves it from the trail's states and turn rates (5.6.5: "initiali
 trail").
 
 The box (5.29d-e) is imposed through slacks s_k >= 0, x_min - s_k <= x_k <= x_max + s_k (and
-y), with the exact penalty 1e3 sum s_k in the objective: a path inside the box costs nothing
+y), with the exact penalty 100 sum s_k in the objective: a path inside the box costs nothing
 extra and is found whenever the box can be kept (the penalty is far above the multipliers of
 this objective), while a UAV that starts outside it, or at its edge heading out (the receding
 horizon can leave it there), still gets the least violating path instead of an infeasible NLP.
@@ -50,7 +50,7 @@ from planners.ocp.uncertainty import attraction_rhs
 
 MU_NUMERATOR = 6.0
 """The 6 of (5.34)."""
-BOX_PENALTY_PER_M = 1e3
+BOX_PENALTY_PER_M = 100.0
 """Weight of the box slack (exact L1 penalty, module docstring), per metre of violation."""
 PAD_TO = 4
 FAR_M = 1e6

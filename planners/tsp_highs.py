@@ -97,6 +97,11 @@ class HighsModel:
         idx = np.sort(rows).astype(np.int32)
         self._h.deleteRows(idx.size, idx)
 
+    def _set_time_limit(self, time_limit_s: float) -> None:
+        """HiGHS compares ``time_limit`` with its run clock, which adds up every ``run()`` of
+        this object: the limit for one more solve is that clock plus the time allowed."""
+        self._h.setOptionValue("time_limit", self._h.getRunTime() + max(time_limit_s, 1e-3))
+
     def _set_integrality(self, integral: bool) -> None:
         if integral == self._integral_now or not self._integer.any():
             return
@@ -109,7 +114,7 @@ class HighsModel:
         self._set_integrality(False)
         # Re-solves start from the last basis; presolve would only cost time (about a third).
         self._h.setOptionValue("presolve", "off")
-        self._h.setOptionValue("time_limit", max(time_limit_s, 1e-3))
+        self._set_time_limit(time_limit_s)
         self._h.run()
         status = _model_status(self._h.getModelStatus())
         if status != "optimal":
@@ -129,7 +134,7 @@ class HighsModel:
         self._set_integrality(True)
         h = self._h
         h.setOptionValue("presolve", "choose")
-        h.setOptionValue("time_limit", max(time_limit_s, 1e-3))
+        self._set_time_limit(time_limit_s)
         h.setOptionValue("mip_abs_gap", abs_gap)
         if start is not None:
             sol = highspy.HighsSolution()

@@ -163,3 +163,18 @@ def test_short_mission_runs_without_fallbacks_and_scores() -> None:
     assert 0.0 <= result.score_h <= 1.0
     for plan in result.plans:
         assert [s.name for s in plan.stages][:2] == ["object_nodes", "mpctsp"]
+
+
+def test_a_stage_that_raises_falls_back_to_the_previous_stage(
+    planner: SatPlanner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def broken(*args: object, **kwargs: object) -> None:
+        raise IndexError("boom")
+
+    monkeypatch.setattr("planners.sat.simulate_trail", broken)
+    plan = planner.plan(_snapshot(CASES["three_objects"]))
+    assert plan.stats.status == "fallback"
+    assert plan.stats.message.startswith("trail: unexpected IndexError: boom")
+    by = {s.name: s for s in plan.stages}
+    assert by["trail"].stats.status == "failed" and "ocp" not in by
+    np.testing.assert_allclose(np.array(plan.uavs[0].path), np.array(by["traversal"].path))

@@ -104,3 +104,23 @@ def test_sagitta_bounds_the_bulge_of_an_arc() -> None:
 
 def test_attraction_weight_is_six_over_the_cell_count() -> None:
     assert attraction_weight(88) == pytest.approx(6.0 / 88)  # (5.34)
+
+
+def test_a_uav_outside_the_box_gets_the_least_violating_path() -> None:
+    """Starting beyond x = X + eta and heading out, no path can keep (5.29d): the softened box
+    still gives one, back inside once the UAV has turned."""
+    z0 = np.array([AREA.x_max_m + ETA + 20.0, 800.0, 0.0])
+    nodes = np.array([[900.0, 800.0], [600.0, 1200.0]])
+    bounds = PathBounds.from_area(AREA, U_MAX, ETA)
+    problem = RefineProblem(z0, nodes, bounds, SPEED, 5e-4, attraction_weight(48), 100.0, 2.0)
+    trail = simulate_trail(z0, nodes, SPEED, U_MAX, 100.0, accept_m=105.8, pass_m=211.6)
+    grid = np.arange(problem.n_intervals + 1) * problem.h_s
+    guess_z = trail.z_at(grid)
+    guess_u = np.clip(np.diff(guess_z[:, 2]) / problem.h_s, -U_MAX, U_MAX)
+    result = refine(problem, guess_z, guess_u, 5.0)
+    assert result.status in ("optimal", "feasible")
+    assert result.outside_m > 20.0  # it had to go further out while turning
+    # a U-turn at the limit takes pi / u_max, about 15 s; well after that it is inside
+    ts, zs = _integrate(z0, result.u_rps, problem.h_s)
+    late = ts > 40.0
+    assert np.all(zs[late, 0] <= AREA.x_max_m + ETA + 1e-6)

@@ -190,6 +190,22 @@ def test_time_limit_never_claims_an_unproved_optimum(method: Method) -> None:
         assert result.gap > 0
 
 
+def test_highs_time_limit_is_per_solve_not_per_object() -> None:
+    """HiGHS's run clock adds up over every run() of one object; a later short limit must still
+    let a quick re-solve finish (it once stopped long searches early)."""
+    points = random_points(np.random.default_rng(13), 80)
+    d = distance_matrix(points)
+    relax = DfjRelaxation(d, candidate_edges(d, heuristic_tour(d)), "highs")
+    highs = relax.model._h  # type: ignore[attr-defined]
+    col = np.array([0])
+    while highs.getRunTime() < 0.1:
+        for value in (0.0, 1.0):
+            relax.model.set_col_bounds(col, np.array([value]), np.array([1.0]))
+            assert relax.model.solve_lp(10.0).status == "optimal"
+    relax.model.set_col_bounds(col, np.array([0.0]), np.array([0.0]))
+    assert relax.model.solve_lp(0.05).status == "optimal"
+
+
 def test_time_limited_bound_is_below_the_true_optimum(shared_data: Path) -> None:
     d = read_tsp(shared_data / "tsplib" / "tsp" / "kroA100.tsp").distance_matrix()
     result = solve_tsp(d, time_limit_s=0.2)

@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from planners.ocp.nlp import (
+    TRANSCRIPTION_CACHE_SIZE,
     TranscribedNlp,
     VariableLayout,
     actuator_rhs,
@@ -83,7 +84,7 @@ def _uav_collocation(
     return zs, z_end
 
 
-@functools.cache
+@functools.lru_cache(maxsize=TRANSCRIPTION_CACHE_SIZE)
 def transcribe_collocation(
     model: OcpModel, n_intervals: int, degree_z: int = 4, degree_p: int = 2
 ) -> TranscribedNlp:
@@ -139,7 +140,7 @@ def transcribe_collocation(
     )
 
 
-@functools.cache
+@functools.lru_cache(maxsize=TRANSCRIPTION_CACHE_SIZE)
 def transcribe_combined(model: OcpModel, n_intervals: int, degree_z: int = 4) -> TranscribedNlp:
     """The combined approach (4.3): the UAV by collocation (4.3b-c), the system states by
     forward Euler single shooting, p_{k+1} = p_k + h f1(p_k, z_k, u_k, t_k), and the Lagrange

@@ -18,6 +18,11 @@ import numpy as np
 from planners.ocp.problem import N_Z, OcpInstance, OcpModel
 from planners.ocp.result import Trajectory
 
+TRANSCRIPTION_CACHE_SIZE = 4
+"""Transcribed NLPs (and their solvers) kept per transcription, most recent first: a large
+SX NLP with its derivatives takes tens of MB, and a receding horizon or a benchmark meets a new
+grid size at every case, so an unbounded cache runs out of memory."""
+
 
 @dataclass(frozen=True, eq=False)
 class TranscribedNlp:

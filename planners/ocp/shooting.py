@@ -10,11 +10,16 @@ import functools
 import casadi as ca
 
 from planners.ocp.integrators import rk4_interval
-from planners.ocp.nlp import TranscribedNlp, VariableLayout, nlp_parameters
+from planners.ocp.nlp import (
+    TRANSCRIPTION_CACHE_SIZE,
+    TranscribedNlp,
+    VariableLayout,
+    nlp_parameters,
+)
 from planners.ocp.problem import OcpModel
 
 
-@functools.cache
+@functools.lru_cache(maxsize=TRANSCRIPTION_CACHE_SIZE)
 def transcribe_multiple_shooting(
     model: OcpModel, n_intervals: int, substeps: int = 1
 ) -> TranscribedNlp:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -12,7 +13,7 @@ import numpy as np
 
 from planners.ocp.collocation import transcribe_collocation, transcribe_combined
 from planners.ocp.guess import centre_guess, order_guess
-from planners.ocp.nlp import TranscribedNlp
+from planners.ocp.nlp import TRANSCRIPTION_CACHE_SIZE, TranscribedNlp
 from planners.ocp.problem import OcpInstance, OcpModel
 from planners.ocp.result import OcpSolution, SolveStats, Trajectory
 from planners.ocp.shooting import transcribe_multiple_shooting
@@ -139,7 +140,9 @@ def _options_key(opts: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
     return tuple(sorted((k, repr(v)) for k, v in opts.items()))
 
 
-_SOLVERS: dict[tuple[int, str, tuple[tuple[str, str], ...]], ca.Function] = {}
+SolverKey = tuple[int, str, tuple[tuple[str, str], ...]]
+_SOLVERS: OrderedDict[SolverKey, tuple[TranscribedNlp, ca.Function]] = OrderedDict()
+SOLVER_CACHE_SIZE = 2 * TRANSCRIPTION_CACHE_SIZE
 
 
 def solver_for(
@@ -147,8 +150,10 @@ def solver_for(
 ) -> tuple[ca.Function, float]:
     """The nlpsol Function for a transcribed NLP (cached); also the seconds spent building it."""
     key = (id(tn), solver, _options_key(options))
-    if key in _SOLVERS:
-        return _SOLVERS[key], 0.0
+    hit = _SOLVERS.get(key)
+    if hit is not None and hit[0] is tn:  # the id of a dropped NLP may be reused
+        _SOLVERS.move_to_end(key)
+        return hit[1], 0.0
     t0 = time.perf_counter()
     opts = dict(options)
     if solver == "ipopt":
@@ -158,7 +163,9 @@ def solver_for(
     if solver == "fatrop":
         opts = {**FATROP_QUIET, "equality": [True] * tn.n_g, **opts}
     fn = ca.nlpsol("ocp_" + tn.transcription.replace("-", "_"), solver, tn.nlp, opts)
-    _SOLVERS[key] = fn
+    _SOLVERS[key] = (tn, fn)
+    while len(_SOLVERS) > SOLVER_CACHE_SIZE:
+        _SOLVERS.popitem(last=False)
     return fn, time.perf_counter() - t0
 
 

@@ -32,7 +32,7 @@ import numpy as np
 
 from planners.ocp.compiled import compile_functions
 from planners.ocp.integrators import rk4_interval
-from planners.ocp.nlp import TranscribedNlp
+from planners.ocp.nlp import TRANSCRIPTION_CACHE_SIZE, TranscribedNlp
 from planners.ocp.problem import N_Z, OcpModel
 
 XY_SCALE_M = 100.0
@@ -178,7 +178,7 @@ def _gather(
     return sp, np.argsort(np.asarray(mapping)).tolist()
 
 
-@functools.cache
+@functools.lru_cache(maxsize=TRANSCRIPTION_CACHE_SIZE)
 def transcribe_structured(
     model: OcpModel, n_intervals: int, substeps: int = 1, compiled: bool = True
 ) -> TranscribedNlp:
