@@ -42,6 +42,15 @@ THESIS_MEAN_S: dict[str, dict[int, float | None]] = {
         120: 27.40,
     },
 }
+#: The marks of Table 3.1 beside a figure.
+THESIS_NOTE: dict[str, dict[int, str]] = {
+    "mtz": {
+        60: "* mean of the runs under 30 min only",
+        75: "- above 30 min",
+        90: "- above 30 min",
+        120: "- above 30 min",
+    },
+}
 DEFAULT_SIZES = {
     "mtz": [5, 10, 20, 30, 45, 60, 75, 90, 120],
     "dfj": [5, 10, 20, 30, 45, 60, 75, 90, 120, 200, 300],
@@ -92,6 +101,7 @@ def summarise(
         "mean_cpu_s": round(statistics.fmean(cpu), 4),
         "mean_uncapped_s": round(statistics.fmean(uncapped), 4) if uncapped else None,
         "thesis_mean_s": THESIS_MEAN_S.get(method, {}).get(size),
+        "thesis_note": THESIS_NOTE.get(method, {}).get(size, ""),
         "max_gap": max(float(r["gap"]) for r in runs),  # type: ignore[arg-type]
     }
 
