@@ -24,7 +24,7 @@ from planners.ocp.solve import STRATEGIES, solve
 from planners.ocp.structured import transcribe_structured
 
 J1_TOLERANCE_M2 = 5.0  # 4.5: solutions within 5 m^2 count as equal
-SLOW = {"bfgs", "bfgs-loose", "combined", "ms-rk4-fatrop"}
+SLOW = {"bfgs", "bfgs-loose", "combined", "ms-rk4-fatrop", "collocation-mumps77"}
 STRATEGY_PARAMS = [
     pytest.param(s, id=s, marks=pytest.mark.slow) if s in SLOW else pytest.param(s, id=s)
     for s in STRATEGIES
