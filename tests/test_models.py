@@ -75,3 +75,36 @@ def test_sensor_noise_has_covariance_r() -> None:
     det = sensor.measure(np.zeros(2), list(range(n)), np.zeros((n, 2)), np.random.default_rng(2))
     y = np.array([[d.x_m, d.y_m] for d in det])
     assert np.allclose(np.cov(y.T), r, atol=0.25)
+
+
+@pytest.mark.parametrize("wrap", [False, True])
+def test_targets_simulated_ahead_follow_the_step_by_step_recursion(wrap: bool) -> None:
+    """The block simulation (cumulative sums) against (5.4) stepped one dt at a time with the
+    same noise draws, over several blocks and a target added mid-block."""
+    q = 1e-2 * np.array([[10, 1, 1, 1], [1, 10, 1, 1], [1, 1, 50, 1], [1, 1, 1, 50]], float)
+    area = Area(0, 0, 300, 200, wrap=wrap)
+    start = np.array([[10.0, 20.0, 3.0, -1.0], [250.0, 150.0, -2.0, 4.0], [5.0, 5.0, 0.0, 0.0]])
+    dt, block = 0.1, 64
+    targets = NcvTargets([0, 1, 2], start, q, block=block)
+    rng = np.random.default_rng(5)
+    reference_rng = np.random.default_rng(5)
+    A = transition_matrix(dt)
+    w_eig, v_eig = np.linalg.eigh(dt * q)
+    factor = v_eig * np.sqrt(np.clip(w_eig, 0.0, None))
+    state = start.copy()
+    noise = np.empty((0, 3, 4))
+    for k in range(300):
+        if k == 150:  # a late target: both restart their noise block
+            targets.add(9, np.array([100.0, 100.0, 1.0, 1.0]))
+            state = np.vstack([state, [100.0, 100.0, 1.0, 1.0]])
+            noise = np.empty((0, 4, 4))
+        if len(noise) == 0:
+            noise = reference_rng.standard_normal((block, len(state), 4)) @ factor.T
+        state = state @ A.T + noise[0]
+        noise = noise[1:]
+        if wrap:
+            state[:, 0] %= 300.0
+            state[:, 1] %= 200.0
+        targets.step(dt, rng, area)
+        np.testing.assert_allclose(targets.states, state, rtol=1e-9, atol=1e-9)
+    assert targets.ids == [0, 1, 2, 9]

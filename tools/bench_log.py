@@ -3,12 +3,16 @@
     .venv/bin/python tools/bench_log.py [--duration-s 1800] [--repeat 3] [--out DIR]
 
 The mission: 10 Hz telemetry of one UAV (state + fix), 10 Hz detection sets of 0-10 targets,
-10 Hz truth of 10 targets, 1 Hz tracks of 10 targets with covariances, an 80-cell grid (plus its
-foxglove.Grid view) and an NVP set, a plan every 40 s with a 200-point path and an event. The
+1 Hz tracks of 10 targets with covariances and the truth of the 10 targets beside them (the
+mission loop records the truth at the estimate times), an 80-cell grid (plus its foxglove.Grid
+view) and an NVP set, a plan every 40 s with a 200-point path and an event. The
 domain objects are built first (seeded), then timed: writing them (per message), reading them
 back decoded into domain types (primary topics, and with the views), the cost of a reader
 opening the file, and the file size. Prints one JSON object per line; the best of ``--repeat``
 runs is reported (the machine is shared, so the minimum is the least disturbed figure).
+
+What writing adds to a simulation (where the recorder runs on a second core) is measured by
+``tools/bench_sim.py``, recorded against unrecorded.
 """
 
 from __future__ import annotations
@@ -81,17 +85,11 @@ def mission_objects(duration_s: float, seed: int = 7) -> list[Any]:
             for i in seen
         )
         out.append(DetectionSet(t_s, 0, dets))
-        out.append(
-            TruthSet(
-                t_s,
-                tuple(
-                    TargetTruth(i, *map(float, pos[i]), *map(float, vel[i])) for i in range(TARGETS)
-                ),
-            )
-        )
-        pos += vel / TELEMETRY_HZ
         if k % TELEMETRY_HZ == 0:
+            truth = [TargetTruth(i, *pos[i].tolist(), *vel[i].tolist()) for i in range(TARGETS)]
+            out.append(TruthSet(t_s, tuple(truth)))
             out.extend(_estimates(t_s, pos, vel, rng))
+        pos += vel / TELEMETRY_HZ
         if k % (40 * TELEMETRY_HZ) == 0:
             out.append(_plan(t_s, rng))
             out.append(Event(t_s, "replan", f"plan {k // 400}", "info"))
@@ -176,7 +174,6 @@ def main(argv: list[str] | None = None) -> None:
     reference = min(reference_us() for _ in range(args.repeat))
     best = {key: min(r[key] for r in runs) for key in runs[0]}
     n = best["messages"]
-    sim_messages = 40_000
     print(
         json.dumps(
             {
@@ -188,8 +185,6 @@ def main(argv: list[str] | None = None) -> None:
                 "write_cpu_s": round(best["write_cpu_s"], 4),
                 "write_us_per_message": round(1e6 * best["write_s"] / n, 2),
                 "write_cpu_us_per_message": round(1e6 * best["write_cpu_s"] / n, 2),
-                "write_cpu_s_per_40k_messages": round(best["write_cpu_s"] * sim_messages / n, 4),
-                "share_of_3s_simulation": round(best["write_cpu_s"] * sim_messages / n / 3.0, 4),
                 "file_bytes": best["file_bytes"],
                 "bytes_per_message": round(best["file_bytes"] / n, 1),
                 "runs": args.repeat,

@@ -239,6 +239,12 @@ class McapFileWriter:
         """Messages of the chunk in progress (not yet handed to the OS)."""
         return len(self._pending)
 
+    def abandon(self) -> None:
+        """Close this process's handle without finishing the file: for a forked child that
+        goes on writing it (sat_replay/mission/recorder_process.py)."""
+        self._closed = True
+        self._file.close()
+
     def close(self) -> None:
         """Finish the last chunk, write DataEnd, the summary, the footer; fsync; close."""
         if self._closed:

@@ -132,6 +132,12 @@ class MissionWriter:
         self._add_message = self._refuse_write
         self._file.close()
 
+    def abandon(self) -> None:
+        """Let go of the file in this process, unfinished: another process (a forked child
+        holding this writer) finishes it."""
+        self._add_message = self._refuse_write
+        self._file.abandon()
+
     @property
     def message_count(self) -> int:
         """Messages written so far."""

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from sat_replay.observers.kalman import KalmanBank
-from sat_replay.observers.nvp import necessary_visitation_periods
+from sat_replay.observers.nvp_countdown import NvpCountdown, TrackKey
 from sat_replay.observers.probability_map import ProbabilityMap
 from sat_replay.scenarios.base import World
 from sat_replay.types import DetectionSet, NvpSet, NvpWindow, ProbabilityGrid, TrackSet, UavState
@@ -24,6 +24,9 @@ class Estimator:
         self.map: ProbabilityMap | None = None
         self._map_every = max(1, round(world.map_step_s / world.dt_s))
         self._steps = 0
+        self._nvp = NvpCountdown(
+            world.q_filter, world.dt_s, world.fov_radius_m, world.nvp_probability
+        )
         if world.use_probability_map:
             self.map = ProbabilityMap(
                 world.area,
@@ -56,18 +59,28 @@ class Estimator:
         return None if self.map is None else self.map.grid(t_s)
 
     def nvp(self, t_s: float, tracks: TrackSet) -> NvpSet:
-        """Theorem 1 for every track, at the scenario's probability."""
+        """Theorem 1 for every track, at the scenario's probability (solved once per update
+        and counted down in between: :mod:`sat_replay.observers.nvp_countdown`)."""
         if not tracks.tracks:
             return NvpSet(t_s)
-        covs = np.array([tr.covariance_matrix for tr in tracks.tracks])
-        p = self.world.nvp_probability
-        periods = necessary_visitation_periods(
-            covs, self.world.q_filter, self.world.dt_s, self.world.fov_radius_m, p
+        periods = self._nvp.periods(
+            t_s,
+            self._nvp_keys(tracks),
+            lambda rows: np.array([tracks.tracks[i].covariance_matrix for i in rows]),
         )
+        p = self.world.nvp_probability
         return NvpSet(
             t_s,
             tuple(
-                NvpWindow(tr.target_id, float(n), t_s + float(n), p)
-                for tr, n in zip(tracks.tracks, periods, strict=True)
+                NvpWindow(tr.target_id, n, t_s + n, p)
+                for tr, n in zip(tracks.tracks, periods.tolist(), strict=True)
             ),
         )
+
+    def _nvp_keys(self, tracks: TrackSet) -> list[TrackKey | None]:
+        """The tracks' countdown keys (None: not the bank's tracks at the bank's time)."""
+        ids = [tr.target_id for tr in tracks.tracks]
+        bank_t = self.bank.t_s
+        if bank_t is None or abs(bank_t - tracks.t_s) > 1e-9 or tuple(ids) != self.bank.target_ids:
+            return [None] * len(ids)
+        return list(zip(ids, self.bank.revisions().tolist(), strict=True))

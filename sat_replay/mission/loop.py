@@ -150,14 +150,16 @@ class MissionLoop:
                 sink.uav_state(state)
             for scan in data.scans:
                 sink.scan(scan)
-            if data.truth is not None:
-                sink.truth(data.truth)
 
     def _record_estimates(self, t_s: float, truth: TruthSet | None) -> TrackSet:
+        """The estimates, and the truth beside them: the truth is recorded at the estimate times
+        (what the score compares), not every step."""
         tracks = self.estimator.tracks(t_s)
         grid = self.estimator.grid(t_s)
         nvp = self.estimator.nvp(t_s, tracks)
         for sink in self.sinks:
+            if truth is not None:
+                sink.truth(truth)
             sink.estimates(tracks, grid, nvp)
         if truth is not None:
             self.metrics.add(truth, tracks)

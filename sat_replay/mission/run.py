@@ -12,7 +12,7 @@ from pathlib import Path
 from sat_replay import __version__, registry
 from sat_replay.errors import ParameterError, PlannerError
 from sat_replay.mission.loop import MissionLoop, MissionResult, Sink
-from sat_replay.mission.recorder import McapSink
+from sat_replay.mission.recorder_process import open_recorder
 from sat_replay.scenarios import get_scenario
 from sat_replay.scenarios.base import World, rng_stream
 from sat_replay.sim.simulator import SimulatedSource
@@ -146,7 +146,7 @@ def run_prepared(
     config, world = mission.config, mission.world
     source = SimulatedSource(world, config.seed)
     sinks: list[Sink] = list(extra_sinks)
-    recorder = McapSink(out_path, config) if out_path is not None else None
+    recorder = open_recorder(out_path, config) if out_path is not None else None
     if recorder is not None:
         sinks.append(recorder)
     try:

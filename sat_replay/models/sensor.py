@@ -18,16 +18,18 @@ class FovSensor:
         self.fov_radius_m = float(fov_radius_m)
         self._noise = BlockNoise(np.linalg.cholesky(np.asarray(r, dtype=float)))
         self.area = area
+        self._radius2 = self.fov_radius_m**2
+        self._period: np.ndarray | None = None
+        if area is not None and area.wrap:
+            self._period = np.array([area.width_m, area.height_m])
+            self._inverse_period = 1.0 / self._period
 
     def visible(self, uav_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
         """Boolean mask of targets within the FOV radius of one UAV."""
         d = target_xy - uav_xy
-        area = self.area
-        if area is not None and area.wrap:
-            size = (area.width_m, area.height_m)
-            d -= size * np.round(d / size)
-        d *= d
-        return d[:, 0] + d[:, 1] <= self.fov_radius_m**2
+        if self._period is not None:  # the shortest periodic difference
+            d -= self._period * np.rint(d * self._inverse_period)
+        return np.einsum("ij,ij->i", d, d) <= self._radius2
 
     def measure(
         self,

@@ -24,7 +24,8 @@ the bank is tested against).
 
 Periodic area (5.7.1, ``Area.wrap``): the innovation y - C xi uses the shortest periodic
 difference and the estimated positions are wrapped back into the area after every predict and
-update. The covariance is unaffected (the wrap is a translation).
+update (when the lazy predictions are applied). The covariance is unaffected (the wrap is a
+translation, and A commutes with a translation of the positions by whole periods).
 """
 
 from __future__ import annotations
@@ -39,8 +40,7 @@ from sat_replay.types import Area, Detection, TrackEstimate, TrackSet
 
 _TIME_TOL_S = 1e-6
 _ROW = 21  # a filter row: mean (4), covariance row-major (16), then 1
-_C = np.hstack([np.eye(2), np.zeros((2, 2))])  # (5.2) C = [I 0]
-_EYE4 = np.eye(4)
+_I4 = range(4)
 _ADJUGATE = np.array([3, 1, 2, 0])  # [[a, b], [c, d]]^-1 = [[d, -b], [-c, a]] / det
 _ADJUGATE_SIGN = np.array([1.0, -1.0, -1.0, 1.0])
 
@@ -94,6 +94,7 @@ class KalmanBank:
         self._dt_s = float(dt_s)
         self._q_k = self._dt_s * _check_covariance("q_continuous", q_continuous, 4, strict=False)
         self._r = _check_covariance("r", r, 2, strict=True)
+        self._r_flat = tuple(self._r.ravel().tolist())
         self._p0 = initial_covariance(self._r, self._dt_s, v_range_mps)
         # (5.4b) as printed is not positive semi-definite for every R, dt and v_R (e.g. Table
         # 4.1's R = 5e3 I with v_R = 0.2). Only a track started from a detection uses it, so a
@@ -114,6 +115,8 @@ class KalmanBank:
         transition[4:20, 20] = self._q_k.ravel()
         transition[20, 20] = 1.0
         self._transition_T = transition.T.copy()
+        self._powers: dict[int, np.ndarray] = {1: self._transition_T}
+        self._pending_steps = 0  # predictions counted but not yet applied to _rows
         self._area = area
         self._torus = Torus.from_area(area) if area is not None and is_periodic(area) else None
         self._t_s: float | None = None
@@ -121,6 +124,8 @@ class KalmanBank:
         self._row: dict[int, int] = {}
         self._rows = np.empty((0, _ROW))  # row i: [mean (4), covariance row-major (16), 1]
         self._last_update_s = np.empty(0)
+        self._revisions = np.empty(0, dtype=np.int64)  # bumped by every update of a row
+        self._next_revision = 0
 
     # ---- properties -------------------------------------------------------------------------
 
@@ -155,11 +160,23 @@ class KalmanBank:
 
     def means(self) -> np.ndarray:
         """(m, 4) state estimates (x, y, vx, vy), rows in increasing target id (a copy)."""
+        self._apply_predictions()
         return self._rows[:, :4].copy()
 
     def covariances(self) -> np.ndarray:
         """(m, 4, 4) covariances, rows in increasing target id (a copy)."""
+        self._apply_predictions()
         return self._rows[:, 4:20].reshape(-1, 4, 4).copy()
+
+    def revisions(self) -> np.ndarray:
+        """(m,) a number that changes whenever a row is updated, initialised or added, and only
+        then: between two equal revisions a filter has only been predicted."""
+        return self._revisions.copy()
+
+    def _new_revisions(self, n: int) -> np.ndarray:
+        start = self._next_revision
+        self._next_revision += n
+        return np.arange(start, start + n, dtype=np.int64)
 
     def ages_s(self) -> np.ndarray:
         """(m,) seconds since each target's last measurement update (or initialisation)."""
@@ -180,13 +197,17 @@ class KalmanBank:
         Raises:
             ValueError: ``t_s`` is earlier than the previous step or not on its dt grid.
         """
-        for _ in range(self._steps_to(t_s)):
-            self._predict()
+        self._pending_steps += self._steps_to(t_s)
         self._t_s = float(t_s)
-        for batch in _rounds(detections):
+        batches = _rounds(detections)
+        if batches:
+            self._apply_predictions()
+        for batch in batches:
             known = [d for d in batch if d.target_id in self._row]
             new = [d for d in batch if d.target_id not in self._row]
-            if known:
+            if len(known) == 1:
+                self._update_one(known[0])
+            elif known:
                 self._update(known)
             if new:
                 self._initialise(new)
@@ -206,6 +227,7 @@ class KalmanBank:
         cov = _check_covariance("covariance", covariance, 4, strict=False)
         if t_s is not None and self._t_s is None:
             self._t_s = float(t_s)
+        self._apply_predictions()
         row = np.zeros((1, _ROW))
         row[0, :4] = mean
         if self._torus is not None:
@@ -218,6 +240,7 @@ class KalmanBank:
         self._rows = np.concatenate([self._rows, row])[order]
         now = self._t_s if self._t_s is not None else 0.0
         self._last_update_s = np.concatenate([self._last_update_s, [now]])[order]
+        self._revisions = np.concatenate([self._revisions, self._new_revisions(1)])[order]
         self._reindex()
 
     def remove(self, target_id: int) -> None:
@@ -228,10 +251,12 @@ class KalmanBank:
         """
         if target_id not in self._row:
             raise KeyError(f"target {target_id} is not tracked; tracked: {self.target_ids}")
+        self._apply_predictions()
         keep = self._ids != target_id
         self._ids = self._ids[keep]
         self._rows = self._rows[keep]
         self._last_update_s = self._last_update_s[keep]
+        self._revisions = self._revisions[keep]
         self._reindex()
 
     def _steps_to(self, t_s: float) -> int:
@@ -246,34 +271,83 @@ class KalmanBank:
             )
         return n
 
-    def _predict(self) -> None:
-        if not len(self._ids):
+    def _apply_predictions(self) -> None:
+        """Apply the pending n predictions (5.4a) xi- = A xi, (5.4b) P- = A P A^T + dt Q to all
+        rows in one product with the n-th power of the row transition."""
+        n, self._pending_steps = self._pending_steps, 0
+        if n == 0 or not len(self._ids):
             return
-        # (5.4a) xi- = A xi and (5.4b) P- = A P A^T + dt Q, for all rows in one product
-        self._rows = self._rows @ self._transition_T
+        self._rows = self._rows @ self._transition_power(n)
         if self._torus is not None:
             self._rows[:, :2] = self._torus.wrap(self._rows[:, :2])
 
+    def _transition_power(self, n: int) -> np.ndarray:
+        power = self._powers.get(n)
+        if power is None:
+            power = np.linalg.matrix_power(self._transition_T, n)
+            if len(self._powers) < 256:  # gaps between updates take few distinct lengths
+                self._powers[n] = power
+        return power
+
     def _update(self, detections: list[Detection]) -> None:
-        rows = np.array([self._row[d.target_id] for d in detections])
+        rows = [self._row[d.target_id] for d in detections]
         z = np.array([(d.x_m, d.y_m) for d in detections])
-        state = self._rows.take(rows, axis=0)
+        state = self._rows[rows]
         x, P = state[:, :4], state[:, 4:20].reshape(-1, 4, 4)
         innovation = z - x[:, :2]  # y - C xi-
         if self._torus is not None:
             innovation = self._torus.delta(innovation)  # the shortest periodic difference
-        PCt = P[:, :, :2]  # P- C^T
-        S = P[:, :2, :2] + self._r  # S = C P- C^T + R
-        K = PCt @ _inverse_2x2(S)  # (5.5a) K = P- C^T S^-1
+        S = P[:, :2, :2] + self._r  # S = C P- C^T + R, with C = [I 0]
+        K = P[:, :, :2] @ _inverse_2x2(S)  # (5.5a) K = P- C^T S^-1
         x = x + (K @ innovation[:, :, None])[:, :, 0]  # (5.5b) xi+ = xi- + K (y - C xi-)
-        I_KC = _EYE4 - K @ _C
-        # (5.5c) in Joseph form: P+ = (I - K C) P- (I - K C)^T + K R K^T
-        P = I_KC @ P @ I_KC.transpose(0, 2, 1) + K @ self._r @ K.transpose(0, 2, 1)
+        # (5.5c) in Joseph form, P+ = (I - K C) P- (I - K C)^T + K R K^T, using C = [I 0]:
+        # M = (I - K C) P- = P- - K P-[:2, :], and M (I - K C)^T = M - M[:, :2] K^T.
+        Kt = K.transpose(0, 2, 1)
+        M = P - K @ P[:, :2, :]
+        P = M - M[:, :, :2] @ Kt + K @ self._r @ Kt
         if self._torus is not None:
             x[:, :2] = self._torus.wrap(x[:, :2])
         self._rows[rows, :4] = x
         self._rows[rows, 4:20] = P.reshape(-1, 16)
         self._last_update_s[rows] = self._t_s
+        self._revisions[rows] = self._new_revisions(len(rows))
+
+    def _update_one(self, detection: Detection) -> None:
+        """:meth:`_update` for one detection, in floats: the same (5.5a)-(5.5c), Joseph form,
+        at a fifth of the cost of the batched path's array calls for a single row."""
+        row = self._row[detection.target_id]
+        values = self._rows[row, :20].tolist()
+        x, P = values[:4], values[4:20]  # P row-major: P[4 i + j]
+        ix, iy = detection.x_m - x[0], detection.y_m - x[1]  # y - C xi-
+        if self._torus is not None:
+            ix, iy = self._torus.delta_xy(ix, iy)
+        r00, r01, r10, r11 = self._r_flat
+        s00, s01, s10, s11 = P[0] + r00, P[1] + r01, P[4] + r10, P[5] + r11  # S = C P- C^T + R
+        det = s00 * s11 - s01 * s10
+        i00, i01, i10, i11 = s11 / det, -s01 / det, -s10 / det, s00 / det
+        # (5.5a) K = P- C^T S^-1, rows (k_i0, k_i1)
+        K = [
+            (P[4 * i] * i00 + P[4 * i + 1] * i10, P[4 * i] * i01 + P[4 * i + 1] * i11) for i in _I4
+        ]
+        mean = [x[i] + K[i][0] * ix + K[i][1] * iy for i in _I4]  # (5.5b)
+        # (5.5c) Joseph form as in _update: M = P- - K P-[:2, :], P+ = M - M[:, :2] K^T + K R K^T
+        M = [[P[4 * i + j] - K[i][0] * P[j] - K[i][1] * P[4 + j] for j in _I4] for i in _I4]
+        KR = [(k0 * r00 + k1 * r10, k0 * r01 + k1 * r11) for k0, k1 in K]
+        covariance = [
+            M[i][j]
+            - M[i][0] * K[j][0]
+            - M[i][1] * K[j][1]
+            + KR[i][0] * K[j][0]
+            + KR[i][1] * K[j][1]
+            for i in _I4
+            for j in _I4
+        ]
+        if self._torus is not None:
+            mean[0], mean[1] = self._torus.wrap_xy(mean[0], mean[1])
+        self._rows[row, :4] = mean
+        self._rows[row, 4:20] = covariance
+        self._last_update_s[row] = self._t_s
+        self._revisions[row] = self._new_revisions(1)[0]
 
     def _initialise(self, detections: list[Detection]) -> None:
         if self._p0_problem is not None:
@@ -292,6 +366,8 @@ class KalmanBank:
         self._rows = np.concatenate([self._rows, new_rows])[order]
         t_s = self._t_s if self._t_s is not None else 0.0
         self._last_update_s = np.concatenate([self._last_update_s, np.full(len(ids), t_s)])[order]
+        revisions = self._new_revisions(len(ids))
+        self._revisions = np.concatenate([self._revisions, revisions])[order]
         self._reindex()
 
     def _reindex(self) -> None:
@@ -301,6 +377,7 @@ class KalmanBank:
 
     def tracks(self) -> tuple[TrackEstimate, ...]:
         """The tracks, in increasing target id, with ``age_s`` the time since the last update."""
+        self._apply_predictions()
         ages = self.ages_s().tolist()
         means = self._rows[:, :4].tolist()
         covariances = self._rows[:, 4:20].tolist()

@@ -12,6 +12,7 @@ operations, so callers need not branch. Hot loops build a :class:`Torus` once in
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,18 @@ class Torus:
         # np.mod of a tiny negative number can round to exactly the period: fold that back.
         offset = np.where(offset < self.period_m, offset, 0.0)
         return self.lower_m + offset
+
+    def delta_xy(self, dx_m: float, dy_m: float) -> tuple[float, float]:
+        """:meth:`delta` of one difference, in floats (for per-target hot paths)."""
+        px, py = float(self.period_m[0]), float(self.period_m[1])
+        return dx_m - px * math.floor(dx_m / px + 0.5), dy_m - py * math.floor(dy_m / py + 0.5)
+
+    def wrap_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """:meth:`wrap` of one position, in floats."""
+        x0, y0 = float(self.lower_m[0]), float(self.lower_m[1])
+        px, py = float(self.period_m[0]), float(self.period_m[1])
+        ox, oy = (x_m - x0) % px, (y_m - y0) % py  # Python's % is >= 0 for a positive period
+        return x0 + (ox if ox < px else 0.0), y0 + (oy if oy < py else 0.0)
 
 
 def periodic_delta(delta_m: np.ndarray, area: Area | None) -> np.ndarray:

@@ -9,7 +9,7 @@ for the replay to compare against. Nothing is actuated: the flight is what was f
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import bisect
 from dataclasses import dataclass, field
 from typing import Generic, TypeVar
 
@@ -20,6 +20,15 @@ from sat_replay.sim.autopilot import AutopilotEvent
 from sat_replay.sim.simulator import StepData
 from sat_replay.types import DetectionSet, Event, Plan, TruthSet, UavState
 
+_REPLAYED_KINDS = frozenset(
+    {
+        topics.TopicKind.UAV_STATE,
+        topics.TopicKind.DETECTIONS,
+        topics.TopicKind.TRUTH,
+        topics.TopicKind.PLAN,
+        topics.TopicKind.EVENTS,
+    }
+)
 _AUTOPILOT_EVENTS = frozenset(
     {"waypoint_reached", "loiter_started", "loiter_finished", "plan_exhausted"}
 )
@@ -42,7 +51,9 @@ class RecordedMission:
         out = cls()
         summary = reader.summary
         out.complete, out.problems = summary.complete, summary.problems
-        for topic, _, obj in reader.messages():
+        # Only what the replay feeds or compares: the recorded estimates are not decoded.
+        wanted = [t for t in summary.topics if topics.kind_of(t) in _REPLAYED_KINDS]
+        for topic, _, obj in reader.messages(wanted):
             if topic == topics.DETECTIONS:
                 out.scans.append(obj)
             elif topic == topics.TRUTH:
@@ -77,22 +88,29 @@ class LogSource:
         self._pending: list[LateTarget] = sorted(world.late_targets, key=lambda lt: lt.t_s)
         self._latest: dict[int, UavState] = {}
         self._last_truth: TruthSet | None = None
+        self._uavs: tuple[UavState, ...] | None = None
         self._step = 0
         self._end_step = round(recorded.end_s / self._dt)
 
     def _advance(self, t_s: float) -> StepData:
         upto = t_s + self._tol
-        for state in self._states.until(upto):
+        states = self._states.until(upto)
+        for state in states:
             self._latest[state.uav_id] = state
         scans = tuple(self._scans.until(upto))
-        for truth in self._truth.until(upto):
-            self._last_truth = truth
+        truths = self._truth.until(upto)
+        if truths:
+            self._last_truth = truths[-1]
         events = [AutopilotEvent(e.name, -1) for e in self._events.until(upto)]
         new = []
         while self._pending and self._pending[0].t_s <= upto:
             new.append(self._pending.pop(0))
-        uavs = tuple(self._latest[k] for k in sorted(self._latest))
-        return StepData(t_s, uavs, scans, self._last_truth, events, tuple(new))
+        if states or self._uavs is None:
+            self._uavs = tuple(self._latest[k] for k in sorted(self._latest))
+        uavs = self._uavs
+        truth = self._last_truth
+        truth_at = None if truth is None else lambda: truth
+        return StepData(t_s, uavs, scans, truth_at, events, tuple(new))
 
     def initial(self) -> StepData:
         return self._advance(0.0)
@@ -118,10 +136,10 @@ class _Cursor(Generic[T]):
 
     def __init__(self, items: list[T]) -> None:
         self._items = items
+        self._times = [item.t_s for item in items]  # type: ignore[attr-defined]
         self._i = 0
 
-    def until(self, t_s: float) -> Iterator[T]:
-        items = self._items
-        while self._i < len(items) and items[self._i].t_s <= t_s:  # type: ignore[attr-defined]
-            yield items[self._i]
-            self._i += 1
+    def until(self, t_s: float) -> list[T]:
+        start = self._i
+        end = self._i = bisect.bisect_right(self._times, t_s, start)
+        return self._items[start:end] if end > start else []

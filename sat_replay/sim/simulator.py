@@ -7,12 +7,13 @@ seed gives the same world under any planner (closed-loop replay relies on this).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from sat_replay.models.sensor import FovSensor
-from sat_replay.models.target import NcvTargets
+from sat_replay.models.target import NcvTargets, truth_of
 from sat_replay.models.uav import DubinsUav
 from sat_replay.scenarios.base import LateTarget, World, rng_stream
 from sat_replay.sim.autopilot import AutopilotEvent, LosAutopilot
@@ -22,14 +23,24 @@ from sat_replay.types import DetectionSet, Plan, TruthSet, UavState
 @dataclass
 class StepData:
     """What a source yields for one step: the UAVs, the sensor scans made at this step (possibly
-    none), the truth (simulation only) and what happened."""
+    none), the truth (simulation only) and what happened.
+
+    The truth is built on first use by ``truth_at`` (a mission reads it at its estimate times
+    and replans only, and building it is a tenth of a step's cost)."""
 
     t_s: float
     uavs: tuple[UavState, ...]
     scans: tuple[DetectionSet, ...] = ()
-    truth: TruthSet | None = None
+    truth_at: Callable[[], TruthSet] | None = None
     events: list[AutopilotEvent] = field(default_factory=list)
     new_targets: tuple[LateTarget, ...] = ()
+    _truth: TruthSet | None = field(default=None, init=False, repr=False)
+
+    @property
+    def truth(self) -> TruthSet | None:
+        if self._truth is None and self.truth_at is not None:
+            self._truth = self.truth_at()
+        return self._truth
 
 
 class SimulatedSource:
@@ -64,10 +75,12 @@ class SimulatedSource:
         self._step = 0
 
     def initial(self) -> StepData:
-        return StepData(0.0, tuple(u.state(0.0) for u in self.uavs), truth=self._truth(0.0))
+        return StepData(0.0, tuple(u.state(0.0) for u in self.uavs), truth_at=self._truth_now())
 
-    def _truth(self, t_s: float) -> TruthSet:
-        return TruthSet(t_s, self.targets.truth())
+    def _truth_now(self) -> Callable[[], TruthSet]:
+        """The truth of this step, built when asked (the targets move on at the next step)."""
+        t_s, ids, states = self._step * self.world.dt_s, list(self.targets.ids), self.targets.states
+        return lambda: TruthSet(t_s, truth_of(ids, states))
 
     def step(self) -> StepData:
         world = self.world
@@ -101,7 +114,7 @@ class SimulatedSource:
             t_s,
             tuple(u.state(t_s) for u in self.uavs),
             scans,
-            self._truth(t_s),
+            self._truth_now(),
             events,
             tuple(new),
         )

@@ -1,0 +1,243 @@
+"""Recording on the second core: the MCAP sink's encoding, compression and writing run in a
+child process, so a simulation pays only for handing its records over.
+
+Encoding a mission's ~60 000 messages costs ~0.7 s of CPU in Python, a quarter of an 1800 s
+simulation; done here in a forked child (like a ROS bag recorder, a process of its own), the
+simulation's wall time grows by a few per cent (docs/benchmarks.md). The parent keeps each
+record as a plain tuple and sends a batch through a pipe every 10 s of mission (a chunk's span)
+or every ``batch`` records; the child writes them, in
+the order sent, with the same :class:`MissionWriter` calls as :class:`McapSink`, so the file is
+byte for byte the same (tests/test_recorder_process.py).
+
+The pipe carries pickles made by this process for its own child, never anything read from a
+log. A write error in the child (disk full, ...) is reported back and raised as
+``LogWriteError`` a few batches later or at :meth:`close`; a parent that dies lets the child
+finish the log with what it was sent. Where a child cannot be forked (no ``fork`` start method,
+or inside a daemonic worker) :func:`open_recorder` falls back to the in-process sink.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import multiprocessing.connection
+import os
+import signal
+import weakref
+from pathlib import Path
+from typing import Any
+
+from sat_replay.log.errors import LogWriteError
+from sat_replay.log.writer import MissionWriter
+from sat_replay.mission.recorder import McapSink
+from sat_replay.types import (
+    Detection,
+    DetectionSet,
+    Event,
+    MissionConfig,
+    NvpSet,
+    NvpWindow,
+    Plan,
+    ProbabilityGrid,
+    TargetTruth,
+    TrackEstimate,
+    TrackSet,
+    TruthSet,
+    UavState,
+)
+
+_BATCH = 4096
+_SEND_EVERY_ESTIMATES = 10
+"""A batch goes to the child every 10 estimate times (10 s of mission at 1 Hz, the span of a
+log chunk): what a crash of this process can lose, as a crash of the writer loses its chunk."""
+_CHECK_EVERY_SENDS = 8
+_PARENT_ENDS: weakref.WeakSet[multiprocessing.connection.Connection] = weakref.WeakSet()
+"""The parent-side pipe ends of the live recorders of this process (closed in each child)."""
+_STATE, _SCAN, _TRUTH, _ESTIMATES, _PLAN, _EVENT = range(6)
+
+
+class BackgroundMcapSink:
+    """The MCAP sink of :mod:`sat_replay.mission.recorder`, written by a forked child."""
+
+    def __init__(self, path: Path, config: MissionConfig, batch: int = _BATCH) -> None:
+        self.path = Path(path)
+        context = multiprocessing.get_context("fork")
+        child_records, self._records = context.Pipe(duplex=False)  # (receiving, sending)
+        self._errors, child_errors = context.Pipe(duplex=False)
+        # Opening the log here, before the fork, reports a bad path at once, in this process.
+        writer = MissionWriter(self.path, config)
+        _PARENT_ENDS.update((self._records, self._errors))
+        self._process = context.Process(
+            target=_child_main,
+            args=(writer, child_records, child_errors),
+            name=f"sat-replay recorder {self.path.name}",
+            daemon=False,
+        )
+        self._process.start()
+        child_records.close()
+        child_errors.close()
+        writer.abandon()  # the child owns the file now
+        self._batch: list[tuple[Any, ...]] = []
+        self._batch_size = batch
+        self._estimates = 0
+        self._sends = 0
+        self._closed = False
+
+    # --- the Sink protocol ---------------------------------------------------------------
+
+    def uav_state(self, s: UavState) -> None:
+        self._batch.append(
+            (_STATE, s.uav_id, s.t_s, s.x_m, s.y_m, s.heading_rad, s.speed_mps, s.turn_rate_rps)
+        )
+        if len(self._batch) >= self._batch_size:
+            self._send()
+
+    def scan(self, scan: DetectionSet) -> None:
+        detections = scan.detections
+        items = tuple([(d.target_id, d.x_m, d.y_m) for d in detections]) if detections else ()
+        self._batch.append((_SCAN, scan.t_s, scan.uav_id, items))
+
+    def truth(self, truth: TruthSet) -> None:
+        targets = tuple((g.target_id, g.x_m, g.y_m, g.vx_mps, g.vy_mps) for g in truth.targets)
+        self._batch.append((_TRUTH, truth.t_s, targets))
+
+    def estimates(self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet) -> None:
+        # Plain tuples pickle several times faster than the frozen dataclasses.
+        track_items = tuple((e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tracks)
+        windows = tuple((w.target_id, w.nvp_s, w.deadline_s, w.probability) for w in nvp.windows)
+        self._batch.append((_ESTIMATES, tracks.t_s, track_items, grid, nvp.t_s, windows))
+        self._estimates += 1
+        if self._estimates % _SEND_EVERY_ESTIMATES == 0:
+            self._send()
+
+    def plan(self, plan: Plan) -> None:
+        self._batch.append((_PLAN, plan))
+
+    def event(self, event: Event) -> None:
+        self._batch.append((_EVENT, event))
+
+    def close(self) -> None:
+        """Send what is left, let the child finish the log, and raise its error if it had one."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._send()
+        finally:
+            self._records.close()  # end of stream: the child closes the log and exits
+            self._process.join()
+            _PARENT_ENDS.discard(self._records)
+            _PARENT_ENDS.discard(self._errors)
+        self._raise_child_error()
+        if self._process.exitcode not in (0, 1):
+            raise LogWriteError(
+                self.path, f"the recorder process ended with code {self._process.exitcode}"
+            )
+
+    # --- internals ------------------------------------------------------------------------
+
+    def _send(self) -> None:
+        self._sends += 1
+        if self._sends % _CHECK_EVERY_SENDS == 0:
+            self._raise_child_error()
+        if not self._batch:
+            return
+        batch, self._batch = self._batch, []
+        try:
+            self._records.send(batch)
+        except (BrokenPipeError, OSError):
+            self._raise_child_error()
+            raise LogWriteError(self.path, "the recorder process is gone") from None
+
+    def _raise_child_error(self) -> None:
+        if self._errors.closed or not self._errors.poll():
+            return
+        try:
+            message = self._errors.recv()
+        except EOFError:  # the child closed its end with nothing to report
+            self._errors.close()
+            return
+        self._closed = True
+        raise LogWriteError(self.path, message)
+
+
+def _child_main(
+    writer: MissionWriter,
+    records: multiprocessing.connection.Connection,
+    errors: multiprocessing.connection.Connection,
+) -> None:
+    """Write every batch received, then close the log when the parent closes its end.
+
+    Ctrl-C reaches the whole process group: the child ignores it and lets the parent, which
+    handles it, close the stream (so the last batch is still written)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for inherited in list(_PARENT_ENDS):  # the fork copied the parents' ends of every pipe:
+        inherited.close()  # closed here, so a parent closing its end is seen as end of stream
+    failed = False
+    try:
+        while True:
+            try:
+                batch = records.recv()
+            except EOFError:
+                break
+            if not failed:
+                try:
+                    _write_batch(writer, batch)
+                except LogWriteError as exc:
+                    errors.send(str(exc).removeprefix(f"{writer.path}: "))
+                    failed = True
+                except Exception as exc:  # a bad record: report it, keep what was written
+                    errors.send(f"recording failed: {type(exc).__name__}: {exc}")
+                    failed = True
+    finally:
+        try:
+            writer.close()
+        except (LogWriteError, OSError) as exc:
+            if not failed:
+                errors.send(f"closing the log: {exc}")
+            failed = True
+        errors.close()
+        os._exit(1 if failed else 0)  # skip atexit handlers and buffers inherited by the fork
+
+
+def _write_batch(writer: MissionWriter, batch: list[tuple[Any, ...]]) -> None:
+    for record in batch:
+        kind = record[0]
+        if kind == _STATE:
+            writer.write_uav_state(UavState(*record[1:]))
+        elif kind == _SCAN:
+            _, t_s, uav_id, items = record
+            detections = tuple(Detection(*item) for item in items)
+            writer.write_detections(DetectionSet(t_s, uav_id, detections))
+        elif kind == _TRUTH:
+            _, t_s, targets = record
+            writer.write_truth(TruthSet(t_s, tuple(TargetTruth(*g) for g in targets)))
+        elif kind == _ESTIMATES:
+            _, t_s, track_items, grid, nvp_t_s, windows = record
+            writer.write_tracks(TrackSet(t_s, tuple(TrackEstimate(*e) for e in track_items)))
+            if grid is not None:
+                writer.write_grid(grid)
+            writer.write_nvp(NvpSet(nvp_t_s, tuple(NvpWindow(*w) for w in windows)))
+        elif kind == _PLAN:
+            writer.write_plan(record[1])
+        else:
+            writer.write_event(record[1])
+
+
+def can_fork_recorder() -> bool:
+    """True when a recorder child can be forked here."""
+    return (
+        "fork" in multiprocessing.get_all_start_methods()
+        and not multiprocessing.current_process().daemon
+    )
+
+
+def open_recorder(
+    path: Path, config: MissionConfig, background: bool | None = None
+) -> McapSink | BackgroundMcapSink:
+    """The MCAP sink for a mission: in a child process when ``background`` (None: when one can
+    be forked and ``SAT_REPLAY_RECORDER`` is not ``inline``), else in this process."""
+    if background is None:
+        background = os.environ.get("SAT_REPLAY_RECORDER", "") != "inline"
+    if background and can_fork_recorder():
+        return BackgroundMcapSink(path, config)
+    return McapSink(path, config)

@@ -1,0 +1,77 @@
+"""Theorem 1 solved once per track update and counted down in between.
+
+Between two measurement updates a track's covariance follows the recursion (5.4b) that the NVP
+cubics sum (5.14), so k steps after a solve phi_k(n) = phi_0(n + k): the NVP then is the NVP
+solved minus k dt, while that stays >= 0. A track is solved after each update and counted down
+after it; an overdue track (NVP 0) stays overdue when its variance cannot fall again (the cubic
+is non-decreasing for n >= 0: its n and n^2 coefficients are >= 0, the n^3 one always is), and
+is solved afresh otherwise. tests/test_estimator.py checks the result against solving every
+time over a whole mission.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from sat_replay.observers.nvp import necessary_visitation_periods, nvp_cubic_coefficients
+
+TrackKey = tuple[int, int]
+"""(target id, filter revision): equal keys mean the filter was only predicted in between."""
+
+_MAX_ENTRIES = 4096
+
+
+class NvpCountdown:
+    def __init__(self, q: np.ndarray, dt_s: float, fov_radius_m: float, probability: float):
+        self._args = (q, dt_s, fov_radius_m, probability)
+        self._solved: dict[TrackKey, tuple[float, float, bool]] = {}
+        """key -> (time solved, NVP then, stays 0 until the next update)"""
+
+    def periods(
+        self,
+        t_s: float,
+        keys: Sequence[TrackKey | None],
+        covariances: Callable[[list[int]], np.ndarray],
+    ) -> np.ndarray:
+        """NVP (s) of each track at ``t_s``; ``covariances(rows)`` gives the (k, 4, 4)
+        covariances of the tracks that must be solved. A None key is always solved."""
+        periods = np.empty(len(keys))
+        todo = []
+        for i, key in enumerate(keys):
+            solved = self._solved.get(key) if key is not None else None
+            if solved is None:
+                todo.append(i)
+            elif solved[2]:
+                periods[i] = 0.0
+            elif t_s - solved[0] <= solved[1]:
+                periods[i] = solved[1] - (t_s - solved[0])
+            else:
+                todo.append(i)
+        if todo:
+            self._solve(t_s, [keys[i] for i in todo], covariances(todo), periods, todo)
+        return periods
+
+    def _solve(
+        self,
+        t_s: float,
+        keys: list[TrackKey | None],
+        covs: np.ndarray,
+        periods: np.ndarray,
+        rows: list[int],
+    ) -> None:
+        solved = necessary_visitation_periods(covs, *self._args)
+        stays = np.zeros(len(rows), dtype=bool)
+        overdue = solved == 0.0
+        if overdue.any():
+            coefficients = nvp_cubic_coefficients(covs[overdue], *self._args)  # (k, 2, 4)
+            beyond = coefficients[:, :, 3] >= 0.0
+            rising = (coefficients[:, :, 1] >= 0.0) & (coefficients[:, :, 2] >= 0.0)
+            stays[overdue] = np.any(beyond & rising, axis=1)
+        if len(self._solved) > _MAX_ENTRIES:  # old keys are never asked again
+            self._solved.clear()
+        for i, key, n, stay in zip(rows, keys, solved.tolist(), stays.tolist(), strict=True):
+            periods[i] = n
+            if key is not None:
+                self._solved[key] = (t_s, n, stay)

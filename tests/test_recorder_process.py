@@ -1,0 +1,103 @@
+"""The recorder on the second core writes the same file as the in-process sink, reports a
+failed write as LogWriteError, and finishes the log when the simulation is killed."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from sat_replay.errors import SatReplayError
+from sat_replay.log.errors import LogWriteError
+from sat_replay.log.reader import MissionReader
+from sat_replay.mission.recorder_process import BackgroundMcapSink, can_fork_recorder
+from sat_replay.mission.run import prepare, run_prepared
+from sat_replay.types import Plan, UavState
+
+pytestmark = pytest.mark.skipif(not can_fork_recorder(), reason="no fork start method here")
+
+
+def _without_wall_times(obj: object) -> object:
+    """Plans carry the planner's wall time, which differs between any two runs."""
+    if isinstance(obj, Plan):
+        return replace(obj, stats=replace(obj.stats, wall_s=0.0))
+    return obj
+
+
+def test_background_and_inline_recorders_write_the_same_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    logs = {}
+    for mode in ("inline", "background"):
+        monkeypatch.setenv("SAT_REPLAY_RECORDER", mode)
+        out = tmp_path / f"{mode}.mcap"
+        run_prepared(prepare("ny-alesund", "visitation", 3, {}, {}, 150.0), out)
+        with MissionReader(out) as reader:
+            logs[mode] = [
+                (topic, t_s, _without_wall_times(obj))
+                for topic, t_s, obj in reader.messages(include_views=True)
+            ]
+            logs[mode + " topics"] = reader.summary.topics
+    assert len(logs["inline"]) > 3000
+    assert logs["background"] == logs["inline"]
+    assert logs["background topics"] == logs["inline topics"]
+
+
+def test_a_failed_write_in_the_child_is_raised_in_the_parent(tmp_path: Path) -> None:
+    config = prepare("sat", "random", 1, {}, {}, 10.0).config
+    path = tmp_path / "bad.mcap"
+    sink = BackgroundMcapSink(path, config)
+    sink.uav_state(UavState(0, 0.5, 1.0, 2.0, 0.0, 25.0, 0.0))
+    sink.uav_state(UavState(0, float("nan"), 1.0, 2.0, 0.0, 25.0, 0.0))
+    with pytest.raises(LogWriteError, match="t_s must be finite") as info:
+        sink.close()
+    assert isinstance(info.value, SatReplayError) and str(path) in str(info.value)
+    with MissionReader(path) as reader:  # what was written before the error is kept
+        assert reader.summary.complete
+        assert reader.summary.topics.get("/uav/0/state") == 1
+
+
+def test_a_killed_simulation_leaves_a_finished_log(tmp_path: Path) -> None:
+    path = tmp_path / "killed.mcap"
+    script = (
+        "import sys\n"
+        "from pathlib import Path\n"
+        "from sat_replay.mission.run import prepare, run_prepared\n"
+        "def progress(t):\n"
+        "    if t >= 300.0:\n"
+        "        print('running', flush=True)\n"
+        "        sys.stdin.read()  # wait to be killed\n"
+        f"run_prepared(prepare('sat', 'lawnmower', 1, {{}}, {{}}, 1800.0), Path({str(path)!r}),"
+        " progress)\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        env={**os.environ, "SAT_REPLAY_RECORDER": "background"},
+    )
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == b"running"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+    deadline = time.monotonic() + 30
+    while True:  # the orphaned child closes the log once it sees the pipe end
+        try:
+            with MissionReader(path) as reader:
+                if reader.summary.complete:
+                    end_s = reader.summary.end_s
+                    break
+        except SatReplayError:
+            pass
+        assert time.monotonic() < deadline, "the recorder child did not finish the log"
+        time.sleep(0.1)
+    # Sent every 10 s of mission: at most the last 10 s are lost.
+    assert end_s is not None and 289.0 <= end_s <= 301.0
