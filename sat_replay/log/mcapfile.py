@@ -245,15 +245,17 @@ class McapFileWriter:
         self._closed = True
         self._file.close()
 
-    def close(self) -> None:
-        """Finish the last chunk, write DataEnd, the summary, the footer; fsync; close."""
+    def close(self, sync: bool = True) -> None:
+        """Finish the last chunk, write DataEnd, the summary, the footer; fsync (unless not
+        ``sync``: the caller syncs later); close."""
         if self._closed:
             return
         try:
             self.finish_chunk()
             self._emit_record(DataEnd(data_section_crc=self._data_crc))
             self._write_summary()
-            os.fsync(self._file.fileno())
+            if sync:
+                os.fsync(self._file.fileno())
         finally:
             self._closed = True
             self._file.close()

@@ -127,10 +127,11 @@ class MissionWriter:
     ) -> None:
         self.close()
 
-    def close(self) -> None:
-        """Finish the log: last chunk, summary, footer. Idempotent."""
+    def close(self, sync: bool = True) -> None:
+        """Finish the log: last chunk, summary, footer, fsync (unless not ``sync``).
+        Idempotent."""
         self._add_message = self._refuse_write
-        self._file.close()
+        self._file.close(sync)
 
     def abandon(self) -> None:
         """Let go of the file in this process, unfinished: another process (a forked child

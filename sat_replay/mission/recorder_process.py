@@ -1,19 +1,21 @@
 """Recording on the second core: the MCAP sink's encoding, compression and writing run in a
 child process, so a simulation pays only for handing its records over.
 
-Encoding a mission's ~60 000 messages costs ~0.7 s of CPU in Python, a quarter of an 1800 s
+Encoding a mission's ~60 000 messages costs ~0.6 s of CPU in Python, a quarter of an 1800 s
 simulation; done here in a forked child (like a ROS bag recorder, a process of its own), the
 simulation's wall time grows by a few per cent (docs/benchmarks.md). The parent keeps each
 record as a plain tuple and sends a batch through a pipe every 10 s of mission (a chunk's span)
-or every ``batch`` records; the child writes them, in
-the order sent, with the same :class:`MissionWriter` calls as :class:`McapSink`, so the file is
-byte for byte the same (tests/test_recorder_process.py).
+or every ``batch`` records; the child writes them in the order sent, with the same
+:class:`MissionWriter` calls as :class:`McapSink`, so the log holds the same messages in the
+same order (tests/test_recorder_process.py).
 
 The pipe carries pickles made by this process for its own child, never anything read from a
 log. A write error in the child (disk full, ...) is reported back and raised as
-``LogWriteError`` a few batches later or at :meth:`close`; a parent that dies lets the child
-finish the log with what it was sent. Where a child cannot be forked (no ``fork`` start method,
-or inside a daemonic worker) :func:`open_recorder` falls back to the in-process sink.
+``LogWriteError`` a few batches later or at :meth:`close`. :meth:`close` returns once the
+child has written the summary and footer (the file is complete for every reader); the child
+then fsyncs it and exits. A parent that dies lets the child finish the log with what it was
+sent (at most the last 10 s are lost). Where a child cannot be forked (no ``fork`` start
+method, or inside a daemonic worker) :func:`open_recorder` falls back to the in-process sink.
 """
 
 from __future__ import annotations
@@ -116,22 +118,22 @@ class BackgroundMcapSink:
         self._batch.append((_EVENT, event))
 
     def close(self) -> None:
-        """Send what is left, let the child finish the log, and raise its error if it had one."""
+        """Send what is left, wait until the child has finished the log (summary and footer
+        written; it fsyncs after that, on its own), and raise its error if it had one."""
         if self._closed:
             return
         self._closed = True
         try:
             self._send()
         finally:
-            self._records.close()  # end of stream: the child closes the log and exits
-            self._process.join()
+            self._records.close()  # end of stream: the child closes the log
+            error = self._wait_closed()
             _PARENT_ENDS.discard(self._records)
             _PARENT_ENDS.discard(self._errors)
-        self._raise_child_error()
-        if self._process.exitcode not in (0, 1):
-            raise LogWriteError(
-                self.path, f"the recorder process ended with code {self._process.exitcode}"
-            )
+            self._errors.close()
+            multiprocessing.active_children()  # reaps recorders that have exited
+        if error:
+            raise LogWriteError(self.path, error)
 
     # --- internals ------------------------------------------------------------------------
 
@@ -149,23 +151,38 @@ class BackgroundMcapSink:
             raise LogWriteError(self.path, "the recorder process is gone") from None
 
     def _raise_child_error(self) -> None:
-        if self._errors.closed or not self._errors.poll():
-            return
-        try:
-            message = self._errors.recv()
-        except EOFError:  # the child closed its end with nothing to report
-            self._errors.close()
-            return
-        self._closed = True
-        raise LogWriteError(self.path, message)
+        """Raise the error the child reported, if it reported one by now."""
+        if self._errors.poll():
+            try:
+                kind, message = self._errors.recv()
+            except EOFError:
+                self._closed = True
+                raise LogWriteError(self.path, "the recorder process is gone") from None
+            if kind == "error":
+                self._closed = True
+                raise LogWriteError(self.path, message)
+
+    def _wait_closed(self) -> str:
+        """The child's first error ("" for none), once it says the log is closed."""
+        error = ""
+        while True:
+            try:
+                kind, message = self._errors.recv()
+            except EOFError:  # the child died before it could say so
+                self._process.join()
+                return error or f"the recorder process ended with code {self._process.exitcode}"
+            if kind == "closed":
+                return error
+            error = error or message
 
 
 def _child_main(
     writer: MissionWriter,
     records: multiprocessing.connection.Connection,
-    errors: multiprocessing.connection.Connection,
+    status: multiprocessing.connection.Connection,
 ) -> None:
-    """Write every batch received, then close the log when the parent closes its end.
+    """Write every batch received until the parent closes its end, then close the log, say so,
+    and fsync it.
 
     Ctrl-C reaches the whole process group: the child ignores it and lets the parent, which
     handles it, close the stream (so the last batch is still written)."""
@@ -179,24 +196,35 @@ def _child_main(
                 batch = records.recv()
             except EOFError:
                 break
-            if not failed:
-                try:
-                    _write_batch(writer, batch)
-                except LogWriteError as exc:
-                    errors.send(str(exc).removeprefix(f"{writer.path}: "))
-                    failed = True
-                except Exception as exc:  # a bad record: report it, keep what was written
-                    errors.send(f"recording failed: {type(exc).__name__}: {exc}")
-                    failed = True
+            if failed:
+                continue
+            try:
+                _write_batch(writer, batch)
+            except LogWriteError as exc:
+                status.send(("error", str(exc).removeprefix(f"{writer.path}: ")))
+                failed = True
+            except Exception as exc:  # a bad record: report it, keep what was written
+                status.send(("error", f"recording failed: {type(exc).__name__}: {exc}"))
+                failed = True
     finally:
         try:
-            writer.close()
+            writer.close(sync=False)
+            status.send(("closed", ""))
+            _fsync(writer.path)
         except (LogWriteError, OSError) as exc:
-            if not failed:
-                errors.send(f"closing the log: {exc}")
+            status.send(("error", f"closing the log: {exc}"))
+            status.send(("closed", ""))
             failed = True
-        errors.close()
+        status.close()
         os._exit(1 if failed else 0)  # skip atexit handlers and buffers inherited by the fork
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _write_batch(writer: MissionWriter, batch: list[tuple[Any, ...]]) -> None:
