@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Mapping
 from dataclasses import asdict
@@ -26,6 +25,7 @@ from sat_replay.campaign.runner import CampaignCallbacks, run_campaign
 from sat_replay.campaign.spec import CampaignSpec, parse_axes, parse_planner_params
 from sat_replay.campaign.store import load_results, select_campaign
 from sat_replay.cli.app import app
+from sat_replay.cli.json_output import json_text
 from sat_replay.errors import ParameterError
 
 err_console = Console(stderr=True)
@@ -143,7 +143,7 @@ def campaign_command(
         facet = [k for k in varying_axes(frame, spec.axis_keys) if k != x]
         plot_campaign(frame, plot, x, facet, spread)
     if as_json:
-        typer.echo(json.dumps({**asdict(report), "out": str(out), "plot": plot and str(plot)}))
+        typer.echo(json_text({**asdict(report), "out": str(out), "plot": plot and str(plot)}))
     else:
         _print_table(frame, x)
         err_console.print(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Annotated, Any
@@ -10,6 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from sat_replay.cli.app import app
+from sat_replay.cli.json_output import json_text
 from sat_replay.importers import KINDS, POSITION_SOURCES, read_flight, write_mission
 from sat_replay.importers.base import DEFAULT_MAX_SPEED_MPS, crop
 from sat_replay.importers.errors import ImportOptionError, UnknownKindError
@@ -96,7 +96,7 @@ def import_command(
         max_speed_mps=max_speed,
     ).as_dict()
     if as_json:
-        typer.echo(json.dumps(summary))
+        typer.echo(json_text(summary))
     else:
         typer.echo("\n".join(summary_lines(summary)))
 

@@ -6,7 +6,6 @@ log) are SatReplayErrors: ``sat_replay.cli.app.main`` prints them as one line an
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -15,6 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from sat_replay.cli.app import app
+from sat_replay.cli.json_output import json_text
 from sat_replay.log import recovery
 
 LogArg = Annotated[Path, typer.Argument(help="An MCAP mission log.", show_default=False)]
@@ -28,7 +28,7 @@ def info_command(
     """What a mission log holds: topics and counts, duration, scenario, planner."""
     info = recovery.inspect(log)
     if as_json:
-        typer.echo(json.dumps(info.to_json()))
+        typer.echo(json_text(info.to_json()))
         return
     console = Console()
     state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"

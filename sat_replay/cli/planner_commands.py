@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict
 
 import typer
@@ -11,6 +10,7 @@ from rich.table import Table
 
 from sat_replay import registry
 from sat_replay.cli.app import app
+from sat_replay.cli.json_output import json_text
 
 
 @app.command("planners")
@@ -20,7 +20,7 @@ def planners_command(
     """List the installed planners (name, version, description)."""
     infos = registry.available()
     if as_json:
-        typer.echo(json.dumps([asdict(i) for i in infos]))
+        typer.echo(json_text([asdict(i) for i in infos]))
         return
     table = Table("name", "version", "oracle", "description")
     for info in infos:

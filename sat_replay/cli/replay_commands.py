@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 from dataclasses import asdict
@@ -14,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from sat_replay.cli.app import app
+from sat_replay.cli.json_output import json_text
 from sat_replay.replay.check import check_baseline
 from sat_replay.replay.compare import compare_missions, per_replan_differences
 from sat_replay.replay.engine import replay
@@ -73,7 +73,7 @@ def replay_command(
         write_recording([log, out], rrd, names=["recorded", "replayed"])
         summary["rrd"] = str(rrd)
     if as_json:
-        typer.echo(json.dumps(summary))
+        typer.echo(json_text(summary))
         return
     for note in result.notes:
         print(f"sat-replay: note: {note}", file=sys.stderr)
@@ -102,7 +102,7 @@ def compare_command(
             "missions": missions.to_dicts(),
             "replans": replans.to_dicts() if replans is not None else None,
         }
-        typer.echo(json.dumps(out, default=lambda v: None))
+        typer.echo(json_text(out, default=lambda v: None))
     elif as_csv:
         typer.echo(missions.write_csv(), nl=False)
     else:
@@ -126,7 +126,7 @@ def check_command(
         raise typer.Exit(2)
     rows = check_baseline(baseline, candidate, tolerance)
     if as_json:
-        typer.echo(json.dumps([asdict(r) for r in rows], default=lambda v: None))
+        typer.echo(json_text([asdict(r) for r in rows], default=lambda v: None))
     else:
         table = Table("log", "recorded planner", "recorded H", "candidate H", "mode", "result")
         for r in rows:

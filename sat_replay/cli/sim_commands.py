@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -13,6 +12,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from sat_replay.cli.app import app
+from sat_replay.cli.json_output import json_text
 from sat_replay.mission.run import PreparedMission, prepare, run_prepared
 from sat_replay.scenarios import SCENARIOS
 from sat_replay.scenarios.base import parse_assignments
@@ -83,7 +83,7 @@ def simulate_command(
         write_recording([out], rrd)
         summary["rrd"] = str(rrd)
     if as_json:
-        typer.echo(json.dumps(summary))
+        typer.echo(json_text(summary))
     else:
         print_summary(f"mission {scenario} with {mission.config.planner}", summary)
 

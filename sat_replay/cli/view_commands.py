@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from sat_replay.cli.app import app
+from sat_replay.cli.json_output import json_text
 
 
 @app.command("view")
@@ -52,7 +52,7 @@ def view_command(
         "notes": list(result.notes),
     }
     if as_json:
-        typer.echo(json.dumps(summary))
+        typer.echo(json_text(summary))
         return
     for note in result.notes:
         typer.echo(f"note: {note}", err=True)
