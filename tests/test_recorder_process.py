@@ -18,7 +18,7 @@ from sat_replay.log.errors import LogWriteError
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.recorder_process import BackgroundMcapSink, can_fork_recorder
 from sat_replay.mission.run import prepare, run_prepared
-from sat_replay.types import Plan, UavState
+from sat_replay.types import NvpSet, Plan, TrackSet, UavState
 
 pytestmark = pytest.mark.skipif(not can_fork_recorder(), reason="no fork start method here")
 
@@ -59,6 +59,25 @@ def test_a_failed_write_in_the_child_is_raised_in_the_parent(tmp_path: Path) -> 
         sink.close()
     assert isinstance(info.value, SatReplayError) and str(path) in str(info.value)
     with MissionReader(path) as reader:  # what was written before the error is kept
+        assert reader.summary.complete
+        assert reader.summary.topics.get("/uav/0/state") == 1
+
+
+def test_after_an_error_raised_mid_mission_close_still_finishes_the_log(tmp_path: Path) -> None:
+    config = prepare("sat", "random", 1, {}, {}, 10.0).config
+    path = tmp_path / "bad.mcap"
+    sink = BackgroundMcapSink(path, config)
+    sink.uav_state(UavState(0, 0.5, 1.0, 2.0, 0.0, 25.0, 0.0))
+    sink.uav_state(UavState(0, -1.0, 1.0, 2.0, 0.0, 25.0, 0.0))
+    deadline = time.monotonic() + 30
+    with pytest.raises(LogWriteError, match="t_s must be finite and >= 0"):
+        k = 0
+        while time.monotonic() < deadline:  # batches go out every 10 estimates
+            k += 1
+            sink.estimates(TrackSet(float(k)), None, NvpSet(float(k)))
+            time.sleep(0.001)
+    sink.close()  # returns (the error was raised already) once the log is finished
+    with MissionReader(path) as reader:
         assert reader.summary.complete
         assert reader.summary.topics.get("/uav/0/state") == 1
 

@@ -83,6 +83,7 @@ class BackgroundMcapSink:
         self._estimates = 0
         self._sends = 0
         self._closed = False
+        self._error_raised = False  # the child's error has been raised once already
 
     # --- the Sink protocol ---------------------------------------------------------------
 
@@ -124,7 +125,8 @@ class BackgroundMcapSink:
             return
         self._closed = True
         try:
-            self._send()
+            if not self._error_raised:
+                self._send()
         finally:
             self._records.close()  # end of stream: the child closes the log
             error = self._wait_closed()
@@ -132,12 +134,15 @@ class BackgroundMcapSink:
             _PARENT_ENDS.discard(self._errors)
             self._errors.close()
             multiprocessing.active_children()  # reaps recorders that have exited
-        if error:
+        if error and not self._error_raised:
             raise LogWriteError(self.path, error)
 
     # --- internals ------------------------------------------------------------------------
 
     def _send(self) -> None:
+        if self._error_raised:  # the child writes nothing more after an error
+            self._batch.clear()
+            return
         self._sends += 1
         if self._sends % _CHECK_EVERY_SENDS == 0:
             self._raise_child_error()
@@ -148,6 +153,7 @@ class BackgroundMcapSink:
             self._records.send(batch)
         except (BrokenPipeError, OSError):
             self._raise_child_error()
+            self._error_raised = True
             raise LogWriteError(self.path, "the recorder process is gone") from None
 
     def _raise_child_error(self) -> None:
@@ -156,10 +162,10 @@ class BackgroundMcapSink:
             try:
                 kind, message = self._errors.recv()
             except EOFError:
-                self._closed = True
+                self._error_raised = True
                 raise LogWriteError(self.path, "the recorder process is gone") from None
             if kind == "error":
-                self._closed = True
+                self._error_raised = True
                 raise LogWriteError(self.path, message)
 
     def _wait_closed(self) -> str:
