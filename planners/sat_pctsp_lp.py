@@ -25,7 +25,7 @@ import highspy
 import numpy as np
 
 from planners.sat_pctsp import PrizeCycleProblem
-from planners.tsp_lp import new_quiet_highs
+from planners.tsp_lp import add_highs_rows, change_highs_col_bounds, new_quiet_highs
 
 _INF = highspy.kHighsInf
 
@@ -220,14 +220,7 @@ class PctspLp:
         return Row(np.array([col, self.x_col[node]]), np.array([1.0, -1.0]), -_INF, 0.0, "logical")
 
     def add_rows(self, rows: list[Row]) -> None:
-        if not rows:
-            return
-        starts = np.cumsum([0] + [r.cols.size for r in rows[:-1]]).astype(np.int32)
-        index = np.concatenate([r.cols for r in rows]).astype(np.int32)
-        value = np.concatenate([r.coefs for r in rows]).astype(float)
-        lower = np.array([r.lower for r in rows], dtype=float)
-        upper = np.array([r.upper for r in rows], dtype=float)
-        self._h.addRows(len(rows), lower, upper, index.size, starts, index, value)
+        add_highs_rows(self._h, rows)
         for offset, r in enumerate(rows):
             if r.kind == "delta" and r.mask is not None:
                 self._delta_masks.append(r.mask)
@@ -239,12 +232,7 @@ class PctspLp:
 
     # --- bounds and solves ----------------------------------------------------------------------
     def set_bounds(self, cols: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-        if cols.size == 0:
-            return
-        idx = cols.astype(np.int32)
-        self._h.changeColsBounds(
-            idx.size, idx, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
-        )
+        change_highs_col_bounds(self._h, cols, lower, upper)
 
     def solve(self, time_limit_s: float) -> LpResult:
         h = self._h

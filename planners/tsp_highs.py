@@ -9,7 +9,16 @@ import highspy
 import numpy as np
 import pulp
 
-from planners.tsp_lp import INF, CutRow, LpOutcome, MipOutcome, NewColumn, new_quiet_highs
+from planners.tsp_lp import (
+    INF,
+    CutRow,
+    LpOutcome,
+    MipOutcome,
+    NewColumn,
+    add_highs_rows,
+    change_highs_col_bounds,
+    new_quiet_highs,
+)
 
 
 def _model_status(status: highspy.HighsModelStatus) -> str:
@@ -42,16 +51,7 @@ class HighsModel:
         self._h.setOptionValue("threads", threads)
 
     def add_rows(self, rows: Sequence[CutRow]) -> None:
-        if not rows:
-            return
-        starts = np.cumsum([0] + [r.cols.size for r in rows[:-1]]).astype(np.int32)
-        index = np.concatenate([r.cols for r in rows]).astype(np.int32)
-        value = np.concatenate([r.coefs for r in rows]).astype(float)
-        lower = np.array([r.lower for r in rows], dtype=float)
-        upper = np.array([r.upper for r in rows], dtype=float)
-        lower[np.isneginf(lower)] = -highspy.kHighsInf
-        upper[np.isposinf(upper)] = highspy.kHighsInf
-        self._h.addRows(len(rows), lower, upper, index.size, starts, index, value)
+        add_highs_rows(self._h, rows)
 
     def add_cols(self, cols: Sequence[NewColumn]) -> None:
         if not cols:
@@ -67,12 +67,7 @@ class HighsModel:
         self.n_cols += len(cols)
 
     def set_col_bounds(self, cols: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-        if cols.size == 0:
-            return
-        idx = cols.astype(np.int32)
-        self._h.changeColsBounds(
-            idx.size, idx, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
-        )
+        change_highs_col_bounds(self._h, cols, lower, upper)
 
     def delete_cols(self, cols: np.ndarray) -> None:
         """Remove columns (later columns move down to close the gaps, order kept)."""

@@ -110,6 +110,46 @@ class LpMipModel(Protocol):
         ...
 
 
+class SparseRow(Protocol):
+    """lower <= coefs . x[cols] <= upper (CutRow here, the PCTSP's Row)."""
+
+    @property
+    def cols(self) -> np.ndarray: ...
+    @property
+    def coefs(self) -> np.ndarray: ...
+    @property
+    def lower(self) -> float: ...
+    @property
+    def upper(self) -> float: ...
+
+
+def add_highs_rows(h: highspy.Highs, rows: Sequence[SparseRow]) -> None:
+    """Append sparse rows (each with ``cols``, ``coefs``, ``lower``, ``upper``) to a HiGHS
+    model in one call; infinite bounds become HiGHS's infinity."""
+    if not rows:
+        return
+    starts = np.cumsum([0] + [r.cols.size for r in rows[:-1]]).astype(np.int32)
+    index = np.concatenate([r.cols for r in rows]).astype(np.int32)
+    value = np.concatenate([r.coefs for r in rows]).astype(float)
+    lower = np.array([r.lower for r in rows], dtype=float)
+    upper = np.array([r.upper for r in rows], dtype=float)
+    lower[np.isneginf(lower)] = -highspy.kHighsInf
+    upper[np.isposinf(upper)] = highspy.kHighsInf
+    h.addRows(len(rows), lower, upper, index.size, starts, index, value)
+
+
+def change_highs_col_bounds(
+    h: highspy.Highs, cols: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> None:
+    """Set the bounds of columns ``cols`` of a HiGHS model (nothing for no columns)."""
+    if cols.size == 0:
+        return
+    idx = cols.astype(np.int32)
+    h.changeColsBounds(
+        idx.size, idx, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    )
+
+
 def new_quiet_highs() -> highspy.Highs:
     """A ``highspy.Highs`` with ``output_flag`` off *before* anything can log.
 

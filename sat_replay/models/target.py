@@ -96,7 +96,7 @@ class NcvTargets:
         return out
 
     def add(self, target_id: int, state: np.ndarray) -> None:
-        self.ids.append(target_id)
+        self.ids = [*self.ids, target_id]  # a new list: earlier truth snapshots keep theirs
         self.states = np.vstack([self.states, np.asarray(state, dtype=float).reshape(1, 4)])
         self._ahead_key = None  # the next step simulates a new block from here
 

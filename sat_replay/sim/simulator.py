@@ -79,7 +79,8 @@ class SimulatedSource:
 
     def _truth_now(self) -> Callable[[], TruthSet]:
         """The truth of this step, built when asked (the targets move on at the next step)."""
-        t_s, ids, states = self._step * self.world.dt_s, list(self.targets.ids), self.targets.states
+        # Neither list nor array is changed in place later (NcvTargets replaces both).
+        t_s, ids, states = self._step * self.world.dt_s, self.targets.ids, self.targets.states
         return lambda: TruthSet(t_s, truth_of(ids, states))
 
     def step(self) -> StepData:
