@@ -302,6 +302,26 @@ def test_flipped_byte_is_never_healthy_and_never_a_traceback(
         list(reader.messages(include_views=True))
 
 
+def test_a_chunk_claiming_an_impossible_size_is_reported_not_raised(
+    zstd_log: tuple[Path, Oracle], tmp_path: Path, no_fsync: None
+) -> None:
+    """A flipped high bit of a chunk's uncompressed size (found by the test above) once made
+    zstandard raise OverflowError."""
+    _, oracle = zstd_log
+    data = bytearray(oracle.data)
+    # chunk record: opcode, record length, start and end times, then uncompressed_size (u64 LE)
+    data[oracle.chunk_starts[0] + 1 + 8 + 16 + 7] ^= 0x80
+    path = tmp_path / "huge.mcap"
+    path.write_bytes(bytes(data))
+    report = doctor(path)
+    assert not report.healthy
+    result = recover(path, tmp_path / "out.mcap", overwrite=True)
+    assert 0 < result.messages_kept < len(oracle.universe)
+    assert any("claims" in line for line in result.dropped), result.dropped
+    with MissionReader(tmp_path / "out.mcap") as reader:
+        assert reader.summary.complete
+
+
 @settings(
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )

@@ -30,21 +30,31 @@ def _without_wall_times(obj: object) -> object:
     return obj
 
 
+@pytest.mark.parametrize(
+    ("scenario", "planner", "duration_s", "grids"),
+    [("ny-alesund", "visitation", 150.0, False), ("sat", "lawnmower", 120.0, True)],
+)
 def test_background_and_inline_recorders_write_the_same_log(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    scenario: str,
+    planner: str,
+    duration_s: float,
+    grids: bool,
 ) -> None:
     logs = {}
     for mode in ("inline", "background"):
         monkeypatch.setenv("SAT_REPLAY_RECORDER", mode)
         out = tmp_path / f"{mode}.mcap"
-        run_prepared(prepare("ny-alesund", "visitation", 3, {}, {}, 150.0), out)
+        run_prepared(prepare(scenario, planner, 3, {}, {}, duration_s), out)
         with MissionReader(out) as reader:
             logs[mode] = [
                 (topic, t_s, _without_wall_times(obj))
                 for topic, t_s, obj in reader.messages(include_views=True)
             ]
             logs[mode + " topics"] = reader.summary.topics
-    assert len(logs["inline"]) > 3000
+    assert len(logs["inline"]) > 2000
+    assert ("/estimate/grid" in logs["inline topics"]) == grids
     assert logs["background"] == logs["inline"]
     assert logs["background topics"] == logs["inline topics"]
 

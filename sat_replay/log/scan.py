@@ -141,6 +141,11 @@ class ScanResult:
     problems: list[Problem] = field(default_factory=list)
 
 
+_MAX_CHUNK_BYTES = 1 << 32
+"""A chunk claiming more uncompressed bytes than this (4 GiB) has a damaged size field: the
+writers this project knows cut chunks at a few MB."""
+
+
 class ChunkError(Exception):
     """A chunk whose records cannot be had: ``kind`` is bad-crc, malformed or undecodable."""
 
@@ -446,6 +451,10 @@ def chunk_ref_at(buf: Buffer, offset: int, *, allow_partial: bool = False) -> Ch
 
 def decompress_chunk(buf: Buffer, ref: ChunkRef, *, check_crc: bool = True) -> bytes:
     """The uncompressed records of a complete chunk; raises ChunkError."""
+    if ref.uncompressed_size > _MAX_CHUNK_BYTES:  # a damaged size field, not a real chunk
+        raise ChunkError(
+            "malformed", ref.offset, f"chunk claims {ref.uncompressed_size} uncompressed bytes"
+        )
     data = buf[ref.data_offset : ref.data_offset + ref.data_length]
     try:
         if ref.compression == "zstd":
@@ -460,7 +469,7 @@ def decompress_chunk(buf: Buffer, ref: ChunkRef, *, check_crc: bool = True) -> b
             raise ChunkError(
                 "undecodable", ref.offset, f"unsupported chunk compression {ref.compression!r}"
             )
-    except (zstandard.ZstdError, RuntimeError, ValueError) as exc:
+    except (zstandard.ZstdError, RuntimeError, ValueError, MemoryError) as exc:
         raise ChunkError("bad-crc", ref.offset, f"chunk does not decompress ({exc})") from None
     if len(raw) != ref.uncompressed_size:
         raise ChunkError("bad-crc", ref.offset, "chunk decompresses to the wrong size")

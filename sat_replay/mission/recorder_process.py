@@ -20,9 +20,11 @@ method, or inside a daemonic worker) :func:`open_recorder` falls back to the in-
 
 from __future__ import annotations
 
+import io
 import multiprocessing
 import multiprocessing.connection
 import os
+import pickle
 import signal
 import weakref
 from pathlib import Path
@@ -100,14 +102,19 @@ class BackgroundMcapSink:
         self._batch.append((_SCAN, scan.t_s, scan.uav_id, items))
 
     def truth(self, truth: TruthSet) -> None:
-        targets = tuple((g.target_id, g.x_m, g.y_m, g.vx_mps, g.vy_mps) for g in truth.targets)
+        targets = [(g.target_id, g.x_m, g.y_m, g.vx_mps, g.vy_mps) for g in truth.targets]
         self._batch.append((_TRUTH, truth.t_s, targets))
 
     def estimates(self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet) -> None:
-        # Plain tuples pickle several times faster than the frozen dataclasses.
-        track_items = tuple((e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tracks)
-        windows = tuple((w.target_id, w.nvp_s, w.deadline_s, w.probability) for w in nvp.windows)
-        self._batch.append((_ESTIMATES, tracks.t_s, track_items, grid, nvp.t_s, windows))
+        # Plain tuples pickle several times faster than the frozen dataclasses (the grid too:
+        # pickled as a dataclass it was 8 % of the handover's instructions).
+        track_items = [(e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tracks]
+        windows = [(w.target_id, w.nvp_s, w.deadline_s, w.probability) for w in nvp.windows]
+        grid_item = None
+        if grid is not None:
+            g = grid
+            grid_item = (g.t_s, g.origin_x_m, g.origin_y_m, g.cell_size_m, g.nx, g.ny, g.values)
+        self._batch.append((_ESTIMATES, tracks.t_s, track_items, grid_item, nvp.t_s, windows))
         self._estimates += 1
         if self._estimates % _SEND_EVERY_ESTIMATES == 0:
             self._send()
@@ -150,7 +157,7 @@ class BackgroundMcapSink:
             return
         batch, self._batch = self._batch, []
         try:
-            self._records.send(batch)
+            self._records.send_bytes(_dumps(batch))
         except (BrokenPipeError, OSError):
             self._raise_child_error()
             self._error_raised = True
@@ -199,13 +206,13 @@ def _child_main(
     try:
         while True:
             try:
-                batch = records.recv()
+                data = records.recv_bytes()
             except EOFError:
                 break
             if failed:
                 continue
             try:
-                _write_batch(writer, batch)
+                _write_batch(writer, pickle.loads(data))
             except LogWriteError as exc:
                 status.send(("error", str(exc).removeprefix(f"{writer.path}: ")))
                 failed = True
@@ -223,6 +230,17 @@ def _child_main(
             failed = True
         status.close()
         os._exit(1 if failed else 0)  # skip atexit handlers and buffers inherited by the fork
+
+
+def _dumps(batch: list[tuple[Any, ...]]) -> memoryview:
+    """The batch pickled without a memo ("fast" mode), which saved 9 % of the handover's
+    instructions (tools/bench_recording_cost.py). Safe here: records, plans and events are
+    trees (no object refers back to itself); a value met twice is written twice."""
+    buffer = io.BytesIO()
+    pickler = pickle.Pickler(buffer, pickle.HIGHEST_PROTOCOL)
+    pickler.fast = True
+    pickler.dump(batch)
+    return buffer.getbuffer()
 
 
 def _fsync(path: Path) -> None:
@@ -249,7 +267,7 @@ def _write_batch(writer: MissionWriter, batch: list[tuple[Any, ...]]) -> None:
             _, t_s, track_items, grid, nvp_t_s, windows = record
             writer.write_tracks(TrackSet(t_s, tuple(TrackEstimate(*e) for e in track_items)))
             if grid is not None:
-                writer.write_grid(grid)
+                writer.write_grid(ProbabilityGrid(*grid))
             writer.write_nvp(NvpSet(nvp_t_s, tuple(NvpWindow(*w) for w in windows)))
         elif kind == _PLAN:
             writer.write_plan(record[1])
