@@ -30,6 +30,7 @@ import polars as pl
 
 from sat_replay.campaign.execute import COMMON_PARAMS, METRIC_COLUMNS
 from sat_replay.campaign.spec import CampaignSpec
+from sat_replay.durable import fsync_dir, fsync_file
 from sat_replay.errors import ParameterError, SatReplayError
 from sat_replay.scenarios import get_scenario
 
@@ -212,9 +213,9 @@ class PartWriter:
         name = f"part-{self._next:06d}-{uuid.uuid4().hex[:8]}.parquet"
         tmp = self.out / f".{name}.tmp"
         frame.write_parquet(tmp, compression="zstd")
-        _fsync(tmp)
+        fsync_file(tmp)
         os.replace(tmp, self.out / name)
-        _fsync_dir(self.out)
+        fsync_dir(self.out)
         self._next += 1
         self.rows_written += len(self._rows)
         self._rows = []
@@ -227,25 +228,6 @@ class PartWriter:
 def _write_atomic(path: Path, data: bytes) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_bytes(data)
-    _fsync(tmp)
+    fsync_file(tmp)
     os.replace(tmp, path)
-    _fsync_dir(path.parent)
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # some platforms cannot open a directory; the rename is still atomic
-        return
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+    fsync_dir(path.parent)

@@ -30,6 +30,7 @@ import weakref
 from pathlib import Path
 from typing import Any
 
+from sat_replay.durable import fsync_file
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.writer import MissionWriter
 from sat_replay.mission.recorder import McapSink
@@ -223,7 +224,7 @@ def _child_main(
         try:
             writer.close(sync=False)
             status.send(("closed", ""))
-            _fsync(writer.path)
+            fsync_file(writer.path)
         except (LogWriteError, OSError) as exc:
             status.send(("error", f"closing the log: {exc}"))
             status.send(("closed", ""))
@@ -241,14 +242,6 @@ def _dumps(batch: list[tuple[Any, ...]]) -> memoryview:
     pickler.fast = True
     pickler.dump(batch)
     return buffer.getbuffer()
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _write_batch(writer: MissionWriter, batch: list[tuple[Any, ...]]) -> None:

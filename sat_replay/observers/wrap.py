@@ -13,7 +13,7 @@ operations, so callers need not branch. Hot loops build a :class:`Torus` once in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +31,13 @@ class Torus:
 
     lower_m: np.ndarray
     period_m: np.ndarray
+    _lower_xy: tuple[float, float] = field(init=False, repr=False)
+    _period_xy: tuple[float, float] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        # delta_xy and wrap_xy run per detection: the corner and the periods as floats, once.
+        object.__setattr__(self, "_lower_xy", (float(self.lower_m[0]), float(self.lower_m[1])))
+        object.__setattr__(self, "_period_xy", (float(self.period_m[0]), float(self.period_m[1])))
 
     @classmethod
     def from_area(cls, area: Area) -> Torus:
@@ -55,13 +62,12 @@ class Torus:
 
     def delta_xy(self, dx_m: float, dy_m: float) -> tuple[float, float]:
         """:meth:`delta` of one difference, in floats (for per-target hot paths)."""
-        px, py = float(self.period_m[0]), float(self.period_m[1])
+        px, py = self._period_xy
         return dx_m - px * math.floor(dx_m / px + 0.5), dy_m - py * math.floor(dy_m / py + 0.5)
 
     def wrap_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
         """:meth:`wrap` of one position, in floats."""
-        x0, y0 = float(self.lower_m[0]), float(self.lower_m[1])
-        px, py = float(self.period_m[0]), float(self.period_m[1])
+        (x0, y0), (px, py) = self._lower_xy, self._period_xy
         ox, oy = (x_m - x0) % px, (y_m - y0) % py  # Python's % is >= 0 for a positive period
         return x0 + (ox if ox < px else 0.0), y0 + (oy if oy < py else 0.0)
 
