@@ -7,6 +7,8 @@ mission with ``lawnmower`` once unrecorded and once recorded, each under ``valgr
 --tool=callgrind`` with collection switched on only around :func:`run_prepared` (a tiny C shim
 issues callgrind's client requests), and counts the simulation process's instructions; the
 recorder child's are not the simulation's. The same run gives the same count to about 0.1 M.
+Instructions are a guide, not the cost: packing records with ``struct`` cut them by 13 % and
+made the simulation's CPU time with the handover grow (docs/benchmarks.md, session 4).
 Needs valgrind and a C compiler; a warm-up mission first, so that first-use imports are not
 counted. Prints one JSON object.
 
