@@ -60,33 +60,15 @@ _PARENT_ENDS: weakref.WeakSet[multiprocessing.connection.Connection] = weakref.W
 _STATE, _SCAN, _TRUTH, _ESTIMATES, _PLAN, _EVENT = range(6)
 
 
-class BackgroundMcapSink:
-    """The MCAP sink of :mod:`sat_replay.mission.recorder`, written by a forked child."""
+class RecordBatcher:
+    """The simulation's side of the background recorder: every record kept as a plain tuple,
+    and a batch handed to :meth:`_deliver` every 10 s of mission (or every ``batch`` records).
+    tools/bench_handover.py measures this part alone, with batches pickled and dropped."""
 
-    def __init__(self, path: Path, config: MissionConfig, batch: int = _BATCH) -> None:
-        self.path = Path(path)
-        context = multiprocessing.get_context("fork")
-        child_records, self._records = context.Pipe(duplex=False)  # (receiving, sending)
-        self._errors, child_errors = context.Pipe(duplex=False)
-        # Opening the log here, before the fork, reports a bad path at once, in this process.
-        writer = MissionWriter(self.path, config)
-        _PARENT_ENDS.update((self._records, self._errors))
-        self._process = context.Process(
-            target=_child_main,
-            args=(writer, child_records, child_errors),
-            name=f"sat-replay recorder {self.path.name}",
-            daemon=False,
-        )
-        self._process.start()
-        child_records.close()
-        child_errors.close()
-        writer.abandon()  # the child owns the file now
+    def __init__(self, batch: int = _BATCH) -> None:
         self._batch: list[tuple[Any, ...]] = []
         self._batch_size = batch
         self._estimates = 0
-        self._sends = 0
-        self._closed = False
-        self._error_raised = False  # the child's error has been raised once already
 
     # --- the Sink protocol ---------------------------------------------------------------
 
@@ -126,6 +108,40 @@ class BackgroundMcapSink:
     def event(self, event: Event) -> None:
         self._batch.append((_EVENT, event))
 
+    def _send(self) -> None:
+        batch, self._batch = self._batch, []
+        self._deliver(batch)
+
+    def _deliver(self, batch: list[tuple[Any, ...]]) -> None:
+        raise NotImplementedError
+
+
+class BackgroundMcapSink(RecordBatcher):
+    """The MCAP sink of :mod:`sat_replay.mission.recorder`, written by a forked child."""
+
+    def __init__(self, path: Path, config: MissionConfig, batch: int = _BATCH) -> None:
+        super().__init__(batch)
+        self.path = Path(path)
+        context = multiprocessing.get_context("fork")
+        child_records, self._records = context.Pipe(duplex=False)  # (receiving, sending)
+        self._errors, child_errors = context.Pipe(duplex=False)
+        # Opening the log here, before the fork, reports a bad path at once, in this process.
+        writer = MissionWriter(self.path, config)
+        _PARENT_ENDS.update((self._records, self._errors))
+        self._process = context.Process(
+            target=_child_main,
+            args=(writer, child_records, child_errors),
+            name=f"sat-replay recorder {self.path.name}",
+            daemon=False,
+        )
+        self._process.start()
+        child_records.close()
+        child_errors.close()
+        writer.abandon()  # the child owns the file now
+        self._sends = 0
+        self._closed = False
+        self._error_raised = False  # the child's error has been raised once already
+
     def close(self) -> None:
         """Send what is left, wait until the child has finished the log (summary and footer
         written; it fsyncs after that, on its own), and raise its error if it had one."""
@@ -147,18 +163,16 @@ class BackgroundMcapSink:
 
     # --- internals ------------------------------------------------------------------------
 
-    def _send(self) -> None:
+    def _deliver(self, batch: list[tuple[Any, ...]]) -> None:
         if self._error_raised:  # the child writes nothing more after an error
-            self._batch.clear()
             return
         self._sends += 1
         if self._sends % _CHECK_EVERY_SENDS == 0:
             self._raise_child_error()
-        if not self._batch:
+        if not batch:
             return
-        batch, self._batch = self._batch, []
         try:
-            self._records.send_bytes(_dumps(batch))
+            self._records.send_bytes(pickle_batch(batch))
         except (BrokenPipeError, OSError):
             self._raise_child_error()
             self._error_raised = True
@@ -233,7 +247,7 @@ def _child_main(
         os._exit(1 if failed else 0)  # skip atexit handlers and buffers inherited by the fork
 
 
-def _dumps(batch: list[tuple[Any, ...]]) -> memoryview:
+def pickle_batch(batch: list[tuple[Any, ...]]) -> memoryview:
     """The batch pickled without a memo ("fast" mode), which saved 9 % of the handover's
     instructions (tools/bench_recording_cost.py). Safe here: records, plans and events are
     trees (no object refers back to itself); a value met twice is written twice."""
