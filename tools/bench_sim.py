@@ -10,7 +10,11 @@ virtual machine whose two cores share a physical one, the child's work slows the
 by that much while it runs, so the figure says how to read the overhead (it was 0-3 % and
 11-15 % on the same machine within an hour, docs/benchmarks.md). ``--no-probe`` skips it.
 
+``--planner sat`` flies the SaT planner instead (a plan every 40 s, the mission
+``tools/bench_log.py`` writes): its solves, not the simulation, take most of the run.
+
     .venv/bin/python tools/bench_sim.py [--repeat 3] [--duration 1800] [--no-probe]
+        [--planner lawnmower]
 """
 
 from __future__ import annotations
@@ -29,12 +33,13 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from sat_replay.errors import ParameterError, PlannerError
 from sat_replay.mission.run import prepare, run_prepared
 
 
-def run_once(duration_s: float, out: Path | None) -> tuple[float, float, float]:
+def run_once(planner: str, duration_s: float, out: Path | None) -> tuple[float, float, float]:
     """(wall, CPU of this process, CPU of the recorder child) of one mission, in seconds."""
-    mission = prepare("sat", "lawnmower", 1, {}, {}, duration_s)
+    mission = prepare("sat", planner, 1, {}, {}, duration_s)
     children0 = _children_cpu()
     wall0, cpu0 = time.perf_counter(), time.process_time()
     run_prepared(mission, out)
@@ -49,12 +54,12 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def run_beside_spinner(duration_s: float) -> float:
+def run_beside_spinner(planner: str, duration_s: float) -> float:
     """Wall time of an unrecorded mission while another process spins on the other core."""
     spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
         time.sleep(0.2)
-        return run_once(duration_s, None)[0]
+        return run_once(planner, duration_s, None)[0]
     finally:
         spinner.kill()
         spinner.wait()
@@ -64,8 +69,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--duration", type=float, default=1800.0)
+    parser.add_argument(
+        "--planner", default="lawnmower", help="lawnmower (the default) plans least: the worst case"
+    )
     parser.add_argument("--no-probe", action="store_true", help="skip the runs beside a spinner")
     args = parser.parse_args()
+    try:
+        prepare("sat", args.planner, 1, {}, {}, args.duration)
+    except (PlannerError, ParameterError) as exc:
+        sys.exit(f"bench_sim: {exc}")
     walls: dict[bool, list[float]] = {True: [], False: []}
     cpus: dict[bool, list[float]] = {True: [], False: []}
     child_cpus: list[float] = []
@@ -74,19 +86,19 @@ def main() -> None:
         for _ in range(args.repeat):  # interleaved, so all see the same machine
             for recorded in (True, False):
                 out = Path(tmp) / "bench.mcap" if recorded else None
-                wall, cpu, child_cpu = run_once(args.duration, out)
+                wall, cpu, child_cpu = run_once(args.planner, args.duration, out)
                 walls[recorded].append(wall)
                 cpus[recorded].append(cpu)
                 if recorded:
                     child_cpus.append(child_cpu)
             if not args.no_probe:
-                beside_spinner.append(run_beside_spinner(args.duration))
+                beside_spinner.append(run_beside_spinner(args.planner, args.duration))
     for recorded in (True, False):
         best = min(walls[recorded])
         line = {
             "bench": "sim",
             "scenario": "sat",
-            "planner": "lawnmower",
+            "planner": args.planner,
             "duration_s": args.duration,
             "recorded": recorded,
             "wall_s_best": round(best, 3),
@@ -101,6 +113,7 @@ def main() -> None:
     pairs = [rec / plain - 1.0 for rec, plain in zip(walls[True], walls[False], strict=True)]
     overhead = {
         "bench": "sim-recording-overhead",
+        "planner": args.planner,
         "best_to_best": round(min(walls[True]) / min(walls[False]) - 1.0, 4),
         "median_of_pairs": round(statistics.median(pairs), 4),
         "pairs": [round(p, 4) for p in pairs],
