@@ -95,8 +95,15 @@ class RecordBatcher:
         windows = [(w.target_id, w.nvp_s, w.deadline_s, w.probability) for w in nvp.windows]
         grid_item = None
         if grid is not None:
-            g = grid
-            grid_item = (g.t_s, g.origin_x_m, g.origin_y_m, g.cell_size_m, g.nx, g.ny, g.values)
+            grid_item = (
+                grid.t_s,
+                grid.origin_x_m,
+                grid.origin_y_m,
+                grid.cell_size_m,
+                grid.nx,
+                grid.ny,
+                grid.values,
+            )
         self._batch.append((_ESTIMATES, tracks.t_s, track_items, grid_item, nvp.t_s, windows))
         self._estimates += 1
         if self._estimates % _SEND_EVERY_ESTIMATES == 0:
