@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from planners.dubins import (
+from planners.geometry.dubins import (
     dubins_distance,
     dubins_distance_to_point,
     dubins_distances_to_points,

@@ -19,9 +19,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.loop import MissionLoop
 from sat_replay.mission.run import prepare, run_prepared
-from sat_replay.mission.world_of import world_of
 from sat_replay.replay.engine import RecordedTimesPolicy
 from sat_replay.replay.log_source import LogSource, RecordedMission
+from sat_replay.replay.world_of import world_of
 from sat_replay.types import Plan, SolverStats, WorldSnapshot
 
 

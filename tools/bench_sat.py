@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from planners.lawnmower import LawnmowerPlanner
-from planners.loop_patrol import LoopPlanner
-from planners.oracle import OraclePlanner
-from planners.random_waypoints import RandomWaypointPlanner
-from planners.sat import SatPlanner
+from planners.baselines.lawnmower import LawnmowerPlanner
+from planners.baselines.loop import LoopPlanner
+from planners.baselines.oracle import OraclePlanner
+from planners.baselines.random_waypoints import RandomWaypointPlanner
+from planners.sat.planner import SatPlanner
 from sat_replay.mission.loop import MissionLoop
+from sat_replay.mission.world import rng_stream
 from sat_replay.scenarios import get_scenario
-from sat_replay.scenarios.base import rng_stream
 from sat_replay.sim.simulator import SimulatedSource
 
 PLANNERS: dict[str, Any] = {

@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from planners.tsp import solve_tsp
+from planners.routing.tsp.solve import solve_tsp
 
 #: Table 3.1 of the thesis: mean seconds per size; None where it printed "-" (above 30 min) or
 #: the size is not in the table. The 60-city MTZ mean covers only the runs under 30 min.

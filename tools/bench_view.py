@@ -1,7 +1,7 @@
 """Benchmark: convert an 1800 s ``sat`` mission log into a Rerun recording.
 
 The log comes from ``sat-replay simulate sat --planner lawnmower --duration 1800`` when that
-works, else from the synthetic mission of ``sat_replay.views.sample_log`` (same message rates:
+works, else from the synthetic mission of ``tests.support.synthetic_mission`` (same message rates:
 10 Hz UAV state, truth and detections; 1 Hz tracks, grid and NVP; a plan every 40 s), or from
 ``--log``. Prints one JSON object per line: one per repetition, then a summary (median and
 best of the wall times of reading, logging and in total, and the process CPU time, s; the
@@ -36,7 +36,7 @@ def make_log(directory: Path) -> tuple[Path, str]:
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode == 0 and log.exists():
         return log, "simulate"
-    from sat_replay.views.sample_log import SampleMission, write_sample_log
+    from tests.support.synthetic_mission import SampleMission, write_sample_log
 
     write_sample_log(log, SampleMission(duration_s=DURATION_S))
     return log, "synthetic"

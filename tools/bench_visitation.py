@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from planners.visitation_milp import VisitationProblem, solve_visitation
+from planners.visitation.milp import VisitationProblem, solve_visitation
 
 
 def instance(seed: int, n_uav: int, n_ice: int) -> VisitationProblem:

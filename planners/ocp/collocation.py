@@ -63,6 +63,14 @@ def coefficients(degree: int, scheme: str = "legendre") -> CollocationCoefficien
     return CollocationCoefficients(tau=tau, C=C, D=D, B=B)
 
 
+def _combination(weights: np.ndarray, values: list[ca.SX]) -> ca.SX:
+    """sum_r weights[r] values[r]: a polynomial's value or slope from its values at the nodes."""
+    total = weights[0] * values[0]
+    for w, v in zip(weights[1:], values[1:], strict=True):
+        total = total + w * v
+    return total
+
+
 def _uav_collocation(
     lay: VariableLayout,
     model: OcpModel,
@@ -78,9 +86,9 @@ def _uav_collocation(
     values at tau_0..tau_d and the end value."""
     zs = [zk] + [lay.z_var(f"Z_{k}_{j}", k + cz.tau[j]) for j in range(1, len(cz.tau))]
     for j in range(1, len(cz.tau)):
-        slope = sum(cz.C[r, j] * zs[r] for r in range(len(cz.tau)))
+        slope = _combination(cz.C[:, j], zs)
         g.append(h * actuator_rhs(model, zs[j], uk, theta) - slope)  # collocation of (4.4a)
-    z_end = sum(cz.D[r] * zs[r] for r in range(len(cz.tau)))
+    z_end = _combination(cz.D, zs)
     return zs, z_end
 
 
@@ -109,14 +117,14 @@ def transcribe_collocation(
             lay.p_var(f"P_{k}_{j}", model.n_p, k + cp.tau[j]) for j in range(1, len(cp.tau))
         ]
         for m in range(len(cp.tau)):
-            z_m = sum(lz_at_p[j, m] * zs[j] for j in range(len(cz.tau)))
+            z_m = _combination(lz_at_p[:, m], zs)
             t_m = (k + cp.tau[m]) * h
             if m > 0:
-                slope = sum(cp.C[r, m] * ps[r] for r in range(len(cp.tau)))
+                slope = _combination(cp.C[:, m], ps)
                 g.append(h * system_rhs(model, ps[m], z_m, uk, t_m, theta) - slope)  # (4.5a)
             if cp.B[m] != 0.0:
                 q += cp.B[m] * h * model.lagrange(ca.vertcat(z_m, ps[m]), uk, t_m, theta)
-        p_end = sum(cp.D[r] * ps[r] for r in range(len(cp.tau)))
+        p_end = _combination(cp.D, ps)
         zk = lay.z_var(f"z_{k + 1}", k + 1.0)
         pk = lay.p_var(f"p_{k + 1}", model.n_p, k + 1.0)
         g.append(zk - z_end)

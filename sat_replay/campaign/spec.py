@@ -13,8 +13,8 @@ import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from sat_replay import registry
 from sat_replay.errors import ParameterError, PlannerError
+from sat_replay.planning import registry
 from sat_replay.scenarios import get_scenario
 from sat_replay.scenarios.base import parse_value
 from sat_replay.types import ParamValue

@@ -8,9 +8,9 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from sat_replay import registry
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
+from sat_replay.planning import registry
 
 
 @app.command("planners")

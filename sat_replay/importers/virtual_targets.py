@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from sat_replay.importers.errors import TargetSpecError
+from sat_replay.mission.world import rng_stream
 from sat_replay.models.sensor import FovSensor
 from sat_replay.models.target import NcvTargets
-from sat_replay.scenarios.base import rng_stream
 from sat_replay.types import DetectionSet, ParamValue, TruthSet
 
 FIT_FRACTION = 0.8

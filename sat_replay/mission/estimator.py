@@ -7,10 +7,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from sat_replay.mission.world import World
 from sat_replay.observers.kalman import KalmanBank
 from sat_replay.observers.nvp_countdown import NvpCountdown, TrackKey
 from sat_replay.observers.probability_map import ProbabilityMap
-from sat_replay.scenarios.base import World
 from sat_replay.types import DetectionSet, NvpSet, NvpWindow, ProbabilityGrid, TrackSet, UavState
 
 

@@ -14,8 +14,8 @@ from typing import Any, Protocol
 
 from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, score_h
 from sat_replay.mission.estimator import Estimator
-from sat_replay.scenarios.base import World
-from sat_replay.sim.simulator import StepData
+from sat_replay.mission.source import Source, StepData
+from sat_replay.mission.world import World
 from sat_replay.types import (
     DetectionSet,
     Event,
@@ -28,15 +28,6 @@ from sat_replay.types import (
     UavState,
     WorldSnapshot,
 )
-
-
-class Source(Protocol):
-    has_truth: bool
-
-    def initial(self) -> StepData: ...
-    def step(self) -> StepData | None: ...
-    def actuate(self, plan: Plan) -> None: ...
-    def idle_uavs(self) -> list[int]: ...
 
 
 class ReplanPolicy(Protocol):

@@ -9,12 +9,13 @@ from dataclasses import dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from sat_replay import __version__, registry
+from sat_replay import __version__
 from sat_replay.errors import ParameterError, PlannerError
 from sat_replay.mission.loop import MissionLoop, MissionResult, Sink
 from sat_replay.mission.recorder_process import open_recorder
+from sat_replay.mission.world import World, rng_stream
+from sat_replay.planning import registry
 from sat_replay.scenarios import get_scenario
-from sat_replay.scenarios.base import World, rng_stream
 from sat_replay.sim.simulator import SimulatedSource
 from sat_replay.types import MissionConfig, ParamValue
 

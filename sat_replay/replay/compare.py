@@ -14,8 +14,8 @@ from sat_replay.errors import ScenarioError
 from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
 from sat_replay.metrics import mean_uncertainty, metrics_from_pairs, score_h
-from sat_replay.mission.world_of import world_of
 from sat_replay.replay.divergence import first_point, order_agreement
+from sat_replay.replay.world_of import world_of
 from sat_replay.types import MissionConfig, Plan, TrackSet, TruthSet
 
 

@@ -28,9 +28,9 @@ from sat_replay.log.reader import MissionReader
 from sat_replay.mission.loop import MissionLoop, MissionResult, PlannerPolicy
 from sat_replay.mission.recorder import McapSink
 from sat_replay.mission.run import prepare, prepare_planner, run_prepared, software_versions
-from sat_replay.mission.world_of import world_of
 from sat_replay.replay.divergence import PlanDivergence, compare_plans, departs
 from sat_replay.replay.log_source import LogSource, RecordedMission
+from sat_replay.replay.world_of import world_of
 from sat_replay.types import Event, MissionConfig, ParamValue, Plan
 
 MODES = ("open", "closed")

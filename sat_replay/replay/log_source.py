@@ -15,9 +15,8 @@ from typing import Generic, TypeVar
 
 from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
-from sat_replay.scenarios.base import LateTarget, World
-from sat_replay.sim.autopilot import AutopilotEvent
-from sat_replay.sim.simulator import StepData
+from sat_replay.mission.source import AutopilotEvent, StepData
+from sat_replay.mission.world import LateTarget, World
 from sat_replay.types import DetectionSet, Event, Plan, TruthSet, UavState
 
 _REPLAYED_KINDS = frozenset(

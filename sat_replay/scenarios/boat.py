@@ -18,8 +18,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from sat_replay.mission.world import KnownTrack, UavStart, World
 from sat_replay.models.uav import turn_rate_limit
-from sat_replay.scenarios.base import KnownTrack, Scenario, UavStart, World, require
+from sat_replay.scenarios.base import Scenario, require
 from sat_replay.types import Area, GeoOrigin, ParamValue
 
 Q_TABLE_3_2 = np.diag([0.0, 0.0, 0.01, 0.01])

@@ -17,8 +17,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from sat_replay.mission.world import KnownTrack, LateTarget, UavStart, World
 from sat_replay.models.uav import turn_rate_limit
-from sat_replay.scenarios.base import KnownTrack, LateTarget, Scenario, UavStart, World
+from sat_replay.scenarios.base import Scenario
 from sat_replay.types import Area, GeoOrigin, ParamValue
 
 # Table 3.3: iceberg coordinates (m) and initial uncertainty (m^2).

@@ -11,8 +11,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from sat_replay.mission.world import UavStart, World
 from sat_replay.models.uav import turn_rate_limit
-from sat_replay.scenarios.base import Scenario, UavStart, World, require
+from sat_replay.scenarios.base import Scenario, require
 from sat_replay.types import Area, GeoOrigin, ParamValue
 
 # Table 5.1: process noise variance Q (continuous, (5.1)) and measurement noise R.

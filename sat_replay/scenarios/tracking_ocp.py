@@ -18,7 +18,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from sat_replay.scenarios.base import KnownTrack, Scenario, UavStart, World, require
+from sat_replay.mission.world import KnownTrack, UavStart, World
+from sat_replay.scenarios.base import Scenario, require
 from sat_replay.types import Area, GeoOrigin, ParamValue
 
 G_MPS2 = 9.81

@@ -17,15 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sat_replay.mission.source import AutopilotEvent
 from sat_replay.types import UavPlan, Waypoint
-
-
-@dataclass(frozen=True)
-class AutopilotEvent:
-    name: str  # waypoint_reached, loiter_started, loiter_finished, plan_exhausted
-    uav_id: int
-    target_id: int = -1
-    index: int = -1
 
 
 @dataclass

@@ -8,39 +8,16 @@ seed gives the same world under any planner (closed-loop replay relies on this).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from sat_replay.mission.source import AutopilotEvent, StepData
+from sat_replay.mission.world import World, rng_stream
 from sat_replay.models.sensor import FovSensor
 from sat_replay.models.target import NcvTargets, truth_of
 from sat_replay.models.uav import DubinsUav
-from sat_replay.scenarios.base import LateTarget, World, rng_stream
-from sat_replay.sim.autopilot import AutopilotEvent, LosAutopilot
-from sat_replay.types import DetectionSet, Plan, TruthSet, UavState
-
-
-@dataclass
-class StepData:
-    """What a source yields for one step: the UAVs, the sensor scans made at this step (possibly
-    none), the truth (simulation only) and what happened.
-
-    The truth is built on first use by ``truth_at`` (a mission reads it at its estimate times
-    and replans only, and building it is a tenth of a step's cost)."""
-
-    t_s: float
-    uavs: tuple[UavState, ...]
-    scans: tuple[DetectionSet, ...] = ()
-    truth_at: Callable[[], TruthSet] | None = None
-    events: list[AutopilotEvent] = field(default_factory=list)
-    new_targets: tuple[LateTarget, ...] = ()
-    _truth: TruthSet | None = field(default=None, init=False, repr=False)
-
-    @property
-    def truth(self) -> TruthSet | None:
-        if self._truth is None and self.truth_at is not None:
-            self._truth = self.truth_at()
-        return self._truth
+from sat_replay.sim.autopilot import LosAutopilot
+from sat_replay.types import DetectionSet, Plan, TruthSet
 
 
 class SimulatedSource:

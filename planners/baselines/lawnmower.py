@@ -1,0 +1,55 @@
+"""``lawnmower``: the straight-line patrol of base case 1 (5.7.2, Fig. 5.8).
+
+Back and forth along parallel lanes two FOV radii apart, then back up the same lanes, so the
+circuit closes. It ignores every estimate. The thesis smooths the turns with its OCP; here the
+line-of-sight autopilot flies them (lanes 400 m apart leave room for the 212 m U-turn)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from planners.base import take_params
+from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
+from sat_replay.types import Area, ParamValue, Plan, Waypoint, WorldSnapshot
+
+DEFAULTS: dict[str, ParamValue] = {"lane_spacing_m": 0.0, "inset_m": 0.0}
+
+
+def lawnmower_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]:
+    ys = lane_ys(area, spacing_m)
+    x0, x1 = lane_xs(area, inset_m)
+    down: list[Waypoint] = []
+    for i, y in enumerate(ys):
+        a, b = (x0, x1) if i % 2 == 0 else (x1, x0)
+        down += [Waypoint(a, y), Waypoint(b, y)]
+    # the way back up flies the lanes in the other direction, closing the circuit
+    up: list[Waypoint] = []
+    for i, y in reversed(list(enumerate(ys))):
+        a, b = (x0, x1) if (i + len(ys)) % 2 == 1 else (x1, x0)
+        up += [Waypoint(a, y), Waypoint(b, y)]
+    return down + up
+
+
+class LawnmowerPlanner:
+    name = "lawnmower"
+    version = "1.0.0"
+    description = "Straight-line patrol along parallel lanes (base case 1, Fig. 5.8)"
+    oracle = False
+    defaults = DEFAULTS
+
+    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
+        self.params = take_params(self.name, params, DEFAULTS)
+        self.replan_period_s = math.inf
+        self.replan_on: frozenset[str] = frozenset()
+
+    def plan(self, snapshot: WorldSnapshot) -> Plan:
+        started = time.perf_counter()
+        fov = float(snapshot.params.get("fov_radius_m", 200.0))
+        spacing = float(self.params["lane_spacing_m"]) or 2 * fov
+        inset = float(self.params["inset_m"]) or fov
+        circuit = lawnmower_circuit(snapshot.area, spacing, inset)
+        return circuit_plan(snapshot, self.name, self.version, circuit, started)

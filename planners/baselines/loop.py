@@ -1,0 +1,56 @@
+"""``loop``: the looping patrol of base case 2 (5.7.2, Fig. 5.9).
+
+Choice (the figure is lost in the text): the lanes of the straight-line patrol are paired into
+racetrack loops, lane i flown east and lane i + n/2 flown west, loop after loop. Every turn then
+spans half the area's height instead of one lane, so the UAV never needs a tight U-turn and keeps
+its sensor on new ground; the thesis reports this pattern does slightly better than base case 1.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from planners.base import take_params
+from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
+from sat_replay.types import Area, ParamValue, Plan, Waypoint, WorldSnapshot
+
+DEFAULTS: dict[str, ParamValue] = {"lane_spacing_m": 0.0, "inset_m": 0.0}
+
+
+def loop_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]:
+    ys = lane_ys(area, spacing_m)
+    x0, x1 = lane_xs(area, inset_m)
+    half = math.ceil(len(ys) / 2)
+    circuit: list[Waypoint] = []
+    for i in range(half):
+        east = ys[i]
+        west = ys[i + half] if i + half < len(ys) else ys[-1 - i]
+        circuit += [Waypoint(x0, east), Waypoint(x1, east), Waypoint(x1, west), Waypoint(x0, west)]
+    return circuit
+
+
+class LoopPlanner:
+    name = "loop"
+    version = "1.0.0"
+    description = (
+        "Looping patrol of paired lanes, racetrack after racetrack (base case 2, Fig. 5.9)"
+    )
+    oracle = False
+    defaults = DEFAULTS
+
+    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
+        self.params = take_params(self.name, params, DEFAULTS)
+        self.replan_period_s = math.inf
+        self.replan_on: frozenset[str] = frozenset()
+
+    def plan(self, snapshot: WorldSnapshot) -> Plan:
+        started = time.perf_counter()
+        fov = float(snapshot.params.get("fov_radius_m", 200.0))
+        spacing = float(self.params["lane_spacing_m"]) or 2 * fov
+        inset = float(self.params["inset_m"]) or fov
+        circuit = loop_circuit(snapshot.area, spacing, inset)
+        return circuit_plan(snapshot, self.name, self.version, circuit, started)

@@ -1,0 +1,263 @@
+"""``oracle``: the perfect-information case of 5.7.3, declared as seeing the truth.
+
+With the true positions and velocities of every object, for each object
+
+    t_last(i) = the time at which its estimate's error first exceeds the FOV radius
+
+(0 if it has no estimate or is already outside). The estimate and the truth are both carried
+forward at constant velocity from now, so with e0 = truth - estimate (shortest across the edges
+of a periodic area) and e_v the velocity difference, t_last solves |e0 + e_v t| = FOV_radius.
+The object visiting order is then chosen over the permutations of all objects, each timed by
+the intercept (5.27) of the *true* motion from the UAV (:mod:`planners.sat.intercept`),
+lexicographically (5.36):
+
+    A) min_j sum_i (t_last(i) - trail_t^j(i))^2,  then  B) min tour length.      (5.36a-b)
+
+The search runs level by level over the visiting sequences, all partial sequences of a level
+evaluated at once (vectorised intercepts). Up to ``exact_max`` objects (8 by default: 8! =
+40320 sequences) every sequence is kept, so the answer is exact; beyond, only the
+``beam_width`` best partial sequences by (partial A, partial B) survive each level: a beam
+search, a heuristic (partial A is a lower bound on the final A, so the beam keeps the sequences
+that are best so far). The UAV flies straight to the meeting points (waypoints, the autopilot
+turns), which is why the thesis calls it not optimal: it ignores the turn-rate limit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from planners.base import take_params
+from planners.sat.intercept import intercept_batch
+from sat_replay.observers.wrap import periodic_delta
+from sat_replay.types import (
+    Area,
+    ParamValue,
+    Plan,
+    PlanStage,
+    SolverStats,
+    TargetTruth,
+    TrackEstimate,
+    UavPlan,
+    UavState,
+    Waypoint,
+    WorldSnapshot,
+)
+
+DEFAULTS: dict[str, ParamValue] = {
+    "dt_sim_s": 40.0,
+    "exact_max": 8,
+    "beam_width": 5000,
+    "t_last_max_s": 1800.0,
+    "eta_m": 150.0,
+}
+
+TIE_REL = 1e-9
+
+
+def time_last(
+    truth: TargetTruth,
+    track: TrackEstimate | None,
+    fov_radius_m: float,
+    area: Area | None,
+    t_max_s: float,
+) -> float:
+    """t_last of 5.7.3 (module docstring), seconds from now, capped at ``t_max_s``."""
+    if track is None:
+        return 0.0
+    e0 = periodic_delta(np.array([truth.x_m - track.mean[0], truth.y_m - track.mean[1]]), area)
+    ev = np.array([truth.vx_mps - track.mean[2], truth.vy_mps - track.mean[3]])
+    a = float(ev @ ev)
+    b = 2.0 * float(e0 @ ev)
+    c = float(e0 @ e0) - fov_radius_m**2
+    if c >= 0.0:
+        return 0.0  # already outside the FOV
+    if a == 0.0:
+        return t_max_s
+    root = (-b + math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)  # the positive root (c < 0)
+    return float(min(root, t_max_s))
+
+
+@dataclass(frozen=True)
+class VisitSequence:
+    """The chosen visiting order (indices into the objects), its visit times, meeting points,
+    the costs A and B of (5.36), and whether it is exact."""
+
+    order: tuple[int, ...]
+    times_s: np.ndarray
+    points_m: np.ndarray
+    cost_a: float
+    cost_b_m: float
+    exact: bool
+    evaluated: int
+
+
+def best_sequence(
+    uav_xy_m: np.ndarray,
+    s0_m: np.ndarray,
+    v_mps: np.ndarray,
+    t_last_s: np.ndarray,
+    speed_mps: float,
+    area: Area | None = None,
+    eta_m: float = 0.0,
+    exact_max: int = 8,
+    beam_width: int = 5000,
+) -> VisitSequence:
+    """The visiting order of (5.36) (module docstring) for objects moving as s0 + v t."""
+    s0 = np.asarray(s0_m, dtype=float).reshape(-1, 2)
+    v = np.asarray(v_mps, dtype=float).reshape(-1, 2)
+    t_last = np.asarray(t_last_s, dtype=float).reshape(-1)
+    n = s0.shape[0]
+    exact = n <= exact_max
+    width = math.factorial(n) if exact else int(beam_width)
+    orders = np.zeros((1, 0), dtype=np.int64)
+    p = np.asarray(uav_xy_m, dtype=float).reshape(1, 2)
+    t = np.zeros(1)
+    cost_a = np.zeros(1)
+    cost_b = np.zeros(1)
+    times = np.zeros((1, 0))
+    points = np.zeros((1, 0, 2))
+    evaluated = 0
+    for _ in range(n):
+        visited = np.zeros((orders.shape[0], n), dtype=bool)
+        if orders.shape[1]:
+            np.put_along_axis(visited, orders, True, axis=1)
+        row, nxt = np.nonzero(~visited)
+        evaluated += row.size
+        tau, meet = intercept_batch(p[row], t[row], s0[nxt], v[nxt], speed_mps, area, eta_m)
+        t_new = t[row] + tau  # (5.27)
+        cost_a_new = cost_a[row] + (t_last[nxt] - t_new) ** 2  # (5.36a)
+        cost_b_new = cost_b[row] + speed_mps * tau  # (5.36b): the distance flown
+        keep = np.lexsort((cost_b_new, cost_a_new))[:width]
+        row, nxt = row[keep], nxt[keep]
+        orders = np.concatenate([orders[row], nxt[:, None]], axis=1)
+        times = np.concatenate([times[row], t_new[keep][:, None]], axis=1)
+        points = np.concatenate([points[row], meet[keep][:, None, :]], axis=1)
+        p, t = meet[keep], t_new[keep]
+        cost_a, cost_b = cost_a_new[keep], cost_b_new[keep]
+    best_a = float(cost_a.min()) if cost_a.size else 0.0
+    ties = np.flatnonzero(cost_a <= best_a + TIE_REL * max(1.0, best_a))
+    j = int(ties[np.argmin(cost_b[ties])]) if ties.size else 0
+    return VisitSequence(
+        order=tuple(int(i) for i in orders[j]) if orders.size else (),
+        times_s=times[j] if orders.size else np.zeros(0),
+        points_m=points[j] if orders.size else np.zeros((0, 2)),
+        cost_a=float(cost_a[j]) if cost_a.size else 0.0,
+        cost_b_m=float(cost_b[j]) if cost_b.size else 0.0,
+        exact=exact,
+        evaluated=evaluated,
+    )
+
+
+class OraclePlanner:
+    name = "oracle"
+    version = "1.0.0"
+    description = "Perfect-information case (5.7.3): all visiting orders by (5.36), sees the truth"
+    oracle = True
+    defaults = DEFAULTS
+
+    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
+        self.params = take_params(self.name, params, DEFAULTS)
+        self.replan_period_s = float(self.params["dt_sim_s"])
+        self.replan_on: frozenset[str] = frozenset()
+
+    def plan(self, snapshot: WorldSnapshot) -> Plan:
+        started = time.perf_counter()
+        truth = snapshot.truth
+        if truth is None:
+            stats = SolverStats(
+                "fallback",
+                wall_s=time.perf_counter() - started,
+                message="the oracle needs the truth: run it where the source has it (simulation)",
+            )
+            return Plan(snapshot.t_s, self.name, self.version, (), stats)
+        if not truth:
+            stats = SolverStats(
+                "optimal", wall_s=time.perf_counter() - started, message="no objects"
+            )
+            return Plan(snapshot.t_s, self.name, self.version, (), stats)
+        fov = float(snapshot.params.get("fov_radius_m", 200.0))
+        by_id = {t.target_id: t for t in snapshot.tracks}
+        t_max = float(self.params["t_last_max_s"])
+        t_last = np.array(
+            [time_last(o, by_id.get(o.target_id), fov, snapshot.area, t_max) for o in truth]
+        )
+        uav_plans, stages, terms = (
+            [],
+            [],
+            [("t_last." + str(o.target_id), float(t)) for o, t in zip(truth, t_last, strict=True)],
+        )
+        result: VisitSequence | None = None
+        for uav in snapshot.uavs:
+            result = self._sequence(snapshot, uav, truth, t_last)
+            ids = [truth[i].target_id for i in result.order]
+            waypoints = tuple(
+                Waypoint(float(x), float(y), 0.0, tid)
+                for (x, y), tid in zip(result.points_m, ids, strict=True)
+            )
+            path = ((uav.x_m, uav.y_m), *((float(x), float(y)) for x, y in result.points_m))
+            uav_plans.append(UavPlan(uav.uav_id, waypoints, path, tuple(ids)))
+            stages.append(
+                PlanStage(
+                    "permutations",
+                    path,
+                    tuple(ids),
+                    SolverStats(
+                        "optimal" if result.exact else "heuristic",
+                        objective=result.cost_a,
+                        wall_s=time.perf_counter() - started,
+                        iterations=result.evaluated,
+                        message=(
+                            f"A {result.cost_a:.4g} s^2, B {result.cost_b_m:.0f} m; "
+                            + (
+                                "every order"
+                                if result.exact
+                                else f"beam search, width {int(self.params['beam_width'])}"
+                            )
+                        ),
+                    ),
+                )
+            )
+            terms += [(f"t_visit.{i}", float(t)) for i, t in zip(ids, result.times_s, strict=True)]
+            terms += [("A_s2", result.cost_a), ("B_m", result.cost_b_m)]
+        assert result is not None
+        stats = SolverStats(
+            "optimal" if result.exact else "heuristic",
+            objective=result.cost_a,
+            wall_s=time.perf_counter() - started,
+            iterations=result.evaluated,
+        )
+        return Plan(
+            snapshot.t_s,
+            self.name,
+            self.version,
+            tuple(uav_plans),
+            stats,
+            tuple(stages),
+            tuple(terms),
+        )
+
+    def _sequence(
+        self,
+        snapshot: WorldSnapshot,
+        uav: UavState,
+        truth: tuple[TargetTruth, ...],
+        t_last: np.ndarray,
+    ) -> VisitSequence:
+        s0 = np.array([[o.x_m, o.y_m] for o in truth])
+        v = np.array([[o.vx_mps, o.vy_mps] for o in truth])
+        return best_sequence(
+            uav.position,
+            s0,
+            v,
+            t_last,
+            float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0)),
+            snapshot.area,
+            float(self.params["eta_m"]),
+            int(self.params["exact_max"]),
+            int(self.params["beam_width"]),
+        )

@@ -1,0 +1,82 @@
+"""The world a mission flies in: area, UAVs, sensor, noise, targets, observer settings.
+
+Every source builds the observers from a :class:`World`: the simulator flies it, a replay
+rebuilds it from a log's configuration, an imported flight derives it from the flight.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sat_replay.types import Area, GeoOrigin, ParamValue
+
+
+@dataclass(frozen=True)
+class KnownTrack:
+    """A track the mission starts with (the boat and Ny-Ålesund scenarios know their icebergs)."""
+
+    target_id: int
+    mean: np.ndarray
+    covariance: np.ndarray
+
+
+@dataclass(frozen=True)
+class LateTarget:
+    """A target that enters the mission at ``t_s`` (Ny-Ålesund's fifth iceberg at 100 s)."""
+
+    t_s: float
+    target_id: int
+    state: np.ndarray
+    known_covariance: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class UavStart:
+    x_m: float
+    y_m: float
+    heading_rad: float
+
+
+@dataclass(frozen=True)
+class World:
+    """Everything the simulator and observers need, resolved from a scenario's parameters."""
+
+    area: Area
+    origin: GeoOrigin
+    dt_s: float
+    duration_s: float
+    uavs: tuple[UavStart, ...]
+    speed_mps: float
+    max_turn_rate_rps: float
+    fov_radius_m: float
+    sensor_period_s: float
+    r: np.ndarray
+    q_truth: np.ndarray
+    q_filter: np.ndarray
+    v_range_mps: tuple[float, float]
+    target_ids: tuple[int, ...]
+    target_states: np.ndarray
+    known_tracks: tuple[KnownTrack, ...] = ()
+    late_targets: tuple[LateTarget, ...] = ()
+    use_probability_map: bool = True
+    k0_per_m2: float = 5e-4
+    map_q: float = 0.01
+    map_step_s: float = 0.5
+    """The map (5.7) is integrated every ``map_step_s`` (a whole number of dt steps) with the
+    UAV where it is then: its exponential-Euler step is exact for frozen coefficients, the UAV
+    moves 11 m in 0.5 s against 200 m cells, and the map is 5x cheaper than at every dt."""
+    nvp_probability: float = 0.85
+    estimate_rate_hz: float = 1.0
+    loiter_radius_m: float = 130.0
+    planner_params: Mapping[str, ParamValue] = field(default_factory=dict)
+    """Scenario facts a planner needs (e.g. eta_m, t_end_s), passed in the snapshot."""
+
+
+def rng_stream(seed: int, stream: str) -> np.random.Generator:
+    """An independent generator per named stream, so the world's draws (targets, noise) never
+    depend on what the planner draws, and vice versa."""
+    streams = {"world": 1, "target_noise": 2, "sensor_noise": 3, "planner": 4, "estimates": 5}
+    return np.random.default_rng([seed, streams[stream]])

@@ -1,0 +1,96 @@
+"""End-to-end simulation: same seed, same log; different seeds, different worlds; the summary."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sat_replay.log import topics
+from sat_replay.mission.run import prepare, run_prepared
+from tests.support.logs import messages
+
+
+def simulate(
+    tmp_path: Path, name: str, seed: int, planner: str = "random", **overrides: str
+) -> Path:
+    out = tmp_path / name
+    mission = prepare("sat", planner, seed, overrides, {}, 120.0)
+    run_prepared(mission, out)
+    return out
+
+
+def test_same_seed_same_messages(tmp_path: Path) -> None:
+    a = messages(simulate(tmp_path, "a.mcap", 7))
+    b = messages(simulate(tmp_path, "b.mcap", 7))
+    assert len(a) > 1000
+    assert a == b
+
+
+def test_different_seeds_different_worlds(tmp_path: Path) -> None:
+    a = messages(simulate(tmp_path, "a.mcap", 1), [topics.TRUTH])
+    b = messages(simulate(tmp_path, "b.mcap", 2), [topics.TRUTH])
+    assert a[0][2] != b[0][2]
+
+
+def test_the_world_does_not_depend_on_the_planner(tmp_path: Path) -> None:
+    a = messages(simulate(tmp_path, "a.mcap", 4, "random"), [topics.TRUTH])
+    b = messages(simulate(tmp_path, "b.mcap", 4, "lawnmower"), [topics.TRUTH])
+    assert a == b
+
+
+def test_simulate_cli_json_summary(tmp_path: Path) -> None:
+    out = tmp_path / "m.mcap"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sat_replay",
+            "simulate",
+            "sat",
+            "--planner",
+            "lawnmower",
+            "--duration",
+            "60",
+            "--seed",
+            "1",
+            "--set",
+            "area_x=1200",
+            "--out",
+            str(out),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    summary = json.loads(proc.stdout)
+    for key in ("score_H", "mean_position_uncertainty_m2", "duration_s", "replans"):
+        assert key in summary
+    assert summary["duration_s"] == pytest.approx(60.0)
+    assert 0.0 <= summary["score_H"] <= 1.0
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["simulate", "mars", "--out", "x.mcap"], "unknown scenario 'mars'"),
+        (
+            ["simulate", "sat", "--planner", "nope", "--out", "x.mcap"],
+            "planner 'nope' is not installed",
+        ),
+        (["simulate", "sat", "--set", "objects=many", "--out", "x.mcap"], "'objects' must be int"),
+        (["simulate", "sat", "--planner", "lawnmower@9.9", "--out", "x.mcap"], "lawnmower@9.9"),
+    ],
+)
+def test_simulate_cli_errors_are_one_line(tmp_path: Path, args: list[str], message: str) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "sat_replay", *args], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

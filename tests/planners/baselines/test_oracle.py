@@ -1,0 +1,111 @@
+"""The perfect-information case (5.7.3): t_last, and the visiting order of (5.36) against every
+permutation timed independently."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from planners.baselines.oracle import OraclePlanner, best_sequence, time_last
+from planners.sat.intercept import intercept
+from sat_replay.types import Area, TargetTruth, TrackEstimate, UavState, WorldSnapshot
+
+AREA = Area(0.0, 0.0, 2000.0, 1600.0, wrap=True)
+SPEED = 22.0
+
+
+def _track(i: int, x: float, y: float, vx: float, vy: float) -> TrackEstimate:
+    return TrackEstimate(i, (x, y, vx, vy), tuple(np.eye(4).ravel()))
+
+
+def test_t_last_is_when_the_error_leaves_the_fov() -> None:
+    truth = TargetTruth(0, 1000.0, 800.0, 1.0, 0.5)
+    track = _track(0, 950.0, 780.0, -0.5, 0.5)
+    t = time_last(truth, track, 200.0, AREA, 1e4)
+    step = np.arange(0.0, 400.0, 0.01)
+    err = np.hypot(50.0 + 1.5 * step, 20.0 + 0.0 * step)
+    assert t == pytest.approx(step[np.argmax(err > 200.0)], abs=0.02)
+    assert time_last(truth, None, 200.0, AREA, 1e4) == 0.0  # no estimate: zero
+    far = _track(0, 500.0, 800.0, 1.0, 0.5)
+    assert time_last(truth, far, 200.0, AREA, 1e4) == 0.0  # already outside
+    across = TargetTruth(1, 10.0, 800.0, 0.0, 0.0)  # the estimate is across the edge
+    assert time_last(across, _track(1, 1990.0, 800.0, 0.0, 0.0), 200.0, AREA, 900.0) == 900.0
+
+
+def _brute(uav, s0, v, t_last, area):
+    best = None
+    for perm in itertools.permutations(range(len(s0))):
+        p, t, a, b = np.array(uav), 0.0, 0.0, 0.0
+        for i in perm:
+            hit = intercept(p, t, s0[i], v[i], SPEED, area, 150.0)
+            t += hit.tau_s
+            b += math.hypot(*(hit.point_m - p))
+            p = hit.point_m
+            a += (t_last[i] - t) ** 2
+        key = (round(a, 6), b)
+        if best is None or key < best[0]:
+            best = (key, perm, a, b)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_best_sequence_matches_every_permutation(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 7))
+    s0 = rng.uniform(0, 1600, (n, 2))
+    v = rng.uniform(-3, 3, (n, 2))
+    t_last = np.where(rng.random(n) < 0.3, 0.0, rng.uniform(10, 400, n))
+    uav = rng.uniform(0, 1600, 2)
+    area = AREA if seed % 2 else None
+    got = best_sequence(uav, s0, v, t_last, SPEED, area, 150.0)
+    _, perm, a, b = _brute(uav, s0, v, t_last, area)
+    assert got.exact
+    assert got.cost_a == pytest.approx(a, rel=1e-9, abs=1e-9)
+    assert got.cost_b_m == pytest.approx(b, rel=1e-6)
+    assert got.order == perm
+
+
+def test_beam_search_beyond_the_exact_limit_returns_a_valid_order() -> None:
+    rng = np.random.default_rng(9)
+    n = 10
+    s0, v = rng.uniform(0, 1600, (n, 2)), rng.uniform(-3, 3, (n, 2))
+    t_last = rng.uniform(10, 600, n)
+    got = best_sequence(np.zeros(2), s0, v, t_last, SPEED, None, 0.0, exact_max=8, beam_width=500)
+    assert not got.exact
+    assert sorted(got.order) == list(range(n))
+    assert np.all(np.diff(got.times_s) > 0)
+
+
+def _snapshot(with_truth: bool) -> WorldSnapshot:
+    truth = (TargetTruth(0, 1500.0, 900.0, 1.0, 0.0), TargetTruth(1, 300.0, 1200.0, 0.0, -1.0))
+    return WorldSnapshot(
+        t_s=0.0,
+        uavs=(UavState(0, 0.0, 150.0, 200.0, 0.0, 22.0),),
+        tracks=(_track(0, 1480.0, 900.0, 1.0, 0.0),),
+        nvp=(),
+        grid=None,
+        area=AREA,
+        params={"speed_mps": 22.0, "fov_radius_m": 200.0},
+        truth=truth if with_truth else None,
+    )
+
+
+def test_oracle_plans_waypoints_to_the_true_objects() -> None:
+    planner = OraclePlanner({}, np.random.default_rng(0))
+    assert OraclePlanner.oracle is True
+    plan = planner.plan(_snapshot(True))
+    uav = plan.uavs[0]
+    assert sorted(uav.order) == [0, 1]
+    assert uav.order[0] == 1  # untracked (t_last = 0): visited first
+    assert [w.target_id for w in uav.waypoints] == list(uav.order)
+    t_last_0 = plan.term("t_last.0")
+    assert plan.term("t_last.1") == 0.0 and t_last_0 is not None and t_last_0 > 0.0
+    assert plan.stats.status == "optimal"
+
+
+def test_oracle_without_truth_says_so() -> None:
+    plan = OraclePlanner({}, np.random.default_rng(0)).plan(_snapshot(False))
+    assert plan.stats.status == "fallback" and "truth" in plan.stats.message
