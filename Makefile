@@ -1,10 +1,11 @@
-# Set-up and everyday targets. `make demo` and `make test` are the README's two commands.
+# Set-up and everyday targets. `make demo` and `make test` are the README's two commands;
+# `make check` is what CI runs (.ci/run).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test lint clean
+.PHONY: install demo test test-fast lint check fuzz clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,13 +20,22 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/sat-replay demo
 
+# The whole suite, slow tests included.
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# The edit loop: everything but the tests marked slow.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+# Lint, format, types, and the generated protobuf modules against their .proto files.
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
+	$(BIN)/python -m tools.gen_protos --check > /dev/null
+
+check: lint test
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -281,6 +281,7 @@ def test_paired_gain_matches_a_hand_computation() -> None:
         assert row["mean_paired_gain"] == pytest.approx(np.mean(ra / rb - 1))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spread", ["std", "iqr"])
 def test_plot_writes_a_png(tmp_path: Path, spread: str) -> None:
     path = plot_campaign(synthetic_frame(), tmp_path / "img" / "fig.png", "area_x", (), spread)

@@ -101,6 +101,7 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
                 proc.wait()
 
 
+@pytest.mark.slow
 def test_rows_on_a_dask_cluster_equal_the_local_rows(scheduler: str, tmp_path: Path) -> None:
     remote, local = tmp_path / "remote.parquet", tmp_path / "local.parquet"
     logs = tmp_path / "logs"
@@ -117,6 +118,7 @@ def test_rows_on_a_dask_cluster_equal_the_local_rows(scheduler: str, tmp_path: P
     assert len(list(logs.rglob("*.mcap"))) == 8
 
 
+@pytest.mark.slow
 def test_resume_runs_only_the_missing_keys(scheduler: str, tmp_path: Path) -> None:
     out = tmp_path / "r.parquet"
     first = report(campaign(*GRID, "--runs", "1", "--out", str(out), "--scheduler", scheduler))
@@ -137,6 +139,7 @@ def test_resume_runs_only_the_missing_keys(scheduler: str, tmp_path: Path) -> No
     assert report(done)["ran"] == 0
 
 
+@pytest.mark.slow
 def test_an_interrupted_campaign_keeps_its_finished_runs(scheduler: str, tmp_path: Path) -> None:
     """Ctrl-C mid-campaign: the finished rows are on disk, exit 130, and --resume completes it
     to the same rows as an uninterrupted campaign."""

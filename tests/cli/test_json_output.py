@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from sat_replay.cli.json_output import json_text, strict
 
 
@@ -21,6 +23,7 @@ def test_non_finite_floats_become_null_at_any_depth() -> None:
     assert json.loads(json_text(value), parse_constant=_refuse)["b"] == [1.0, None, {"c": None}]
 
 
+@pytest.mark.slow
 def test_simulate_json_with_no_track_is_strict_json(tmp_path: Path) -> None:
     # 20 s of the sat scenario: nothing is found yet, so the mean uncertainty is undefined.
     command = ["simulate", "sat", "--planner", "lawnmower", "--duration", "20"]

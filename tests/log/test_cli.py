@@ -106,6 +106,7 @@ def test_errors_are_one_line_and_exit_2(
     assert len(lines) == 1 and lines[0].startswith("sat-replay: error: ") and needle in lines[0]
 
 
+@pytest.mark.slow
 def test_a_real_process_prints_no_traceback(logs: dict[str, Path]) -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "sat_replay", "doctor", str(logs["root"] / "notes.mcap")],

@@ -22,7 +22,8 @@ from tests.support.sample_logs import write_sample
 @pytest.mark.skipif(importlib.util.find_spec("grpc_tools") is None, reason="grpcio-tools missing")
 def test_generated_modules_are_up_to_date() -> None:
     proc = subprocess.run(
-        [sys.executable, str(REPO / "tools" / "gen_protos.py"), "--check"],
+        [sys.executable, "-m", "tools.gen_protos", "--check"],
+        cwd=REPO,
         capture_output=True,
         text=True,
         timeout=120,

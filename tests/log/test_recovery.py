@@ -276,6 +276,7 @@ def test_bad_chunk_is_dropped_whole_and_reported(
     assert report.warnings  # its data section no longer passes its CRC
 
 
+@pytest.mark.slow
 @settings(
     max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )

@@ -54,6 +54,7 @@ def test_open_loop_with_the_recording_planner_gives_the_recorded_plans(
     assert messages(out, [topics.TRACKS]) == messages(recorded, [topics.TRACKS])
 
 
+@pytest.mark.slow
 def test_another_planner_changes_plans_and_score(recorded: Path, tmp_path: Path) -> None:
     closed = tmp_path / "lawn.mcap"
     a = replay(recorded, "lawnmower", closed, mode="closed")
@@ -87,6 +88,7 @@ def test_truncated_log_replays_to_its_last_complete_message(recorded: Path, tmp_
         assert end_s is not None and 0 < end_s < 150.0
 
 
+@pytest.mark.slow
 def test_replay_cli_json_and_unknown_version(recorded: Path, tmp_path: Path) -> None:
     out = tmp_path / "r.mcap"
     proc = subprocess.run(

@@ -149,6 +149,7 @@ def test_mtz_and_dfj_agree_on_12_cities() -> None:
         assert mtz.length == pytest.approx(dfj.length, rel=1e-7)
 
 
+@pytest.mark.slow
 def test_random_60_cities_bound_and_tour() -> None:
     """Subtours, blossoms, pricing and branching at once; the bound from a time-limited MTZ run
     must stay below the DFJ optimum and its tour above it."""
@@ -174,6 +175,9 @@ def test_search_is_exact_with_few_cut_rounds(monkeypatch: pytest.MonkeyPatch) ->
 
 
 # --- time limits ---------------------------------------------------------------------------
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["dfj", "mtz"])
 def test_time_limit_never_claims_an_unproved_optimum(method: Method) -> None:
     n = 160 if method == "dfj" else 60

@@ -116,6 +116,7 @@ def test_no_time_left_falls_back_and_names_the_stage() -> None:
     assert len(plan.uavs[0].path) >= 2  # the last good stage: the object nodes
 
 
+@pytest.mark.slow
 def test_warm_start_keeps_the_previous_cycle(planner: SatPlanner) -> None:
     snap = _snapshot(CASES["three_objects"], seed=4)
     first = planner.plan(snap)

@@ -50,6 +50,7 @@ def test_milp_matches_exhaustive_search(seed: int, n_uav: int, n_ice: int) -> No
         assert visited == list(range(n_ice))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(3))
 def test_position_and_mtz_formulations_agree_at_full_size(seed: int) -> None:
     problem = random_problem(100 + seed, 3, 8)
