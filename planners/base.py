@@ -1,11 +1,19 @@
-"""The planner contract, re-exported from the core (:mod:`sat_replay.planning.contract`) so a
-planner package needs one import."""
+"""The planner contract, re-exported from the core (:mod:`sat_replay.planning.contract`,
+:mod:`sat_replay.params`) so a planner package needs one import."""
 
+from sat_replay.params import DIMENSIONLESS, param
 from sat_replay.planning.contract import (
     Planner,
     PlannerFactory,
     PlannerParameterError,
-    take_params,
+    PlannerParams,
 )
 
-__all__ = ["Planner", "PlannerFactory", "PlannerParameterError", "take_params"]
+__all__ = [
+    "DIMENSIONLESS",
+    "Planner",
+    "PlannerFactory",
+    "PlannerParameterError",
+    "PlannerParams",
+    "param",
+]

@@ -328,9 +328,61 @@ class MissionConfig:
 
 
 @dataclass(frozen=True)
+class Platform:
+    """The UAVs' flight envelope: the Dubins model's constant speed U and turn-rate limit u_lim
+    (1.2)-(1.3)."""
+
+    speed_mps: float
+    max_turn_rate_rps: float
+
+    @property
+    def turn_radius_m(self) -> float:
+        """The minimum turn radius r_min = U / u_lim (1.3)."""
+        return self.speed_mps / self.max_turn_rate_rps
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """The sensor (5.2)-(5.3): it detects what lies within ``fov_radius_m`` of the UAV, one scan
+    every ``period_s``, with measurement noise R (2x2, m^2, row-major in ``r_m2``)."""
+
+    fov_radius_m: float
+    period_s: float
+    r_m2: tuple[float, float, float, float]
+
+    @property
+    def r_matrix(self) -> np.ndarray:
+        return np.asarray(self.r_m2, dtype=float).reshape(2, 2)
+
+
+@dataclass(frozen=True)
+class ObserverModel:
+    """What the observers assume, for planners that predict them: the Kalman filters' continuous
+    process noise Q of (5.1) (4x4, row-major in ``q``) and step ``dt_s`` (Q_k = dt Q, (5.4b)),
+    the probability of Theorem 1's visitation periods, the probability map's k0 and q (5.7),
+    and ``n_objects``, how many objects the mission looks for (5.6)."""
+
+    q: tuple[float, ...]
+    dt_s: float
+    nvp_probability: float
+    k0_per_m2: float
+    map_q_per_s: float
+    n_objects: int
+
+    def __post_init__(self) -> None:
+        if len(self.q) != 16:
+            raise ValueError(f"Q needs 16 values (4x4), got {len(self.q)}")
+
+    @property
+    def q_matrix(self) -> np.ndarray:
+        return np.asarray(self.q, dtype=float).reshape(4, 4)
+
+
+@dataclass(frozen=True)
 class WorldSnapshot:
     """What a planner sees at a replanning time: the estimated world, never the truth unless the
-    planner is an oracle (then ``truth`` is filled)."""
+    planner is an oracle (then ``truth`` is filled), and the models of the UAVs, their sensor
+    and the observers that produced the estimates."""
 
     t_s: float
     uavs: tuple[UavState, ...]
@@ -338,7 +390,9 @@ class WorldSnapshot:
     nvp: tuple[NvpWindow, ...]
     grid: ProbabilityGrid | None
     area: Area
-    params: Mapping[str, ParamValue] = field(default_factory=dict)
+    platform: Platform
+    sensor: SensorModel
+    observer: ObserverModel
     events: tuple[Event, ...] = ()
     """Events since the previous replan (e.g. a loiter that triggered this one)."""
     truth: tuple[TargetTruth, ...] | None = None

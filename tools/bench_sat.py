@@ -31,6 +31,7 @@ from planners.baselines.oracle import OraclePlanner
 from planners.baselines.random_waypoints import RandomWaypointPlanner
 from planners.sat.planner import SatPlanner
 from sat_replay.mission.loop import MissionLoop
+from sat_replay.mission.run import resolve_planner_params
 from sat_replay.mission.world import rng_stream
 from sat_replay.scenarios import get_scenario
 from sat_replay.sim.simulator import SimulatedSource
@@ -77,8 +78,7 @@ def run_mission(
     resolved = spec.resolve(dict(overrides))
     world = spec.build(resolved, rng_stream(seed, "world"))
     factory = PLANNERS[name]
-    pparams = {k: v for k, v in world.planner_params.items() if k in factory.defaults}
-    pparams.update({k: v for k, v in params.items() if k in factory.defaults})
+    pparams = resolve_planner_params(factory.Params, world.planner_params, params)
     t_build = time.perf_counter()
     planner = TimedPlanner(factory(pparams, rng_stream(seed, "planner")))
     build_s = time.perf_counter() - t_build
@@ -170,13 +170,7 @@ def main() -> None:
         "--param", action="append", default=[], help="sat planner parameter key=value (repeatable)"
     )
     args = ap.parse_args()
-    params: dict[str, Any] = {}
-    for item in args.param:
-        key, _, value = item.partition("=")
-        try:
-            params[key] = json.loads(value)
-        except json.JSONDecodeError:
-            params[key] = value
+    params = {key: value for key, _, value in (item.partition("=") for item in args.param)}
     overrides = {"area_x": args.area_x, "objects": args.objects, "duration_s": args.duration}
     for name in ["sat", *[p for p in args.compare if p != "sat"]]:
         missions = []

@@ -8,15 +8,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from typing import ClassVar
 
 import numpy as np
 
-from planners.base import take_params
 from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
-from sat_replay.types import Area, ParamValue, Plan, Waypoint, WorldSnapshot
-
-DEFAULTS: dict[str, ParamValue] = {"lane_spacing_m": 0.0, "inset_m": 0.0}
+from planners.baselines.params import LawnmowerParams
+from sat_replay.types import Area, Plan, Waypoint, WorldSnapshot
 
 
 def lawnmower_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]:
@@ -39,17 +37,17 @@ class LawnmowerPlanner:
     version = "1.0.0"
     description = "Straight-line patrol along parallel lanes (base case 1, Fig. 5.8)"
     oracle = False
-    defaults = DEFAULTS
+    Params: ClassVar[type[LawnmowerParams]] = LawnmowerParams
 
-    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
-        self.params = take_params(self.name, params, DEFAULTS)
+    def __init__(self, params: LawnmowerParams, rng: np.random.Generator) -> None:
+        self.params = params
         self.replan_period_s = math.inf
         self.replan_on: frozenset[str] = frozenset()
 
     def plan(self, snapshot: WorldSnapshot) -> Plan:
         started = time.perf_counter()
-        fov = float(snapshot.params.get("fov_radius_m", 200.0))
-        spacing = float(self.params["lane_spacing_m"]) or 2 * fov
-        inset = float(self.params["inset_m"]) or fov
+        fov = snapshot.sensor.fov_radius_m
+        spacing = self.params.lane_spacing_m or 2 * fov
+        inset = self.params.inset_m or fov
         circuit = lawnmower_circuit(snapshot.area, spacing, inset)
         return circuit_plan(snapshot, self.name, self.version, circuit, started)

@@ -10,15 +10,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from typing import ClassVar
 
 import numpy as np
 
-from planners.base import take_params
 from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
-from sat_replay.types import Area, ParamValue, Plan, Waypoint, WorldSnapshot
-
-DEFAULTS: dict[str, ParamValue] = {"lane_spacing_m": 0.0, "inset_m": 0.0}
+from planners.baselines.params import LoopParams
+from sat_replay.types import Area, Plan, Waypoint, WorldSnapshot
 
 
 def loop_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]:
@@ -40,17 +38,17 @@ class LoopPlanner:
         "Looping patrol of paired lanes, racetrack after racetrack (base case 2, Fig. 5.9)"
     )
     oracle = False
-    defaults = DEFAULTS
+    Params: ClassVar[type[LoopParams]] = LoopParams
 
-    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
-        self.params = take_params(self.name, params, DEFAULTS)
+    def __init__(self, params: LoopParams, rng: np.random.Generator) -> None:
+        self.params = params
         self.replan_period_s = math.inf
         self.replan_on: frozenset[str] = frozenset()
 
     def plan(self, snapshot: WorldSnapshot) -> Plan:
         started = time.perf_counter()
-        fov = float(snapshot.params.get("fov_radius_m", 200.0))
-        spacing = float(self.params["lane_spacing_m"]) or 2 * fov
-        inset = float(self.params["inset_m"]) or fov
+        fov = snapshot.sensor.fov_radius_m
+        spacing = self.params.lane_spacing_m or 2 * fov
+        inset = self.params.inset_m or fov
         circuit = loop_circuit(snapshot.area, spacing, inset)
         return circuit_plan(snapshot, self.name, self.version, circuit, started)

@@ -26,17 +26,16 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from planners.base import take_params
+from planners.baselines.params import OracleParams
 from planners.sat.intercept import intercept_batch
 from sat_replay.observers.wrap import periodic_delta
 from sat_replay.types import (
     Area,
-    ParamValue,
     Plan,
     PlanStage,
     SolverStats,
@@ -47,14 +46,6 @@ from sat_replay.types import (
     Waypoint,
     WorldSnapshot,
 )
-
-DEFAULTS: dict[str, ParamValue] = {
-    "dt_sim_s": 40.0,
-    "exact_max": 8,
-    "beam_width": 5000,
-    "t_last_max_s": 1800.0,
-    "eta_m": 150.0,
-}
 
 TIE_REL = 1e-9
 
@@ -158,11 +149,11 @@ class OraclePlanner:
     version = "1.0.0"
     description = "Perfect-information case (5.7.3): all visiting orders by (5.36), sees the truth"
     oracle = True
-    defaults = DEFAULTS
+    Params: ClassVar[type[OracleParams]] = OracleParams
 
-    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
-        self.params = take_params(self.name, params, DEFAULTS)
-        self.replan_period_s = float(self.params["dt_sim_s"])
+    def __init__(self, params: OracleParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.replan_period_s = params.dt_sim_s
         self.replan_on: frozenset[str] = frozenset()
 
     def plan(self, snapshot: WorldSnapshot) -> Plan:
@@ -180,9 +171,9 @@ class OraclePlanner:
                 "optimal", wall_s=time.perf_counter() - started, message="no objects"
             )
             return Plan(snapshot.t_s, self.name, self.version, (), stats)
-        fov = float(snapshot.params.get("fov_radius_m", 200.0))
+        fov = snapshot.sensor.fov_radius_m
         by_id = {t.target_id: t for t in snapshot.tracks}
-        t_max = float(self.params["t_last_max_s"])
+        t_max = self.params.t_last_max_s
         t_last = np.array(
             [time_last(o, by_id.get(o.target_id), fov, snapshot.area, t_max) for o in truth]
         )
@@ -216,7 +207,7 @@ class OraclePlanner:
                             + (
                                 "every order"
                                 if result.exact
-                                else f"beam search, width {int(self.params['beam_width'])}"
+                                else f"beam search, width {self.params.beam_width}"
                             )
                         ),
                     ),
@@ -255,9 +246,9 @@ class OraclePlanner:
             s0,
             v,
             t_last,
-            float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0)),
+            uav.speed_mps or snapshot.platform.speed_mps,
             snapshot.area,
-            float(self.params["eta_m"]),
-            int(self.params["exact_max"]),
-            int(self.params["beam_width"]),
+            self.params.eta_m,
+            self.params.exact_max,
+            self.params.beam_width,
         )

@@ -7,14 +7,12 @@ seeded from the mission, so the world never depends on them."""
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from typing import ClassVar
 
 import numpy as np
 
-from planners.base import take_params
-from sat_replay.types import ParamValue, Plan, SolverStats, UavPlan, Waypoint, WorldSnapshot
-
-DEFAULTS: dict[str, ParamValue] = {"give_up_s": 50.0}
+from planners.baselines.params import RandomParams
+from sat_replay.types import Plan, SolverStats, UavPlan, Waypoint, WorldSnapshot
 
 
 class RandomWaypointPlanner:
@@ -22,12 +20,12 @@ class RandomWaypointPlanner:
     version = "1.0.0"
     description = "Random waypoints in the area, renewed on arrival or after 50 s (base case 3)"
     oracle = False
-    defaults = DEFAULTS
+    Params: ClassVar[type[RandomParams]] = RandomParams
 
-    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
-        self.params = take_params(self.name, params, DEFAULTS)
+    def __init__(self, params: RandomParams, rng: np.random.Generator) -> None:
+        self.params = params
         self.rng = rng
-        self.replan_period_s = float(self.params["give_up_s"])
+        self.replan_period_s = params.give_up_s
         self.replan_on = frozenset({"waypoint_reached"})
 
     def plan(self, snapshot: WorldSnapshot) -> Plan:

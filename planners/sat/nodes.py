@@ -27,12 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planners.sat.params import P_IDEAL_CAP
 from sat_replay.observers.nvp import necessary_visitation_periods
 from sat_replay.observers.wrap import Torus
 from sat_replay.types import Area, ProbabilityGrid, TrackEstimate
-
-P_IDEAL_CAP = 0.85
-"""The upper threshold of (5.32)."""
 
 
 @dataclass(frozen=True, eq=False)

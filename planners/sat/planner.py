@@ -35,16 +35,16 @@ When a stage fails or its time budget runs out, the UAV flies the last good stag
 plan's status is ``fallback`` and its message names the stage. An mPCTSP stopped by its time
 limit with a cycle is not a fallback: its stats say ``time_limit`` with the proven gap.
 
-Process noise: the snapshot does not carry the Kalman filter's Q and step, which Theorem 1
-needs; they are planner parameters (``process_noise``: 16 comma-separated numbers, row-major,
-empty for Table 5.1's Q; ``filter_dt_s``).
+Theorem 1 needs the Kalman filters' process noise Q and step: they come with the snapshot
+(``snapshot.observer``), as do the UAV's speed and turn-rate limit, the FOV radius and the
+probability map's k0 and q.
 
-Parameters (``defaults``): ``dt_sim_s`` replanning period (40 s, Table 5.1), ``event_based``;
-``time_budget_s`` the whole replan's budget (3 s), of which the mPCTSP gets ``pctsp_time_s``
-(0.5 s; it stops early at the relative gap ``pctsp_rel_gap``, 0: exact); IPOPT stops after
-``ocp_time_s`` (1 s; the NLP is built once, in the constructor, for ``ocp_max_nodes`` nodes and
-``ocp_substeps`` RK4 steps per ``ocp_dt_s`` interval); a stage that no longer fits the budget
-is skipped (a fallback); ``t_end_s`` and ``eta_m`` of (5.29) (100 s, 150 m); ``p_ideal_cap``
+Parameters (:class:`~planners.sat.params.SatParams`): ``dt_sim_s`` replanning period (40 s, Table
+5.1), ``event_based``; ``time_budget_s`` the whole replan's budget (3 s), of which the mPCTSP gets
+``pctsp_time_s`` (0.5 s; it stops early at the relative gap ``pctsp_rel_gap``, 0: exact); IPOPT
+stops after ``ocp_time_s`` (1 s; the NLP is built once, in the constructor, for ``ocp_max_nodes``
+nodes and ``ocp_substeps`` RK4 steps per ``ocp_dt_s`` interval); a stage that no longer fits the
+budget is skipped (a fallback); ``t_end_s`` and ``eta_m`` of (5.29) (100 s, 150 m); ``p_ideal_cap``
 the 0.85 of (5.32); ``lost_probability`` and ``t_ideal_max_s`` (:mod:`planners.sat.nodes`);
 ``search_horizon_s`` (pure search); ``accept_radius_m`` of the trail (0: the turn radius);
 ``path_step_s`` the plan's sampling; ``warm_start``.
@@ -54,12 +54,11 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
-from planners.base import PlannerParameterError, take_params
 from planners.ocp.dubins_model import PathBounds
 from planners.routing.pctsp.branch_cut import solve_prize_cycle
 from planners.routing.pctsp.problem import (
@@ -73,7 +72,6 @@ from planners.routing.pctsp.problem import (
 )
 from planners.sat.budget import Budget, distance_limit, moving_nodes
 from planners.sat.nodes import (
-    P_IDEAL_CAP,
     CellNodes,
     ObjectNode,
     cell_nodes,
@@ -81,13 +79,12 @@ from planners.sat.nodes import (
     object_nodes,
     place_in_area,
 )
+from planners.sat.params import SatParams
 from planners.sat.refine import Refined, RefineProblem, attraction_weight, prepare, refine
 from planners.sat.trail import CellModel, Trail, simulate_trail
 from planners.sat.traversal import MovingNode, Traversal, best_traversal, path_traversal
 from sat_replay.observers.probability_map import GridGeometry, default_probability
-from sat_replay.scenarios.sat import Q_TABLE_5_1
 from sat_replay.types import (
-    ParamValue,
     Plan,
     PlanStage,
     SolverStats,
@@ -95,29 +92,6 @@ from sat_replay.types import (
     UavState,
     WorldSnapshot,
 )
-
-DEFAULTS: dict[str, ParamValue] = {
-    "dt_sim_s": 40.0,
-    "event_based": False,
-    "time_budget_s": 3.0,
-    "pctsp_time_s": 0.5,
-    "pctsp_rel_gap": 0.0,
-    "ocp_time_s": 1.0,
-    "t_end_s": 100.0,
-    "eta_m": 150.0,
-    "ocp_dt_s": 2.0,
-    "ocp_max_nodes": 12,
-    "ocp_substeps": 1,
-    "p_ideal_cap": P_IDEAL_CAP,
-    "lost_probability": 0.2,
-    "t_ideal_max_s": 600.0,
-    "search_horizon_s": 200.0,
-    "accept_radius_m": 0.0,
-    "path_step_s": 2.0,
-    "process_noise": "",
-    "filter_dt_s": 0.1,
-    "warm_start": True,
-}
 
 Vec = tuple[float, float]
 
@@ -153,50 +127,30 @@ def _xy(points: np.ndarray) -> tuple[Vec, ...]:
     return tuple((float(x), float(y)) for x, y in np.asarray(points).reshape(-1, 2))
 
 
-def parse_process_noise(text: str) -> np.ndarray:
-    """The ``process_noise`` parameter as a 4x4 matrix (empty: Table 5.1's Q)."""
-    if not text.strip():
-        return Q_TABLE_5_1.copy()
-    try:
-        values = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
-    except ValueError:
-        values = []
-    if len(values) != 16:
-        raise PlannerParameterError(
-            "planner 'sat': process_noise must be 16 comma-separated numbers (the 4x4 Q of "
-            "(5.1), row-major), or empty for Table 5.1's Q"
-        )
-    return np.array(values).reshape(4, 4)
-
-
 class SatPlanner:
     name = "sat"
     version = "1.0.0"
     description = "Ch. 5 search and track: mPCTSP + cycle traversal + trail + OCP (Fig. 5.4)"
     oracle = False
-    defaults = DEFAULTS
+    Params: ClassVar[type[SatParams]] = SatParams
 
-    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
-        self.params = take_params(self.name, params, DEFAULTS)
-        for key in ("dt_sim_s", "time_budget_s", "pctsp_time_s", "ocp_time_s", "t_end_s"):
-            if not float(self.params[key]) > 0:
-                raise PlannerParameterError(f"planner 'sat': {key} must be positive")
-        self.q_process = parse_process_noise(str(self.params["process_noise"]))
-        self.replan_period_s = float(self.params["dt_sim_s"])
+    def __init__(self, params: SatParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.replan_period_s = params.dt_sim_s
         self.replan_on: frozenset[str] = frozenset()  # plan_exhausted always replans
         self._previous: dict[int, list[NodeKey]] = {}
         prepare(  # the OCP's NLP is built once, here, not in the first replan's budget
-            int(self.params["ocp_max_nodes"]),
-            float(self.params["t_end_s"]),
-            float(self.params["ocp_dt_s"]),
-            float(self.params["ocp_time_s"]),
-            int(self.params["ocp_substeps"]),
+            params.ocp_max_nodes,
+            params.t_end_s,
+            params.ocp_dt_s,
+            params.ocp_time_s,
+            params.ocp_substeps,
         )
 
     # --- the pipeline -------------------------------------------------------------------------
     def plan(self, snapshot: WorldSnapshot) -> Plan:
         started = time.perf_counter()
-        deadline = started + float(self.params["time_budget_s"])
+        deadline = started + self.params.time_budget_s
         runs = [self._plan_uav(snapshot, uav, deadline) for uav in snapshot.uavs]
         uav_plans = tuple(
             UavPlan(uav.uav_id, path=tuple(run.path), order=run.order)
@@ -251,10 +205,8 @@ class SatPlanner:
             return run
         run.current = "ocp"
         self._ocp(snapshot, uav, seq, traversal, trail, cells, run, deadline)
-        if bool(self.params["event_based"]):
-            run.path = _cut_after_first_object(
-                run.path, seq, trail, float(self.params["path_step_s"])
-            )
+        if self.params.event_based:
+            run.path = _cut_after_first_object(run.path, seq, trail, self.params.path_step_s)
         return run
 
     # --- 1. object nodes ------------------------------------------------------------------------
@@ -264,16 +216,16 @@ class SatPlanner:
         t0 = time.perf_counter()
         cells = cell_nodes(snapshot.grid) if snapshot.grid is not None else None
         prizes = cells.prizes if cells is not None else np.zeros(0)
-        p_ideal = ideal_probability(prizes, float(self.params["p_ideal_cap"]))  # (5.32)
+        p_ideal = ideal_probability(prizes, self.params.p_ideal_cap)  # (5.32)
         objects = object_nodes(
             snapshot.tracks,
-            self.q_process,
-            float(self.params["filter_dt_s"]),
-            float(snapshot.params.get("fov_radius_m", 200.0)),
+            snapshot.observer.q_matrix,
+            snapshot.observer.dt_s,
+            snapshot.sensor.fov_radius_m,
             p_ideal,
             snapshot.area,
-            lost_probability=float(self.params["lost_probability"]),
-            t_ideal_max_s=float(self.params["t_ideal_max_s"]),
+            lost_probability=self.params.lost_probability,
+            t_ideal_max_s=self.params.t_ideal_max_s,
         )
         wall = time.perf_counter() - t0
         run.stages.append(
@@ -307,10 +259,10 @@ class SatPlanner:
         deadline: float,
     ) -> tuple[PrizeCycleProblem, PrizeCycle] | None:
         t0 = time.perf_counter()
-        speed = float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0))
-        eta = float(self.params["eta_m"])
-        reserve = float(self.params["ocp_time_s"]) + 0.3
-        limit = min(float(self.params["pctsp_time_s"]), deadline - t0 - reserve)
+        speed = uav.speed_mps or snapshot.platform.speed_mps
+        eta = self.params.eta_m
+        reserve = self.params.ocp_time_s + 0.3
+        limit = min(self.params.pctsp_time_s, deadline - t0 - reserve)
         try:
             if limit <= 0.05:
                 raise StageFailed("no time left in the planner's budget")
@@ -318,17 +270,15 @@ class SatPlanner:
                 uav.pose,
                 objects,
                 speed,
-                float(self.params["search_horizon_s"]),
+                self.params.search_horizon_s,
                 snapshot.area,
                 eta,
             )
             problem = self._problem(uav, objects, cells, budget)
             warm = None
-            if bool(self.params["warm_start"]) and uav.uav_id in self._previous:
+            if self.params.warm_start and uav.uav_id in self._previous:
                 warm = map_warm_start(problem, self._previous[uav.uav_id])
-            solution = solve_prize_cycle(
-                problem, limit, warm, rel_gap=float(self.params["pctsp_rel_gap"])
-            )
+            solution = solve_prize_cycle(problem, limit, warm, rel_gap=self.params.pctsp_rel_gap)
             if not solution.cycle:
                 raise StageFailed(f"no cycle found ({solution.status})")
         except (StageFailed, ValueError, RuntimeError) as exc:
@@ -411,7 +361,7 @@ class SatPlanner:
         run: _Run,
     ) -> tuple[Traversal | None, list[MovingNode]]:
         t0 = time.perf_counter()
-        speed = float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0))
+        speed = uav.speed_mps or snapshot.platform.speed_mps
         keys = [k for k in ordered_keys(problem, solution.cycle) if k[0] != "uav"]
         by_id = {m.key: m for m in moving_nodes(objects)}
         seq: list[MovingNode] = []
@@ -424,7 +374,7 @@ class SatPlanner:
         try:
             if not seq:
                 raise StageFailed("the mPCTSP answer has no node to visit")
-            eta = float(self.params["eta_m"])
+            eta = self.params.eta_m
             if problem.keys[0] == ("uav", 0):  # a path (5.25): no traversal optimisation
                 trav = path_traversal(uav.pose, seq, speed, snapshot.area, eta)
                 how = "path from the UAV (one object or none): flown as found"
@@ -475,10 +425,10 @@ class SatPlanner:
         deadline: float,
     ) -> Trail | None:
         t0 = time.perf_counter()
-        speed = float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0))
-        u_max = _turn_rate_limit(snapshot, speed)
+        speed = uav.speed_mps or snapshot.platform.speed_mps
+        u_max = snapshot.platform.max_turn_rate_rps  # u_lim of (5.29c)
         radius = speed / u_max
-        accept = float(self.params["accept_radius_m"]) or radius
+        accept = self.params.accept_radius_m or radius
         model, p_cells = self._cell_model(snapshot, cells)
         try:
             if deadline - t0 <= 0.1:
@@ -488,7 +438,7 @@ class SatPlanner:
                 trav.points_m,
                 speed,
                 u_max,
-                float(self.params["t_end_s"]),
+                self.params.t_end_s,
                 accept_m=accept,
                 pass_m=2.0 * radius,
                 cells=model,
@@ -510,12 +460,12 @@ class SatPlanner:
                     wall_s=wall,
                     iterations=trail.rhs_evaluations,
                     message=f"{len(trail.visits)} of {len(seq)} nodes reached in "
-                    f"{float(self.params['t_end_s']):.0f} s (RK45)",
+                    f"{self.params.t_end_s:.0f} s (RK45)",
                 ),
             )
         )
         run.terms += [("trail_mean_p_end", mean_p), ("wall.trail", wall)]
-        run.path = list(_xy(trail.path_xy[:: max(1, round(float(self.params["path_step_s"])))]))
+        run.path = list(_xy(trail.path_xy[:: max(1, round(self.params.path_step_s))]))
         return trail
 
     def _cell_model(
@@ -527,11 +477,11 @@ class SatPlanner:
         geometry = GridGeometry.for_area(snapshot.area, grid.cell_size_m)
         if geometry.n_cell != cells.n:
             return None, None
-        n_objects = int(snapshot.params.get("n_objects", len(snapshot.tracks)))
-        p0 = default_probability(geometry.n_cell, max(0, n_objects - len(snapshot.tracks)))
-        k0 = float(snapshot.params.get("k0_per_m2", 5e-4))
-        q = float(snapshot.params.get("map_q", 0.01))
-        return CellModel(geometry, p0, k0, q), cells.prizes.copy()
+        observer = snapshot.observer
+        p0 = default_probability(geometry.n_cell, max(0, observer.n_objects - len(snapshot.tracks)))
+        return CellModel(
+            geometry, p0, observer.k0_per_m2, observer.map_q_per_s
+        ), cells.prizes.copy()
 
     # --- 5. OCP ---------------------------------------------------------------------------------
     def _ocp(
@@ -546,20 +496,20 @@ class SatPlanner:
         deadline: float,
     ) -> Refined | None:
         t0 = time.perf_counter()
-        speed = float(uav.speed_mps or snapshot.params.get("speed_mps", 22.0))
-        u_max = _turn_rate_limit(snapshot, speed)
-        horizon = float(self.params["t_end_s"])
-        dt = float(self.params["ocp_dt_s"])
+        speed = uav.speed_mps or snapshot.platform.speed_mps
+        u_max = snapshot.platform.max_turn_rate_rps  # u_lim of (5.29c)
+        horizon = self.params.t_end_s
+        dt = self.params.ocp_dt_s
         n_cell = cells.n if cells is not None else max(1, len(seq))
         mu = attraction_weight(n_cell)  # (5.34)
-        nodes = self._ocp_nodes(snapshot, seq, trav, trail)[: int(self.params["ocp_max_nodes"])]
-        bounds = PathBounds.from_area(snapshot.area, u_max, float(self.params["eta_m"]))
+        nodes = self._ocp_nodes(snapshot, seq, trav, trail)[: self.params.ocp_max_nodes]
+        bounds = PathBounds.from_area(snapshot.area, u_max, self.params.eta_m)
         problem = RefineProblem(
             np.array(uav.pose),
             nodes,
             bounds,
             speed,
-            float(snapshot.params.get("k0_per_m2", 5e-4)),
+            snapshot.observer.k0_per_m2,
             mu,
             horizon,
             dt,
@@ -567,16 +517,16 @@ class SatPlanner:
         grid = np.arange(problem.n_intervals + 1) * problem.h_s
         guess_z = trail.z_at(grid)
         guess_u = np.clip(np.diff(guess_z[:, 2]) / problem.h_s, -u_max, u_max)
-        slots = int(self.params["ocp_max_nodes"])
+        slots = self.params.ocp_max_nodes
         try:
-            if deadline - t0 < 0.5 * float(self.params["ocp_time_s"]):
+            if deadline - t0 < 0.5 * self.params.ocp_time_s:
                 raise StageFailed("no time left in the planner's budget")
             result = refine(
                 problem,
                 guess_z,
                 guess_u,
-                float(self.params["ocp_time_s"]),
-                substeps=int(self.params["ocp_substeps"]),
+                self.params.ocp_time_s,
+                substeps=self.params.ocp_substeps,
                 n_slots=slots,
             )
             if result.status in ("infeasible", "failed"):
@@ -585,7 +535,7 @@ class SatPlanner:
                 raise StageFailed(
                     f"IPOPT stopped ({result.message}) worse than the trail it started from"
                 )
-            step = float(self.params["path_step_s"])
+            step = self.params.path_step_s
             path = result.path_xy(step)
         except (StageFailed, RuntimeError) as exc:
             run.fail("ocp", str(exc))
@@ -629,13 +579,6 @@ class SatPlanner:
             else:
                 out.append(trav.points_m[i])
         return np.array(out).reshape(-1, 2)
-
-
-def _turn_rate_limit(snapshot: WorldSnapshot, speed_mps: float) -> float:
-    """u_lim of (5.29c): the snapshot's, else U / the minimum turn radius (105.8 m, Table 5.1)."""
-    if "max_turn_rate_rps" in snapshot.params:
-        return float(snapshot.params["max_turn_rate_rps"])
-    return speed_mps / float(snapshot.params.get("turn_radius_m", 105.8))
 
 
 def _cut_after_first_object(

@@ -21,22 +21,20 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from planners.base import take_params
 from planners.ocp.dubins_model import PathBounds, dubins_arc, turn_rate_limit_rps
 from planners.ocp.guess import shifted_guess
 from planners.ocp.horizon import estimated_horizon_s
 from planners.ocp.problem import OcpInstance, TrackingParams, intervals_for, tracking_instance
 from planners.ocp.result import OcpSolution
 from planners.ocp.solve import STRATEGIES, solve
+from planners.tracking.params import TrackingOcpParams
 from sat_replay.types import (
     Area,
-    ParamValue,
     Plan,
     PlanStage,
     SolverStats,
@@ -46,26 +44,6 @@ from sat_replay.types import (
     Vec2,
     WorldSnapshot,
 )
-
-DEFAULTS: dict[str, ParamValue] = {
-    "mu1": 1e-4,  # Table 4.1
-    "mu2": 1e-6,
-    "mu3": 1e-3,
-    "q0_m2": 1.0,
-    "r_m2": 5e3,
-    "k0_per_m2": 3.3e-5,
-    "dt_s": 2.0,
-    "max_bank_deg": 25.0,  # u_max = g/U tan(25 deg)
-    "speed_mps": 22.0,  # used when the UAV state reports no speed
-    "eta_m": 0.0,  # margin around the area (5.29d-e); 0 is (4.4c-d)
-    "horizon_s": 0.0,  # 0: T_est (4.5) at every replan
-    "min_horizon_s": 60.0,
-    "interval_multiple": 8,  # round N up to a multiple: fewer distinct NLPs to build
-    "replan_period_s": 20.0,
-    "strategy": "fast",
-    "max_solve_s": 10.0,
-    "path_dt_s": 2.0,
-}
 
 
 @dataclass(frozen=True)
@@ -86,54 +64,47 @@ class TrackingOcpPlanner:
         "position uncertainty of every track; CasADi/IPOPT, warm-started"
     )
     oracle: ClassVar[bool] = False
+    Params: ClassVar[type[TrackingOcpParams]] = TrackingOcpParams
 
-    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
-        self.params = take_params(self.name, params, DEFAULTS)
-        strategy = str(self.params["strategy"])
-        if strategy not in STRATEGIES:
-            from planners.base import PlannerParameterError
-
-            raise PlannerParameterError(
-                f"planner {self.name!r}: strategy {strategy!r} is unknown "
-                f"(known: {', '.join(sorted(STRATEGIES))})"
-            )
-        self.strategy = strategy
+    def __init__(self, params: TrackingOcpParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.strategy = params.strategy
         self.rng = rng
-        self.replan_period_s = float(self.params["replan_period_s"])
+        self.replan_period_s = params.replan_period_s
         self.replan_on: frozenset[str] = frozenset()
         self._previous: _Previous | None = None
 
     # ------------------------------------------------------------------ set-up
 
-    def _float(self, key: str) -> float:
-        return float(self.params[key])
-
     def tracking_params(self, speed_mps: float) -> TrackingParams:
+        p = self.params
         return TrackingParams(
-            mu1=self._float("mu1"),
-            mu2=self._float("mu2"),
-            mu3=self._float("mu3"),
+            mu1=p.mu1,
+            mu2=p.mu2,
+            mu3=p.mu3,
             speed_mps=speed_mps,
-            u_max_rps=turn_rate_limit_rps(speed_mps, math.radians(self._float("max_bank_deg"))),
-            q0_m2=self._float("q0_m2"),
-            r_m2=self._float("r_m2"),
-            k0_per_m2=self._float("k0_per_m2"),
-            dt_s=self._float("dt_s"),
+            u_max_rps=turn_rate_limit_rps(speed_mps, math.radians(p.max_bank_deg)),
+            q0_m2=p.q0_m2,
+            r_m2=p.r_m2,
+            k0_per_m2=p.k0_per_m2,
+            dt_s=p.dt_s,
         )
 
-    def instance(self, uav: UavState, tracks: tuple[TrackEstimate, ...], area: Area) -> OcpInstance:
-        """The OCP at the snapshot: time 0 is the snapshot time, tracks as icebergs."""
-        speed = uav.speed_mps if uav.speed_mps > 0 else self._float("speed_mps")
-        prm = self.tracking_params(speed)
+    def instance(
+        self, uav: UavState, tracks: tuple[TrackEstimate, ...], area: Area, speed_mps: float
+    ) -> OcpInstance:
+        """The OCP at the snapshot: time 0 is the snapshot time, tracks as icebergs; the UAV
+        flies at ``speed_mps``."""
+        prm = self.tracking_params(speed_mps)
         xi0 = np.array([t.mean[:2] for t in tracks], dtype=float)
         v = np.array([t.mean[2:] for t in tracks], dtype=float)
         p0 = np.array([0.5 * (t.covariance[0] + t.covariance[5]) for t in tracks])  # tr/2
-        bounds = PathBounds.from_area(area, prm.u_max_rps, self._float("eta_m"))
-        horizon = self._float("horizon_s")
+        bounds = PathBounds.from_area(area, prm.u_max_rps, self.params.eta_m)
+        horizon = self.params.horizon_s
         if horizon <= 0.0:
-            horizon = estimated_horizon_s(np.array(uav.pose[:2]), xi0, speed)  # (4.5)
-        horizon = max(horizon, self._float("min_horizon_s"))
-        multiple = max(1, int(self.params["interval_multiple"]))
+            horizon = estimated_horizon_s(np.array(uav.pose[:2]), xi0, speed_mps)  # (4.5)
+        horizon = max(horizon, self.params.min_horizon_s)
+        multiple = self.params.interval_multiple
         n = intervals_for(horizon, prm.dt_s)
         n = multiple * math.ceil(n / multiple)
         inst = tracking_instance(
@@ -160,10 +131,10 @@ class TrackingOcpPlanner:
             )
             return self._plan(snapshot, (UavPlan(uav.uav_id, path=loiter), *others), stats)
         try:
-            inst = self.instance(uav, snapshot.tracks, snapshot.area)
+            inst = self.instance(uav, snapshot.tracks, snapshot.area, _speed(snapshot, uav))
             options = {}
             if STRATEGIES[self.strategy].solver == "ipopt":
-                options["ipopt.max_wall_time"] = self._float("max_solve_s")
+                options["ipopt.max_wall_time"] = self.params.max_solve_s
             sol = self._solve(inst, snapshot, options)
         except Exception as err:  # never raise for a feasible world: fall back, say why
             return self._fallback(
@@ -172,13 +143,13 @@ class TrackingOcpPlanner:
         if sol.stats.status not in ("optimal", "feasible"):
             reason = f"solver status {sol.stats.status} ({sol.stats.message})"
             return self._fallback(snapshot, uav, others, t_start, reason, sol)
-        if sol.stats.wall_s > self._float("max_solve_s"):
+        if sol.stats.wall_s > self.params.max_solve_s:
             reason = (
-                f"solve took {sol.stats.wall_s:.2f} s > max_solve_s {self._float('max_solve_s')} s"
+                f"solve took {sol.stats.wall_s:.2f} s > max_solve_s {self.params.max_solve_s} s"
             )
             return self._fallback(snapshot, uav, others, t_start, reason, sol)
         self._previous = _Previous(snapshot.t_s, sol)
-        path = _as_path(sol.path_xy(self._float("path_dt_s")))
+        path = _as_path(sol.path_xy(self.params.path_dt_s))
         order = _closest_approach_order(sol, inst, snapshot.tracks)
         stats = SolverStats(
             status=sol.stats.status,
@@ -274,9 +245,9 @@ class TrackingOcpPlanner:
         """A pure pursuit of the area centre over one replanning period and more."""
         a = snapshot.area
         centre = ((a.x_min_m + a.x_max_m) / 2, (a.y_min_m + a.y_max_m) / 2)
-        speed = uav.speed_mps if uav.speed_mps > 0 else self._float("speed_mps")
-        u_max = turn_rate_limit_rps(speed, math.radians(self._float("max_bank_deg")))
-        dt = self._float("path_dt_s")
+        speed = _speed(snapshot, uav)
+        u_max = turn_rate_limit_rps(speed, math.radians(self.params.max_bank_deg))
+        dt = self.params.path_dt_s
         z = np.array(uav.pose, dtype=float)
         pts: list[Vec2] = [(float(z[0]), float(z[1]))]
         for _ in range(max(1, math.ceil(2.0 * self.replan_period_s / dt))):
@@ -285,6 +256,11 @@ class TrackingOcpPlanner:
             z = dubins_arc(z, float(np.clip(err, -u_max, u_max)), speed, np.array([dt]))[0]
             pts.append((float(z[0]), float(z[1])))
         return tuple(pts), "pursuing the area centre"
+
+
+def _speed(snapshot: WorldSnapshot, uav: UavState) -> float:
+    """The UAV's reported speed, else the platform's."""
+    return uav.speed_mps if uav.speed_mps > 0 else snapshot.platform.speed_mps
 
 
 def _as_path(xy: np.ndarray) -> tuple[Vec2, ...]:

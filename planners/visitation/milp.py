@@ -27,6 +27,7 @@ import pulp
 
 from planners.geometry.dubins import dubins_distances_to_points
 from planners.lp.pulp_solver import milp_solver
+from sat_replay.errors import SatReplayError
 
 
 @dataclass(frozen=True)
@@ -228,8 +229,8 @@ def _position_model(problem: VisitationProblem, d: np.ndarray, mu: float):
 _FORMULATIONS = {"mtz": _mtz_model, "position": _position_model}
 
 
-class VisitationInfeasible(RuntimeError):
-    pass
+class VisitationInfeasible(SatReplayError, RuntimeError):
+    """The visitation MILP has no solution, or its solver gave none (the message says which)."""
 
 
 def brute_force_visitation(problem: VisitationProblem) -> tuple[float, tuple[tuple[int, ...], ...]]:

@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from typing import ClassVar
 
 import numpy as np
 
-from planners.base import PlannerParameterError, take_params
 from planners.geometry.dubins import dubins_distances_to_points, dubins_path_to_point, sample_path
 from planners.visitation.milp import (
     VisitationInfeasible,
@@ -27,8 +26,8 @@ from planners.visitation.milp import (
     VisitationSolution,
     solve_visitation,
 )
+from planners.visitation.params import VisitationParams
 from sat_replay.types import (
-    ParamValue,
     Plan,
     SolverStats,
     TrackEstimate,
@@ -37,17 +36,6 @@ from sat_replay.types import (
     Waypoint,
     WorldSnapshot,
 )
-
-DEFAULTS: dict[str, ParamValue] = {
-    "tau": 0.5,
-    "replan_period_s": 5.0,
-    "event_based": False,
-    "loiter_s": 0.0,
-    "exclude_fraction": 0.1,
-    "time_limit_s": 5.0,
-    "solver": "highs",
-    "formulation": "position",
-}
 
 
 def kept_icebergs(tracks: tuple[TrackEstimate, ...], fraction: float) -> list[TrackEstimate]:
@@ -65,24 +53,17 @@ class VisitationPlanner:
     version = "1.0.0"
     description = "Ch. 3 MILP target visitation (MTZ) for several UAVs, Dubins first legs"
     oracle = False
-    defaults = DEFAULTS
+    Params: ClassVar[type[VisitationParams]] = VisitationParams
 
-    def __init__(self, params: Mapping[str, ParamValue], rng: np.random.Generator) -> None:
-        self.params = take_params(self.name, params, DEFAULTS)
-        for key, allowed in (("formulation", ("position", "mtz")), ("solver", ("highs", "cbc"))):
-            if self.params[key] not in allowed:
-                raise PlannerParameterError(
-                    f"planner 'visitation': {key} must be one of {', '.join(allowed)}, "
-                    f"got {self.params[key]!r}"
-                )
-        event_based = bool(self.params["event_based"])
-        self.replan_period_s = math.inf if event_based else float(self.params["replan_period_s"])
-        self.replan_on = frozenset({"loiter_started"}) if event_based else frozenset()
+    def __init__(self, params: VisitationParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.replan_period_s = math.inf if params.event_based else params.replan_period_s
+        self.replan_on = frozenset({"loiter_started"}) if params.event_based else frozenset()
 
     def plan(self, snapshot: WorldSnapshot) -> Plan:
         started = time.perf_counter()
-        radius = float(snapshot.params["speed_mps"]) / float(snapshot.params["max_turn_rate_rps"])
-        icebergs = kept_icebergs(snapshot.tracks, float(self.params["exclude_fraction"]))
+        radius = snapshot.platform.turn_radius_m
+        icebergs = kept_icebergs(snapshot.tracks, self.params.exclude_fraction)
         if not icebergs:
             stats = SolverStats(
                 "heuristic", wall_s=time.perf_counter() - started, message="no tracks"
@@ -93,14 +74,14 @@ class VisitationPlanner:
             iceberg_xy=np.array([t.position for t in icebergs]),
             sigma=np.array([t.position_uncertainty_m2 for t in icebergs]),
             turn_radius_m=radius,
-            tau=float(self.params["tau"]),
+            tau=self.params.tau,
         )
         try:
             solution: VisitationSolution | None = solve_visitation(
                 problem,
-                float(self.params["time_limit_s"]),
-                str(self.params["solver"]),
-                str(self.params["formulation"]),
+                self.params.time_limit_s,
+                self.params.solver,
+                self.params.formulation,
             )
             sequences = list(solution.sequences) if solution is not None else []
             status = solution.status if solution is not None else "failed"
@@ -126,7 +107,7 @@ class VisitationPlanner:
         return Plan(snapshot.t_s, self.name, self.version, uav_plans, stats, terms=terms)
 
     def _uav_plan(self, uav: UavState, visits: list[TrackEstimate], radius: float) -> UavPlan:
-        loiter = float(self.params["loiter_s"])
+        loiter = self.params.loiter_s
         waypoints = tuple(
             Waypoint(float(t.mean[0]), float(t.mean[1]), loiter, t.target_id) for t in visits
         )

@@ -123,6 +123,9 @@ class MissionLoop:
         n_objects = len(world.target_ids) + len(world.late_targets)
         self.estimator = Estimator(world, n_objects)
         self.metrics = MetricsAccumulator(world.fov_radius_m, world.area)
+        self._platform = world.platform
+        self._sensor = world.sensor
+        self._observer = world.observer_model(self.estimator.n_objects)
         self._plan: Plan | None = None
         self._events: list[Event] = []
         self._walls: list[float] = []
@@ -159,13 +162,6 @@ class MissionLoop:
     # -- planning ------------------------------------------------------------------------------
     def _snapshot(self, data: StepData) -> WorldSnapshot:
         tracks = self.estimator.tracks(data.t_s)
-        params = dict(self.world.planner_params)
-        params.update(
-            speed_mps=self.world.speed_mps,
-            max_turn_rate_rps=self.world.max_turn_rate_rps,
-            fov_radius_m=self.world.fov_radius_m,
-            n_objects=self.estimator.n_objects,
-        )
         return WorldSnapshot(
             t_s=data.t_s,
             uavs=data.uavs,
@@ -173,7 +169,9 @@ class MissionLoop:
             nvp=self.estimator.nvp(data.t_s, tracks).windows,
             grid=self.estimator.grid(data.t_s),
             area=self.world.area,
-            params=params,
+            platform=self._platform,
+            sensor=self._sensor,
+            observer=self._observer,
             events=tuple(self._events),
             truth=data.truth.targets if (self.oracle and data.truth is not None) else None,
             previous_plan=self._plan,

@@ -8,12 +8,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+from typing import TypeVar
 
 from sat_replay import __version__
 from sat_replay.errors import ParameterError, PlannerError
 from sat_replay.mission.loop import MissionLoop, MissionResult, Sink
 from sat_replay.mission.recorder_process import open_recorder
 from sat_replay.mission.world import World, rng_stream
+from sat_replay.params import Params
 from sat_replay.planning import registry
 from sat_replay.scenarios import get_scenario
 from sat_replay.sim.simulator import SimulatedSource
@@ -83,6 +85,20 @@ def prepare(
     )
 
 
+P = TypeVar("P", bound=Params)
+
+
+def resolve_planner_params(
+    params_type: type[P],
+    suggested: Mapping[str, ParamValue],
+    given: Mapping[str, str | ParamValue],
+) -> P:
+    """A planner's parameters: the scenario's ``suggested`` values for the keys the planner
+    has, ``given`` (the user's) over them."""
+    ours = {k: v for k, v in suggested.items() if params_type.spec(k) is not None}
+    return params_type.parse(given, base=params_type.parse(ours))
+
+
 def prepare_planner(
     config: MissionConfig,
     world: World,
@@ -92,49 +108,28 @@ def prepare_planner(
     provenance: Mapping[str, str] | None,
 ) -> PreparedMission:
     """The planner ``planner_ref`` for ``world``: the scenario's suggestions for the keys the
-    planner takes, the user's parameters over them; ``config`` updated to name it."""
+    planner's ``Params`` has, the user's parameters over them; ``config`` updated to name it
+    and to record every resolved parameter. A bad parameter is a
+    :class:`~sat_replay.errors.ParameterError`; anything else the factory raises is its bug."""
     try:
         info, factory = registry.get(planner_ref)
     except registry.UnknownPlannerError as exc:
         raise PlannerError(str(exc)) from None
-    known = getattr(factory, "defaults", {})
-    pparams = {k: v for k, v in world.planner_params.items() if k in known}
-    pparams.update(_parse_planner_params(planner_params or {}))
-    try:
-        planner = factory(pparams, rng_stream(config.seed, "planner"))
-    except ValueError as exc:
-        raise ParameterError(str(exc)) from None
+    params_type = getattr(factory, "Params", None)
+    if not (isinstance(params_type, type) and issubclass(params_type, Params)):
+        raise PlannerError(f"planner {info.name!r} does not declare its parameters (Params)")
+    params = resolve_planner_params(params_type, world.planner_params, planner_params or {})
+    planner = factory(params, rng_stream(config.seed, "planner"))
     config = replace(
         config,
         planner=info.name,
         planner_version=info.version,
-        planner_params=pparams,
+        planner_params=params.as_dict(),
         software=software_versions(),
         source=source,
         provenance=dict(provenance or {}),
     )
     return PreparedMission(config, world, planner, info.oracle)
-
-
-def _parse_planner_params(raw: Mapping[str, str | ParamValue]) -> dict[str, ParamValue]:
-    """Command-line strings to numbers or booleans where they read as such."""
-    out: dict[str, ParamValue] = {}
-    for key, value in raw.items():
-        if not isinstance(value, str):
-            out[key] = value
-            continue
-        low = value.lower()
-        if low in ("true", "false"):
-            out[key] = low == "true"
-            continue
-        try:
-            out[key] = int(value)
-        except ValueError:
-            try:
-                out[key] = float(value)
-            except ValueError:
-                out[key] = value
-    return out
 
 
 def run_prepared(

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sat_replay.types import Area, GeoOrigin, ParamValue
+from sat_replay.types import Area, GeoOrigin, ObserverModel, ParamValue, Platform, SensorModel
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,28 @@ class World:
     estimate_rate_hz: float = 1.0
     loiter_radius_m: float = 130.0
     planner_params: Mapping[str, ParamValue] = field(default_factory=dict)
-    """Scenario facts a planner needs (e.g. eta_m, t_end_s), passed in the snapshot."""
+    """The scenario's suggestions for planner parameters (e.g. Table 5.1's eta_m, t_end_s),
+    applied to the keys a planner's ``Params`` has; the user's ``--planner-param`` wins."""
+
+    @property
+    def platform(self) -> Platform:
+        return Platform(self.speed_mps, self.max_turn_rate_rps)
+
+    @property
+    def sensor(self) -> SensorModel:
+        r = tuple(float(v) for v in np.asarray(self.r, dtype=float).ravel())
+        return SensorModel(self.fov_radius_m, self.sensor_period_s, (r[0], r[1], r[2], r[3]))
+
+    def observer_model(self, n_objects: int) -> ObserverModel:
+        """The observers' model as the estimator builds it from this world (Q_k = dt Q)."""
+        return ObserverModel(
+            q=tuple(float(v) for v in np.asarray(self.q_filter, dtype=float).ravel()),
+            dt_s=self.dt_s,
+            nvp_probability=self.nvp_probability,
+            k0_per_m2=self.k0_per_m2,
+            map_q_per_s=self.map_q,
+            n_objects=n_objects,
+        )
 
 
 def rng_stream(seed: int, stream: str) -> np.random.Generator:

@@ -4,7 +4,7 @@ from sat_replay.planning.contract import (
     Planner,
     PlannerFactory,
     PlannerParameterError,
-    take_params,
+    PlannerParams,
 )
 
-__all__ = ["Planner", "PlannerFactory", "PlannerParameterError", "take_params"]
+__all__ = ["Planner", "PlannerFactory", "PlannerParameterError", "PlannerParams"]

@@ -49,9 +49,14 @@ def _load_all() -> dict[str, tuple[PlannerInfo, PlannerFactory]]:
     return found
 
 
+def installed() -> list[tuple[PlannerInfo, PlannerFactory]]:
+    """Every installed planner with its factory, sorted by name."""
+    return sorted(_load_all().values(), key=lambda pair: pair[0].name)
+
+
 def available() -> list[PlannerInfo]:
     """Every installed planner, sorted by name."""
-    return sorted((info for info, _ in _load_all().values()), key=lambda i: i.name)
+    return [info for info, _ in installed()]
 
 
 def parse_ref(ref: str) -> tuple[str, str | None]:

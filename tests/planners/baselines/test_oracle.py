@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 from planners.baselines.oracle import OraclePlanner, best_sequence, time_last
+from planners.baselines.params import OracleParams
 from planners.sat.intercept import intercept
 from sat_replay.types import Area, TargetTruth, TrackEstimate, UavState, WorldSnapshot
+from tests.support.snapshots import snapshot_models
 
 AREA = Area(0.0, 0.0, 2000.0, 1600.0, wrap=True)
 SPEED = 22.0
@@ -88,13 +90,13 @@ def _snapshot(with_truth: bool) -> WorldSnapshot:
         nvp=(),
         grid=None,
         area=AREA,
-        params={"speed_mps": 22.0, "fov_radius_m": 200.0},
+        **snapshot_models(),
         truth=truth if with_truth else None,
     )
 
 
 def test_oracle_plans_waypoints_to_the_true_objects() -> None:
-    planner = OraclePlanner({}, np.random.default_rng(0))
+    planner = OraclePlanner(OracleParams(), np.random.default_rng(0))
     assert OraclePlanner.oracle is True
     plan = planner.plan(_snapshot(True))
     uav = plan.uavs[0]
@@ -107,5 +109,5 @@ def test_oracle_plans_waypoints_to_the_true_objects() -> None:
 
 
 def test_oracle_without_truth_says_so() -> None:
-    plan = OraclePlanner({}, np.random.default_rng(0)).plan(_snapshot(False))
+    plan = OraclePlanner(OracleParams(), np.random.default_rng(0)).plan(_snapshot(False))
     assert plan.stats.status == "fallback" and "truth" in plan.stats.message

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from planners.base import PlannerParameterError
-from planners.sat.planner import SatPlanner, parse_process_noise
+from planners.sat.params import SatParams
+from planners.sat.planner import SatPlanner
 from sat_replay.mission.loop import MissionLoop
+from sat_replay.mission.run import resolve_planner_params
 from sat_replay.mission.world import rng_stream
 from sat_replay.observers.probability_map import default_probability
 from sat_replay.scenarios import get_scenario
@@ -24,6 +26,7 @@ from sat_replay.types import (
     UavState,
     WorldSnapshot,
 )
+from tests.support.snapshots import snapshot_models
 
 AREA = Area(0.0, 0.0, 2200.0, 1600.0, wrap=True)
 STAGES = ["object_nodes", "mpctsp", "traversal", "trail", "ocp"]
@@ -40,7 +43,7 @@ def term(plan: Plan, name: str) -> float:
     return value
 
 
-def _snapshot(tracks, seed: int = 0, t_s: float = 120.0) -> WorldSnapshot:
+def _snapshot(tracks, seed: int = 0, t_s: float = 120.0, q=Q_TABLE_5_1) -> WorldSnapshot:
     rng = np.random.default_rng(seed)
     p0 = default_probability(88, 5 - len(tracks))
     values = tuple((p0 * rng.uniform(0.05, 1.0, 88)).tolist())
@@ -51,21 +54,14 @@ def _snapshot(tracks, seed: int = 0, t_s: float = 120.0) -> WorldSnapshot:
         nvp=(),
         grid=ProbabilityGrid(t_s, 0.0, 0.0, 200.0, 11, 8, values),
         area=AREA,
-        params={
-            "speed_mps": 22.0,
-            "max_turn_rate_rps": 22.0 / 105.8,
-            "fov_radius_m": 200.0,
-            "n_objects": 5,
-            "k0_per_m2": 5e-4,
-            "map_q": 0.01,
-        },
+        **snapshot_models(q=q),
     )
 
 
 @pytest.fixture(scope="module")
 def planner() -> SatPlanner:
     return SatPlanner(
-        {"time_budget_s": 6.0, "pctsp_time_s": 1.0, "ocp_time_s": 2.0}, np.random.default_rng(0)
+        SatParams(time_budget_s=6.0, pctsp_time_s=1.0, ocp_time_s=2.0), np.random.default_rng(0)
     )
 
 
@@ -109,7 +105,7 @@ def test_plan_records_every_stage(planner: SatPlanner, case: str) -> None:
 
 
 def test_no_time_left_falls_back_and_names_the_stage() -> None:
-    tight = SatPlanner({"time_budget_s": 0.2, "ocp_time_s": 2.0}, np.random.default_rng(0))
+    tight = SatPlanner(SatParams(time_budget_s=0.2, ocp_time_s=2.0), np.random.default_rng(0))
     plan = tight.plan(_snapshot(CASES["three_objects"]))
     assert plan.stats.status == "fallback"
     assert plan.stats.message.startswith("mpctsp")
@@ -124,19 +120,23 @@ def test_warm_start_keeps_the_previous_cycle(planner: SatPlanner) -> None:
     assert term(again, "prize") >= term(first, "prize") - 1e-9
 
 
-def test_process_noise_parameter() -> None:
-    np.testing.assert_allclose(parse_process_noise(""), Q_TABLE_5_1)
-    q = parse_process_noise(",".join(str(v) for v in (2 * Q_TABLE_5_1).ravel()))
-    np.testing.assert_allclose(q, 2 * Q_TABLE_5_1)
-    with pytest.raises(PlannerParameterError):
-        parse_process_noise("1, 2, 3")
-    with pytest.raises(PlannerParameterError):
-        SatPlanner({"unknown": 1.0}, np.random.default_rng(0))
+def test_theorem_1_takes_the_filters_process_noise_from_the_snapshot(planner: SatPlanner) -> None:
+    tracks = CASES["one_object"]
+    calm = term(planner.plan(_snapshot(tracks)), "t_ideal.3")
+    noisy = term(planner.plan(_snapshot(tracks, q=10 * Q_TABLE_5_1)), "t_ideal.3")
+    assert noisy < calm  # a noisier filter loses the object sooner (Theorem 1)
+
+
+def test_bad_parameters_are_refused() -> None:
+    with pytest.raises(PlannerParameterError, match="no parameter 'unknown'"):
+        SatParams.parse({"unknown": 1.0})
+    with pytest.raises(PlannerParameterError, match="'ocp_dt_s' must be at most t_end_s"):
+        SatParams(t_end_s=10.0, ocp_dt_s=20.0)
 
 
 def test_event_based_replanning_cuts_the_path_after_the_first_visit() -> None:
     p = SatPlanner(
-        {"event_based": True, "time_budget_s": 6.0, "ocp_time_s": 2.0}, np.random.default_rng(0)
+        SatParams(event_based=True, time_budget_s=6.0, ocp_time_s=2.0), np.random.default_rng(0)
     )
     assert p.replan_period_s == pytest.approx(40.0)
     plan = p.plan(_snapshot([_track(0, (900.0, 500.0), (0.0, 0.0))]))
@@ -146,12 +146,9 @@ def test_event_based_replanning_cuts_the_path_after_the_first_visit() -> None:
 
 def run_mission(seed: int, duration_s: float, **planner_params) -> tuple:
     spec = get_scenario("sat")
-    params = spec.resolve({})
-    params["duration_s"] = duration_s
-    world = spec.build(params, rng_stream(seed, "world"))
-    pp = {k: v for k, v in world.planner_params.items() if k in SatPlanner.defaults}
-    pp.update(planner_params)
-    planner = SatPlanner(pp, rng_stream(seed, "planner"))
+    world = spec.build(spec.resolve({"duration_s": duration_s}), rng_stream(seed, "world"))
+    params = resolve_planner_params(SatParams, world.planner_params, planner_params)
+    planner = SatPlanner(params, rng_stream(seed, "planner"))
     loop = MissionLoop(world, SimulatedSource(world, seed), planner, [], "sat", "1.0.0")
     return loop.run(), planner
 

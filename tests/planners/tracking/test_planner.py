@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from planners.base import Planner, PlannerParameterError
+from planners.tracking.params import TrackingOcpParams
 from planners.tracking.planner import TrackingOcpPlanner
 from sat_replay.types import Area, Plan, TrackEstimate, UavState, WorldSnapshot
+from tests.support.snapshots import snapshot_models
 
 AREA = Area(-500.0, -500.0, 500.0, 500.0)
 
@@ -30,7 +32,14 @@ TRACKS = (
 
 def _snapshot(t_s: float, uav: UavState, previous: Plan | None = None) -> WorldSnapshot:
     return WorldSnapshot(
-        t_s=t_s, uavs=(uav,), tracks=TRACKS, nvp=(), grid=None, area=AREA, previous_plan=previous
+        t_s=t_s,
+        uavs=(uav,),
+        tracks=TRACKS,
+        nvp=(),
+        grid=None,
+        area=AREA,
+        **snapshot_models(),
+        previous_plan=previous,
     )
 
 
@@ -39,18 +48,18 @@ def _uav(t_s: float, x: float, y: float, heading: float) -> UavState:
 
 
 def test_planner_satisfies_the_protocol() -> None:
-    p = TrackingOcpPlanner({}, np.random.default_rng(0))
+    p = TrackingOcpPlanner(TrackingOcpParams(), np.random.default_rng(0))
     assert isinstance(p, Planner)
     assert (p.name, p.oracle) == ("tracking-ocp", False)
     assert p.replan_period_s == 20.0
-    with pytest.raises(PlannerParameterError, match="no parameter"):
-        TrackingOcpPlanner({"mu4": 1.0}, np.random.default_rng(0))
-    with pytest.raises(PlannerParameterError, match="strategy"):
-        TrackingOcpPlanner({"strategy": "magic"}, np.random.default_rng(0))
+    with pytest.raises(PlannerParameterError, match="no parameter 'mu4'"):
+        TrackingOcpParams.parse({"mu4": 1.0})
+    with pytest.raises(PlannerParameterError, match="'strategy' must be one of"):
+        TrackingOcpParams.parse({"strategy": "magic"})
 
 
 def test_plan_is_valid_and_warm_starts() -> None:
-    p = TrackingOcpPlanner({}, np.random.default_rng(0))
+    p = TrackingOcpPlanner(TrackingOcpParams(), np.random.default_rng(0))
     plan = p.plan(_snapshot(0.0, _uav(0.0, 0.0, -500.0, math.pi / 2)))
     assert plan.planner == "tracking-ocp" and plan.stats.status == "optimal", plan.stats.message
     path = np.asarray(plan.uavs[0].path)
@@ -77,10 +86,10 @@ def test_plan_is_valid_and_warm_starts() -> None:
 
 
 def test_slow_solve_falls_back_to_previous_remainder() -> None:
-    ok = TrackingOcpPlanner({}, np.random.default_rng(0)).plan(
+    ok = TrackingOcpPlanner(TrackingOcpParams(), np.random.default_rng(0)).plan(
         _snapshot(0.0, _uav(0.0, 0.0, -500.0, math.pi / 2))
     )
-    slow = TrackingOcpPlanner({"max_solve_s": 1e-6}, np.random.default_rng(0))
+    slow = TrackingOcpPlanner(TrackingOcpParams(max_solve_s=1e-6), np.random.default_rng(0))
     x, y = ok.uavs[0].path[5]
     plan = slow.plan(_snapshot(10.0, _uav(10.0, x, y, math.pi / 2), ok))
     assert plan.stats.status == "fallback"
@@ -91,7 +100,7 @@ def test_slow_solve_falls_back_to_previous_remainder() -> None:
 
 def test_infeasible_start_falls_back_and_says_so() -> None:
     """Far outside the area and flying away, no path can meet the bounds (4.4c-d)."""
-    p = TrackingOcpPlanner({"max_solve_s": 20.0}, np.random.default_rng(0))
+    p = TrackingOcpPlanner(TrackingOcpParams(max_solve_s=20.0), np.random.default_rng(0))
     plan = p.plan(_snapshot(0.0, _uav(0.0, 0.0, 900.0, math.pi / 2)))
     assert plan.stats.status == "fallback"
     assert "infeasible" in plan.stats.message or "failed" in plan.stats.message
@@ -101,8 +110,9 @@ def test_infeasible_start_falls_back_and_says_so() -> None:
 
 
 def test_no_tracks_gives_a_stated_fallback() -> None:
-    p = TrackingOcpPlanner({}, np.random.default_rng(0))
-    snap = WorldSnapshot(0.0, (_uav(0.0, 0.0, -500.0, math.pi / 2),), (), (), None, AREA)
+    p = TrackingOcpPlanner(TrackingOcpParams(), np.random.default_rng(0))
+    uavs = (_uav(0.0, 0.0, -500.0, math.pi / 2),)
+    snap = WorldSnapshot(0.0, uavs, (), (), None, AREA, **snapshot_models())
     plan = p.plan(snap)
     assert plan.stats.status == "fallback" and "no tracks" in plan.stats.message
     assert len(plan.uavs[0].path) > 2

@@ -15,8 +15,10 @@ from planners.visitation.milp import (
     scaling_mu,
     solve_visitation,
 )
+from planners.visitation.params import VisitationParams
 from planners.visitation.planner import VisitationPlanner, kept_icebergs
 from sat_replay.types import Area, TrackEstimate, UavState, WorldSnapshot
+from tests.support.snapshots import snapshot_models
 
 
 def random_problem(seed: int, n_uav: int, n_ice: int) -> VisitationProblem:
@@ -101,14 +103,16 @@ def snapshot(tracks: tuple[TrackEstimate, ...], uavs: tuple[UavState, ...]) -> W
         (),
         None,
         Area(0, 0, 1500, 1500),
-        params={"speed_mps": 22.0, "max_turn_rate_rps": 22.0 / 105.0},
+        **snapshot_models(turn_radius_m=105.0),
     )
 
 
 def test_planner_gives_each_uav_a_sequence_and_the_idle_one_the_nearest() -> None:
     uavs = (UavState(0, 0.0, 0.0, 0.0, 0.0, 22.0), UavState(1, 0.0, 1400.0, 1400.0, 0.0, 22.0))
     tracks = (track(7, 100.0, 0.0, 50.0),)  # one iceberg, two UAVs: UAV 1 is left without one
-    plan = VisitationPlanner({}, np.random.default_rng(0)).plan(snapshot(tracks, uavs))
+    plan = VisitationPlanner(VisitationParams(), np.random.default_rng(0)).plan(
+        snapshot(tracks, uavs)
+    )
     assert plan.stats.status == "optimal"
     assert [u.order for u in plan.uavs] == [(7,), (7,)]
     assert plan.uavs[0].waypoints[0].target_id == 7
@@ -116,7 +120,9 @@ def test_planner_gives_each_uav_a_sequence_and_the_idle_one_the_nearest() -> Non
 
 
 def test_event_based_mode_replans_on_loiter() -> None:
-    p = VisitationPlanner({"event_based": True, "loiter_s": 30.0}, np.random.default_rng(0))
+    p = VisitationPlanner(
+        VisitationParams(event_based=True, loiter_s=30.0), np.random.default_rng(0)
+    )
     assert p.replan_on == {"loiter_started"} and math.isinf(p.replan_period_s)
     tracks = (track(1, 500.0, 0.0, 10.0), track(2, 900.0, 0.0, 10.0))
     plan = p.plan(snapshot(tracks, (UavState(0, 0.0, 0.0, 0.0, 0.0, 22.0),)))
@@ -126,7 +132,7 @@ def test_event_based_mode_replans_on_loiter() -> None:
 def test_bad_planner_parameters_are_refused() -> None:
     from planners.base import PlannerParameterError
 
-    with pytest.raises(PlannerParameterError, match="formulation"):
-        VisitationPlanner({"formulation": "magic"}, np.random.default_rng(0))
+    with pytest.raises(PlannerParameterError, match="'formulation' must be one of position, mtz"):
+        VisitationParams.parse({"formulation": "magic"})
     with pytest.raises(PlannerParameterError, match="no parameter 'speed'"):
-        VisitationPlanner({"speed": 3}, np.random.default_rng(0))
+        VisitationParams.parse({"speed": 3})
