@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from sat_replay.errors import ParameterError, PlannerError
 from sat_replay.planning import registry
 from sat_replay.scenarios import get_scenario
-from sat_replay.scenarios.base import parse_value
 from sat_replay.types import ParamValue
 
 Setting = tuple[tuple[str, ParamValue], ...]
@@ -61,7 +60,7 @@ class RunTask:
 class CampaignSpec:
     """A campaign: a scenario, planners, grid axes, runs per setting and a campaign seed.
 
-    ``axes`` holds each ``--set`` key with its values parsed to the scenario default's type;
+    ``axes`` holds each ``--set`` key with its values parsed to the scenario parameter's type;
     a single value is an axis of length one. ``planner_params`` maps planner name to its
     ``key=value`` strings. ``duration_s`` of None means the scenario's own duration.
     """
@@ -132,8 +131,8 @@ def _log_path(log_dir: str, planner: str, setting: Setting, run: int) -> str:
 
 def parse_axes(scenario: str, assignments: Sequence[str]) -> tuple[tuple[str, tuple], ...]:
     """``["area_x=1000,1200", "objects=5"]`` -> typed axes; a key twice or an empty list is an
-    error naming it; values are parsed to the scenario default's type (so 1000 and 1000.0 are
-    the same setting and the same seed)."""
+    error naming it; values are parsed and range-checked by the scenario's parameters (so 1000
+    and 1000.0 are the same setting and the same seed)."""
     spec = get_scenario(scenario)
     axes: dict[str, tuple[ParamValue, ...]] = {}
     for item in assignments:
@@ -143,13 +142,10 @@ def parse_axes(scenario: str, assignments: Sequence[str]) -> tuple[tuple[str, tu
             raise ParameterError(f"--set expects key=v1,v2,..., got {item!r}")
         if key in axes:
             raise ParameterError(f"--set gives {key!r} twice; put all its values in one list")
-        if key not in spec.defaults:
-            known = ", ".join(sorted(spec.defaults))
-            raise ParameterError(f"scenario {scenario!r} has no parameter {key!r} (known: {known})")
         parts = [p.strip() for p in raw.split(",")]
         if not parts or any(not p for p in parts):
             raise ParameterError(f"--set {key}: empty value in {raw!r}")
-        values = tuple(parse_value(key, p, spec.defaults[key]) for p in parts)
+        values = tuple(spec.params_type.parse_value(key, p) for p in parts)
         if len(set(values)) != len(values):
             raise ParameterError(f"--set {key}: a value is listed twice in {raw!r}")
         axes[key] = values

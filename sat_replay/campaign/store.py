@@ -58,7 +58,7 @@ def _dtype(value: Any) -> pl.DataType:
 
 def result_schema(scenario: str, axis_keys: Sequence[str]) -> dict[str, pl.DataType]:
     """Column name -> type of a campaign's rows; grid columns take the scenario default's type."""
-    defaults = get_scenario(scenario).defaults
+    defaults = get_scenario(scenario).params_type().as_dict()
     schema: dict[str, pl.DataType] = {
         "planner": pl.String(),
         "planner_version": pl.String(),

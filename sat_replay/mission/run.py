@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TypeVar
 
 from sat_replay import __version__
-from sat_replay.errors import ParameterError, PlannerError
+from sat_replay.errors import PlannerError
 from sat_replay.mission.loop import MissionLoop, MissionResult, Sink
 from sat_replay.mission.recorder_process import open_recorder
 from sat_replay.mission.world import World, rng_stream
@@ -64,9 +64,7 @@ def prepare(
     spec = get_scenario(scenario)
     params = spec.resolve(overrides)
     if duration_s is not None:
-        if duration_s <= 0:
-            raise ParameterError(f"--duration must be positive, got {duration_s}")
-        params["duration_s"] = float(duration_s)
+        params = spec.params_type.parse({"duration_s": duration_s}, base=params)
     world = spec.build(params, rng_stream(seed, "world"))
     config = MissionConfig(
         scenario=scenario,
@@ -75,7 +73,7 @@ def prepare(
         planner="",
         planner_version="",
         origin=world.origin,
-        params=params,
+        params=params.as_dict(),
         software=software_versions(),
         source=source,
         provenance=dict(provenance or {}),

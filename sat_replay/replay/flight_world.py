@@ -61,7 +61,7 @@ def imported_world(config: MissionConfig, extent: FlightExtent) -> World:
         wrap=False,
     )
     speed = max(extent.speed_mps, 1.0)
-    planner_params: dict[str, ParamValue] = {"fov_radius_m": fov, "turn_radius_m": turn_radius}
+    planner_params: dict[str, ParamValue] = {}
     if stationary:
         planner_params.update(loiter_s=_param(params, "targets_scenario.loiter_s", 30.0))
     return World(

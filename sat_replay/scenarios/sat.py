@@ -7,14 +7,17 @@ Y = 1600 m, periodic boundary (objects wrap, the sensor sees across the edges), 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from sat_replay.mission.world import UavStart, World
 from sat_replay.models.uav import turn_rate_limit
-from sat_replay.scenarios.base import Scenario, require
-from sat_replay.types import Area, GeoOrigin, ParamValue
+from sat_replay.params import DIMENSIONLESS, Params, param
+from sat_replay.scenarios import fields
+from sat_replay.scenarios.base import Scenario
+from sat_replay.types import Area, GeoOrigin
 
 # Table 5.1: process noise variance Q (continuous, (5.1)) and measurement noise R.
 Q_TABLE_5_1 = 1e-4 * np.array(
@@ -22,84 +25,108 @@ Q_TABLE_5_1 = 1e-4 * np.array(
 )
 R_TABLE_5_1 = np.array([[5.0, 2.5], [2.5, 5.0]])
 
-DEFAULTS: dict[str, ParamValue] = {
-    "area_x": 2000.0,
-    "area_y": 1600.0,
-    "objects": 5,
-    "uav_x_m": 150.0,
-    "uav_y_m": 200.0,
-    "uav_heading_rad": 0.0,
-    "speed_mps": 22.0,
-    "turn_radius_m": 105.8,
-    "fov_radius_m": 200.0,
-    "v_max_mps": 3.0,
-    "dt_s": 0.1,
-    "sensor_period_s": 0.1,
-    "duration_s": 1800.0,
-    "wrap": True,
-    "k0_per_m2": 5e-4,
-    "map_q": 0.01,
-    "eta_m": 150.0,
-    "t_end_s": 100.0,
-    "dt_sim_s": 40.0,
-    "nvp_probability": 0.85,
-    "estimate_rate_hz": 1.0,
-    "latitude_deg": 71.29,
-    "longitude_deg": 22.30,
-}
+
+@dataclass(frozen=True)
+class SatScenarioParams(Params):
+    owner = "scenario 'sat'"
+
+    area_x: float = param(2000.0, "width X of the area (Table 5.1)", "m", min=1000.0, max=2200.0)
+    area_y: float = param(1600.0, "height Y of the area (Table 5.1)", "m", min=100.0, max=5000.0)
+    objects: int = param(5, "objects to search for and track", DIMENSIONLESS, min=0, max=100)
+    uav_x_m: float = param(150.0, "UAV start, x (inside the area)", "m", min=0.0, max=5000.0)
+    uav_y_m: float = param(200.0, "UAV start, y (inside the area)", "m", min=0.0, max=5000.0)
+    uav_heading_rad: float = param(
+        0.0, "UAV start heading from the x axis", "rad", min=-math.pi, max=math.pi
+    )
+    speed_mps: float = fields.speed_mps(22.0)
+    turn_radius_m: float = fields.turn_radius_m(105.8)
+    fov_radius_m: float = param(
+        200.0, "sensor FOV radius, also the map's cell size (5.7)", "m", min=20.0, max=1000.0
+    )
+    v_max_mps: float = fields.v_max_mps(3.0)
+    dt_s: float = fields.dt_s(0.1)
+    sensor_period_s: float = fields.sensor_period_s(0.1)
+    duration_s: float = fields.duration_s(1800.0)
+    wrap: bool = param(True, "periodic boundary: objects leave one side and enter the other")
+    k0_per_m2: float = param(
+        5e-4, "the map's sensor constant k0 (5.30)", "1/m^2", min=0.0, min_open=True, max=1.0
+    )
+    map_q: float = param(
+        0.01, "the map's diffusion rate q (5.31)", "1/s", min=0.0, min_open=True, max=1.0
+    )
+    eta_m: float = param(150.0, "suggested margin eta (Table 5.1)", "m", min=0.0, max=2000.0)
+    t_end_s: float = param(
+        100.0, "suggested OCP horizon t_end (Table 5.1)", "s", min=0.0, min_open=True, max=1800.0
+    )
+    dt_sim_s: float = param(
+        40.0, "suggested replanning period (Table 5.1)", "s", min=0.0, min_open=True, max=3600.0
+    )
+    nvp_probability: float = param(
+        0.85,
+        "probability p of Theorem 1's visitation periods",
+        DIMENSIONLESS,
+        min=0.0,
+        min_open=True,
+        max=1.0,
+        max_open=True,
+    )
+    estimate_rate_hz: float = fields.estimate_rate_hz(1.0)
+    latitude_deg: float = fields.latitude_deg(71.29)
+    longitude_deg: float = fields.longitude_deg(22.30)
+
+    def validate(self) -> None:
+        fields.check_time_steps(
+            self, self.dt_s, self.sensor_period_s, self.duration_s, self.estimate_rate_hz
+        )
+        if self.uav_x_m > self.area_x:
+            self.fail(
+                "uav_x_m", f"must be inside the area (<= {self.area_x:g} m), got {self.uav_x_m:g}"
+            )
+        if self.uav_y_m > self.area_y:
+            self.fail(
+                "uav_y_m", f"must be inside the area (<= {self.area_y:g} m), got {self.uav_y_m:g}"
+            )
 
 
-def build(params: Mapping[str, ParamValue], rng: np.random.Generator) -> World:
-    area_x, area_y = float(params["area_x"]), float(params["area_y"])
-    n = int(params["objects"])
-    v_max = float(params["v_max_mps"])
-    require(area_x > 0 and area_y > 0, "area_x", "the area must have positive size")
-    require(0 <= n <= 100, "objects", "must be between 0 and 100")
-    require(float(params["dt_s"]) > 0, "dt_s", "must be positive")
-    area = Area(0.0, 0.0, area_x, area_y, wrap=bool(params["wrap"]))
+def build(params: SatScenarioParams, rng: np.random.Generator) -> World:
+    p = params
+    n = p.objects
+    area = Area(0.0, 0.0, p.area_x, p.area_y, wrap=p.wrap)
     states = np.column_stack(
         [
-            rng.uniform(0, area_x, n),
-            rng.uniform(0, area_y, n),
-            rng.uniform(-v_max, v_max, n),
-            rng.uniform(-v_max, v_max, n),
+            rng.uniform(0, p.area_x, n),
+            rng.uniform(0, p.area_y, n),
+            rng.uniform(-p.v_max_mps, p.v_max_mps, n),
+            rng.uniform(-p.v_max_mps, p.v_max_mps, n),
         ]
     )
-    speed = float(params["speed_mps"])
     return World(
         area=area,
-        origin=GeoOrigin(float(params["latitude_deg"]), float(params["longitude_deg"]), 0.0),
-        dt_s=float(params["dt_s"]),
-        duration_s=float(params["duration_s"]),
-        uavs=(
-            UavStart(
-                float(params["uav_x_m"]), float(params["uav_y_m"]), float(params["uav_heading_rad"])
-            ),
-        ),
-        speed_mps=speed,
-        max_turn_rate_rps=turn_rate_limit(speed, float(params["turn_radius_m"])),
-        fov_radius_m=float(params["fov_radius_m"]),
-        sensor_period_s=float(params["sensor_period_s"]),
+        origin=GeoOrigin(p.latitude_deg, p.longitude_deg, 0.0),
+        dt_s=p.dt_s,
+        duration_s=p.duration_s,
+        uavs=(UavStart(p.uav_x_m, p.uav_y_m, p.uav_heading_rad),),
+        speed_mps=p.speed_mps,
+        max_turn_rate_rps=turn_rate_limit(p.speed_mps, p.turn_radius_m),
+        fov_radius_m=p.fov_radius_m,
+        sensor_period_s=p.sensor_period_s,
         r=R_TABLE_5_1,
         q_truth=Q_TABLE_5_1,
         q_filter=Q_TABLE_5_1,
-        v_range_mps=(-v_max, v_max),
+        v_range_mps=(-p.v_max_mps, p.v_max_mps),
         target_ids=tuple(range(n)),
         target_states=states,
         use_probability_map=True,
-        k0_per_m2=float(params["k0_per_m2"]),
-        map_q=float(params["map_q"]),
-        nvp_probability=float(params["nvp_probability"]),
-        estimate_rate_hz=float(params["estimate_rate_hz"]),
-        loiter_radius_m=1.2 * float(params["turn_radius_m"]),
+        k0_per_m2=p.k0_per_m2,
+        map_q=p.map_q,
+        nvp_probability=p.nvp_probability,
+        estimate_rate_hz=p.estimate_rate_hz,
+        loiter_radius_m=1.2 * p.turn_radius_m,
         planner_params={
-            "eta_m": float(params["eta_m"]),
-            "t_end_s": float(params["t_end_s"]),
-            "dt_sim_s": float(params["dt_sim_s"]),
-            "fov_radius_m": float(params["fov_radius_m"]),
-            "turn_radius_m": float(params["turn_radius_m"]),
-            "k0_per_m2": float(params["k0_per_m2"]),
-            "map_q": float(params["map_q"]),
+            "eta_m": p.eta_m,
+            "t_end_s": p.t_end_s,
+            "dt_sim_s": p.dt_sim_s,
+            "k0_per_m2": p.k0_per_m2,  # the sensor kernel of a planner's own model (4.5b)
         },
     )
 
@@ -107,7 +134,7 @@ def build(params: Mapping[str, ParamValue], rng: np.random.Generator) -> World:
 SCENARIO = Scenario(
     name="sat",
     description="Search and track, Table 5.1: 1 UAV, 5 objects, X x 1600 m periodic area, 1800 s",
-    defaults=DEFAULTS,
+    params_type=SatScenarioParams,
     build=build,
     default_planner="lawnmower",
 )

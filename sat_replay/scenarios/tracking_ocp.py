@@ -14,42 +14,91 @@ the kernel exp(-k0 d^2) of (4.5b) falls to a half), measuring at 1 Hz with R = r
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
 from sat_replay.mission.world import KnownTrack, UavStart, World
-from sat_replay.scenarios.base import Scenario, require
-from sat_replay.types import Area, GeoOrigin, ParamValue
+from sat_replay.params import DIMENSIONLESS, Params, param
+from sat_replay.scenarios import fields
+from sat_replay.scenarios.base import Scenario
+from sat_replay.types import Area, GeoOrigin
 
 G_MPS2 = 9.81
 
-DEFAULTS: dict[str, ParamValue] = {
-    "icebergs": 5,
-    "half_size_m": 500.0,
-    "speed_mps": 22.0,
-    "bank_deg": 25.0,
-    "fov_radius_m": 150.0,
-    "v_max_mps": 0.2,
-    "p0_min_m2": 100.0,
-    "p0_max_m2": 300.0,
-    "q0_m2": 1.0,
-    "r_m2": 5e3,
-    "k0": 3.3e-5,
-    "dt_s": 0.1,
-    "sensor_period_s": 1.0,
-    "duration_s": 300.0,
-    "estimate_rate_hz": 1.0,
-    "latitude_deg": 69.65,
-    "longitude_deg": 18.96,
-}
+
+@dataclass(frozen=True)
+class TrackingOcpScenarioParams(Params):
+    owner = "scenario 'tracking-ocp'"
+
+    icebergs: int = param(5, "icebergs to track", DIMENSIONLESS, min=1, max=30)
+    half_size_m: float = param(
+        500.0, "half the side of the square area (Table 4.1)", "m", min=50.0, max=5000.0
+    )
+    speed_mps: float = fields.speed_mps(22.0)
+    bank_deg: float = param(
+        25.0,
+        "bank angle of u_max = g/U tan(phi) (Table 4.1)",
+        "deg",
+        min=0.0,
+        min_open=True,
+        max=80.0,
+    )
+    fov_radius_m: float = fields.fov_radius_m(150.0)
+    v_max_mps: float = fields.v_max_mps(0.2)
+    p0_min_m2: float = param(
+        100.0,
+        "initial uncertainty p0 is drawn in [p0_min, p0_max] (Table 4.1)",
+        "m^2",
+        min=0.0,
+        max=1e6,
+    )
+    p0_max_m2: float = param(
+        300.0,
+        "initial uncertainty p0 is drawn in [p0_min, p0_max] (Table 4.1)",
+        "m^2",
+        min=0.0,
+        max=1e6,
+    )
+    q0_m2: float = param(
+        1.0,
+        "icebergs' random walk and the filter's process noise q0 (4.6a)",
+        "m^2",
+        min=0.0,
+        max=1e6,
+    )
+    r_m2: float = param(
+        5e3, "measurement noise r, R = r I (Table 4.1)", "m^2", min=0.0, min_open=True, max=1e9
+    )
+    k0: float = param(
+        3.3e-5,
+        "sensor kernel constant k0 of exp(-k0 d^2) (4.5b)",
+        "1/m^2",
+        min=0.0,
+        min_open=True,
+        max=1.0,
+    )
+    dt_s: float = fields.dt_s(0.1)
+    sensor_period_s: float = fields.sensor_period_s(1.0)
+    duration_s: float = fields.duration_s(300.0)
+    estimate_rate_hz: float = fields.estimate_rate_hz(1.0)
+    latitude_deg: float = fields.latitude_deg(69.65)
+    longitude_deg: float = fields.longitude_deg(18.96)
+
+    def validate(self) -> None:
+        fields.check_time_steps(
+            self, self.dt_s, self.sensor_period_s, self.duration_s, self.estimate_rate_hz
+        )
+        if self.p0_min_m2 > self.p0_max_m2:
+            self.fail(
+                "p0_min_m2",
+                f"must be at most p0_max_m2 ({self.p0_max_m2:g}), got {self.p0_min_m2:g}",
+            )
 
 
-def build(params: Mapping[str, ParamValue], rng: np.random.Generator) -> World:
-    n = int(params["icebergs"])
-    half = float(params["half_size_m"])
-    require(1 <= n <= 30, "icebergs", "must be between 1 and 30")
-    v_max = float(params["v_max_mps"])
+def build(params: TrackingOcpScenarioParams, rng: np.random.Generator) -> World:
+    p = params
+    n, half, v_max = p.icebergs, p.half_size_m, p.v_max_mps
     truth = np.column_stack(
         [
             rng.uniform(-half, half, n),
@@ -58,27 +107,25 @@ def build(params: Mapping[str, ParamValue], rng: np.random.Generator) -> World:
             rng.uniform(-v_max, v_max, n),
         ]
     )
-    p0 = rng.uniform(float(params["p0_min_m2"]), float(params["p0_max_m2"]), n)
+    p0 = rng.uniform(p.p0_min_m2, p.p0_max_m2, n)
     known = []
     for i in range(n):
         mean = truth[i].copy()
         mean[:2] += rng.normal(0.0, math.sqrt(p0[i]), 2)
         known.append(KnownTrack(i, mean, np.diag([p0[i], p0[i], 1e-4, 1e-4])))
-    q0 = float(params["q0_m2"])
-    speed = float(params["speed_mps"])
-    u_max = G_MPS2 / speed * math.tan(math.radians(float(params["bank_deg"])))  # Table 4.1
-    q = np.diag([q0, q0, 0.0, 0.0])
+    u_max = G_MPS2 / p.speed_mps * math.tan(math.radians(p.bank_deg))  # Table 4.1
+    q = np.diag([p.q0_m2, p.q0_m2, 0.0, 0.0])
     return World(
         area=Area(-half, -half, half, half, wrap=False),
-        origin=GeoOrigin(float(params["latitude_deg"]), float(params["longitude_deg"]), 0.0),
-        dt_s=float(params["dt_s"]),
-        duration_s=float(params["duration_s"]),
+        origin=GeoOrigin(p.latitude_deg, p.longitude_deg, 0.0),
+        dt_s=p.dt_s,
+        duration_s=p.duration_s,
         uavs=(UavStart(0.0, -half, math.pi / 2),),
-        speed_mps=speed,
+        speed_mps=p.speed_mps,
         max_turn_rate_rps=u_max,
-        fov_radius_m=float(params["fov_radius_m"]),
-        sensor_period_s=float(params["sensor_period_s"]),
-        r=float(params["r_m2"]) * np.eye(2),
+        fov_radius_m=p.fov_radius_m,
+        sensor_period_s=p.sensor_period_s,
+        r=p.r_m2 * np.eye(2),
         q_truth=q,
         q_filter=q,
         v_range_mps=(-v_max, v_max),
@@ -86,14 +133,13 @@ def build(params: Mapping[str, ParamValue], rng: np.random.Generator) -> World:
         target_states=truth,
         known_tracks=tuple(known),
         use_probability_map=False,
-        estimate_rate_hz=float(params["estimate_rate_hz"]),
-        loiter_radius_m=1.2 * speed / u_max,
+        estimate_rate_hz=p.estimate_rate_hz,
+        loiter_radius_m=1.2 * p.speed_mps / u_max,
         planner_params={
-            "k0": float(params["k0"]),
-            "q0_m2": q0,
-            "r_m2": float(params["r_m2"]),
-            "turn_radius_m": speed / u_max,
-            "fov_radius_m": float(params["fov_radius_m"]),
+            "k0_per_m2": p.k0,
+            "q0_m2": p.q0_m2,
+            "r_m2": p.r_m2,
+            "max_bank_deg": p.bank_deg,
         },
     )
 
@@ -101,7 +147,7 @@ def build(params: Mapping[str, ParamValue], rng: np.random.Generator) -> World:
 SCENARIO = Scenario(
     name="tracking-ocp",
     description="Chapter 4 tracking case, Table 4.1: 1 UAV, N icebergs in a 1 km square",
-    defaults=DEFAULTS,
+    params_type=TrackingOcpScenarioParams,
     build=build,
     default_planner="tracking-ocp",
 )

@@ -59,13 +59,22 @@ def test_values_take_the_scenario_types() -> None:
     ("items", "fragment"),
     [
         (["nope=1"], "no parameter 'nope'"),
-        (["objects=2.5"], "'objects' must be int"),
+        (["objects=2.5"], "'objects' must be an integer"),
+        (["area_x=1000,99999"], r"'area_x' must be in \[1000, 2200\] m, got '99999'"),
         (["area_x=1000", "area_x=1200"], "twice"),
         (["area_x=1000,,1200"], "empty value"),
         (["area_x=1000,1000.0"], "listed twice"),
         (["area_x"], "key=v1,v2"),
     ],
-    ids=["unknown-key", "bad-type", "axis-twice", "empty-item", "duplicate-value", "no-equals"],
+    ids=[
+        "unknown-key",
+        "bad-type",
+        "out-of-range",
+        "axis-twice",
+        "empty-item",
+        "duplicate-value",
+        "no-equals",
+    ],
 )
 def test_bad_axes_name_the_parameter(items: list[str], fragment: str) -> None:
     with pytest.raises(ParameterError, match=fragment):

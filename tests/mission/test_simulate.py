@@ -82,7 +82,52 @@ def test_simulate_cli_json_summary(tmp_path: Path) -> None:
             ["simulate", "sat", "--planner", "nope", "--out", "x.mcap"],
             "planner 'nope' is not installed",
         ),
-        (["simulate", "sat", "--set", "objects=many", "--out", "x.mcap"], "'objects' must be int"),
+        (
+            ["simulate", "sat", "--set", "objects=many", "--out", "x.mcap"],
+            "'objects' must be an integer",
+        ),
+        (
+            ["simulate", "sat", "--set", "area_x=99999", "--out", "x.mcap"],
+            "scenario 'sat': parameter 'area_x' must be in [1000, 2200] m, got '99999'",
+        ),
+        (
+            ["simulate", "sat", "--set", "duration_s=-1", "--out", "x.mcap"],
+            "scenario 'sat': parameter 'duration_s' must be in (0, 86400] s, got '-1'",
+        ),
+        (
+            ["simulate", "sat", "--duration", "-5", "--out", "x.mcap"],
+            "scenario 'sat': parameter 'duration_s' must be in (0, 86400] s, got -5.0",
+        ),
+        (
+            ["simulate", "boat", "--set", "uavs=2", "--out", "x.mcap"],
+            "scenario 'boat': parameter 'uavs' must be one of 1, 3, got '2'",
+        ),
+        (
+            [
+                "simulate",
+                "sat",
+                "--planner",
+                "sat",
+                "--planner-param",
+                "time_budget_s=-1",
+                "--out",
+                "x.mcap",
+            ],
+            "planner 'sat': parameter 'time_budget_s' must be in (0, 600] s, got '-1'",
+        ),
+        (
+            [
+                "simulate",
+                "sat",
+                "--planner",
+                "random",
+                "--planner-param",
+                "renew_s=30",
+                "--out",
+                "x.mcap",
+            ],
+            "planner 'random' has no parameter 'renew_s' (known: give_up_s)",
+        ),
         (["simulate", "sat", "--planner", "lawnmower@9.9", "--out", "x.mcap"], "lawnmower@9.9"),
     ],
 )

@@ -42,17 +42,22 @@ def test_tracking_ocp_turn_rate_is_table_4_1() -> None:
 def test_boat_uavs_option() -> None:
     spec = get_scenario("boat")
     assert len(spec.build(spec.resolve({"uavs": "1"}), rng_stream(0, "world")).uavs) == 1
-    with pytest.raises(ParameterError, match="uavs"):
-        spec.build(spec.resolve({"uavs": "4"}), rng_stream(0, "world"))
+    for refused in ("2", "4"):
+        with pytest.raises(ParameterError, match="'uavs' must be one of 1, 3"):
+            spec.resolve({"uavs": refused})
 
 
 @pytest.mark.parametrize(
     ("overrides", "match"),
     [
         ({"nope": "1"}, "no parameter 'nope'"),
-        ({"objects": "five"}, "'objects' must be int"),
-        ({"area_x": "nan"}, "'area_x' must be float"),
-        ({"wrap": "maybe"}, "'wrap' must be bool"),
+        ({"objects": "five"}, "'objects' must be an integer"),
+        ({"area_x": "nan"}, "'area_x' must be a finite number"),
+        ({"area_x": "99999"}, r"'area_x' must be in \[1000, 2200\] m"),
+        ({"duration_s": "-1"}, r"'duration_s' must be in \(0, 86400\] s"),
+        ({"wrap": "maybe"}, "'wrap' must be true or false"),
+        ({"dt_s": "0.5", "sensor_period_s": "0.1"}, "'sensor_period_s' must be at least dt_s"),
+        ({"uav_x_m": "1500", "area_x": "1200"}, "'uav_x_m' must be inside the area"),
     ],
 )
 def test_bad_overrides_name_the_key(overrides: dict[str, str], match: str) -> None:
