@@ -27,6 +27,7 @@ def _register_commands() -> None:
         log_commands,
         planner_commands,
         replay_commands,
+        scenario_commands,
         sim_commands,
         view_commands,
     )
