@@ -39,7 +39,7 @@ class SatParams(PlannerParams):
         "s",
         min=0.0,
         min_open=True,
-        max=1800.0,
+        max=600.0,
     )
     eta_m: float = param(
         150.0, "margin eta the path may leave the area by (5.29d-e)", "m", min=0.0, max=2000.0

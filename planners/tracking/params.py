@@ -48,7 +48,7 @@ class TrackingOcpParams(PlannerParams):
         min_open=True,
         max=1.0,
     )
-    dt_s: float = param(2.0, "interval of the OCP's time grid", "s", min=0.1, max=60.0)
+    dt_s: float = param(2.0, "interval of the OCP's time grid", "s", min=0.5, max=60.0)
     max_bank_deg: float = param(
         25.0,
         "bank angle of u_max = g/U tan(phi) (Table 4.1)",
@@ -65,9 +65,9 @@ class TrackingOcpParams(PlannerParams):
         max=2000.0,
     )
     horizon_s: float = param(
-        0.0, "OCP horizon; 0: T_est (4.5) at every replan", "s", min=0.0, max=3600.0
+        0.0, "OCP horizon; 0: T_est (4.5) at every replan", "s", min=0.0, max=1800.0
     )
-    min_horizon_s: float = param(60.0, "shortest OCP horizon", "s", min=0.0, max=3600.0)
+    min_horizon_s: float = param(60.0, "shortest OCP horizon", "s", min=0.0, max=1800.0)
     interval_multiple: int = param(
         8,
         "round the interval count up to a multiple of this (fewer NLPs to build)",

@@ -56,7 +56,7 @@ class SatScenarioParams(Params):
     )
     eta_m: float = param(150.0, "suggested margin eta (Table 5.1)", "m", min=0.0, max=2000.0)
     t_end_s: float = param(
-        100.0, "suggested OCP horizon t_end (Table 5.1)", "s", min=0.0, min_open=True, max=1800.0
+        100.0, "suggested OCP horizon t_end (Table 5.1)", "s", min=0.0, min_open=True, max=600.0
     )
     dt_sim_s: float = param(
         40.0, "suggested replanning period (Table 5.1)", "s", min=0.0, min_open=True, max=3600.0
