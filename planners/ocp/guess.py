@@ -23,6 +23,7 @@ import numpy as np
 from planners.ocp.problem import OcpInstance
 from planners.ocp.result import Trajectory
 from planners.ocp.structured import stage_stepper
+from sat_replay.angles import wrap_pi
 
 ControlLaw = Callable[[float, np.ndarray], float]
 """u = law(t_s, x) with x = (x, y, psi, p...)."""
@@ -31,11 +32,6 @@ PURSUIT_GAIN_PER_S = 1.0
 BRUTE_FORCE_MAX = 5
 """Routes over at most this many targets are found by trying every order."""
 """Heading-error gain of the pursuit law (rad/s per rad), saturated at u_max."""
-
-
-def wrap_angle(a: float) -> float:
-    """The angle in [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def rollout(instance: OcpInstance, law: ControlLaw) -> Trajectory:
@@ -72,7 +68,7 @@ def _heading_law(
         inside = b.x_min_m <= ahead_x <= b.x_max_m and b.y_min_m <= ahead_y <= b.y_max_m
         target = aim(t_s, x) if inside else centre
         bearing = math.atan2(target[1] - x[1], target[0] - x[0])
-        return PURSUIT_GAIN_PER_S * wrap_angle(bearing - x[2])
+        return PURSUIT_GAIN_PER_S * wrap_pi(bearing - x[2])
 
     return law
 
@@ -117,7 +113,7 @@ def visiting_order(
     weight = tg.weight(x[3:])
     radius = instance.speed_mps / instance.bounds.u_max_rps
     off = pos - x[:2]
-    turn = np.abs([wrap_angle(math.atan2(o[1], o[0]) - x[2]) for o in off])
+    turn = np.abs([wrap_pi(math.atan2(o[1], o[0]) - x[2]) for o in off])
     start = (np.hypot(off[:, 0], off[:, 1]) + radius * turn) / instance.speed_mps
     legs = np.hypot(*(pos[:, None, :] - pos[None, :, :]).transpose(2, 0, 1)) / instance.speed_mps
     if n <= BRUTE_FORCE_MAX:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from sat_replay.angles import wrap_pi
 from sat_replay.observers.probability_map import GridGeometry, probability_map_rhs
 
 
@@ -63,7 +64,7 @@ class Trail:
 def heading_command(z: np.ndarray, target_xy: np.ndarray, u_max_rps: float) -> float:
     """u of (5.28): the heading error toward the target, wrapped and clipped to +-u_max."""
     psi_d = math.atan2(target_xy[1] - z[1], target_xy[0] - z[0])
-    err = (psi_d - z[2] + math.pi) % (2.0 * math.pi) - math.pi
+    err = wrap_pi(psi_d - z[2])
     return min(u_max_rps, max(-u_max_rps, err))
 
 

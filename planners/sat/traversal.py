@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.sat.intercept import intercept, intercept_batch
+from sat_replay.angles import wrap_pi
 from sat_replay.types import Area
 
 TIE_REL = 1e-9
@@ -59,11 +60,6 @@ class Traversal:
     costs: tuple[float, float, float]
     start: int
     forward: bool
-
-
-def wrap_angle(a: float) -> float:
-    """The angle in [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def time_sequence(
@@ -106,7 +102,7 @@ def traversal_costs(
             costs.append(0.0)
             continue
         bearing = math.atan2(points_m[k, 1] - y, points_m[k, 0] - x)
-        dpsi = wrap_angle(psi - bearing)
+        dpsi = wrap_pi(psi - bearing)
         costs.append(max(0.0, abs(dpsi) - math.pi / 2.0) ** 2)  # (5.26a), (5.26b)
     c3 = sum(
         (node.t_ideal_s - float(t)) ** 2  # (5.26c)

@@ -34,6 +34,7 @@ from planners.ocp.horizon import estimated_horizon_s
 from planners.ocp.problem import OcpInstance, TrackingParams, intervals_for, tracking_instance
 from planners.ocp.result import OcpSolution
 from planners.ocp.solve import STRATEGIES, solve
+from sat_replay.angles import wrap_pi
 from sat_replay.types import (
     Area,
     ParamValue,
@@ -281,7 +282,7 @@ class TrackingOcpPlanner:
         pts: list[Vec2] = [(float(z[0]), float(z[1]))]
         for _ in range(max(1, math.ceil(2.0 * self.replan_period_s / dt))):
             bearing = math.atan2(centre[1] - z[1], centre[0] - z[0])
-            err = (bearing - z[2] + math.pi) % (2 * math.pi) - math.pi
+            err = wrap_pi(bearing - z[2])
             z = dubins_arc(z, float(np.clip(err, -u_max, u_max)), speed, np.array([dt]))[0]
             pts.append((float(z[0]), float(z[1])))
         return tuple(pts), "pursuing the area centre"

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sat_replay.angles import wrap_pi
 from sat_replay.types import UavState
 
 
@@ -39,7 +40,7 @@ class DubinsUav:
         r = self.speed_mps / u
         self.x_m += r * (math.sin(psi1) - math.sin(psi0))
         self.y_m -= r * (math.cos(psi1) - math.cos(psi0))
-        self.heading_rad = math.remainder(psi1, math.tau)
+        self.heading_rad = wrap_pi(psi1)
 
     def state(self, t_s: float) -> UavState:
         return UavState(

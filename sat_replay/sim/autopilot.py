@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sat_replay.angles import wrap_pi
 from sat_replay.mission.source import AutopilotEvent
 from sat_replay.types import UavPlan, Waypoint
 
@@ -108,7 +109,7 @@ class LosAutopilot:
         # cross-track error e = -(x - xk) sin(pi_p) + (y - yk) cos(pi_p)   (Fossen (10.71))
         e = -(x_m - sx) * math.sin(pi_p) + (y_m - sy) * math.cos(pi_p)
         chi_d = pi_p + math.atan(-e / self.lookahead_m)  # (Fossen (10.73))
-        return self.gain_per_s * math.remainder(chi_d - heading_rad, math.tau)
+        return self.gain_per_s * wrap_pi(chi_d - heading_rad)
 
     def _circle(self, x_m: float, y_m: float, heading_rad: float, cx: float, cy: float) -> float:
         theta = math.atan2(y_m - cy, x_m - cx)
@@ -117,4 +118,4 @@ class LosAutopilot:
         chi_d = theta + math.pi / 2 + math.atan(2.0 * e / self.lookahead_m)
         # feed-forward U / r: without it a proportional law settles outside the circle
         feed_forward = self.speed_mps / self.loiter_radius_m
-        return feed_forward + self.gain_per_s * math.remainder(chi_d - heading_rad, math.tau)
+        return feed_forward + self.gain_per_s * wrap_pi(chi_d - heading_rad)

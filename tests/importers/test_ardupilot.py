@@ -15,6 +15,7 @@ import pytest
 from pymavlink import DFReader, mavutil
 from pyproj import Geod
 
+from sat_replay.angles import wrap_pi
 from sat_replay.importers import read_flight, write_mission
 from sat_replay.importers.errors import NoPositionError, UnreadableFlightLogError
 from sat_replay.log.reader import MissionReader
@@ -135,7 +136,7 @@ def test_heading_and_turn_rate(shared_data: Path) -> None:
         w = np.array([s.turn_rate_rps for s in states])
         assert np.all((h > -math.pi) & (h <= math.pi))
         hs, hd = np.diff(t)[:-1], np.diff(t)[1:]
-        step = np.angle(np.exp(1j * np.diff(h)))
+        step = wrap_pi(np.diff(h))
         expected = (hs**2 * step[1:] + hd**2 * step[:-1]) / (hs * hd * (hs + hd))
         assert np.allclose(w[1:-1], expected, atol=1e-9)
         speeds = np.array([s.speed_mps for s in states])

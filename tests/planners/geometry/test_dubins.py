@@ -31,15 +31,12 @@ from planners.geometry.dubins import (
     dubins_paths,
     sample_path,
 )
+from sat_replay.angles import wrap_pi
 
 REL = 1e-9
 RADII_M = (1e-2, 1.0, 105.8)
 SWEEP_HEADINGS = 3600
 SWEEP_STEP_RAD = 2.0 * math.pi / SWEEP_HEADINGS
-
-
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _close(a: float, b: float, scale: float = 1.0) -> bool:
@@ -90,7 +87,7 @@ def test_reference_cases_lengths_words_segments(shared_data: Path) -> None:
         assert _close(dubins_distance(start, goal, rho), f["len_pydubins"]), where
         end = path.end
         assert math.hypot(end[0] - goal[0], end[1] - goal[1]) <= 1e-9 * max(1.0, path.length)
-        assert abs(_wrap(end[2] - goal[2])) <= 1e-9, where
+        assert abs(wrap_pi(end[2] - goal[2])) <= 1e-9, where
         lengths = sorted(p.length for p in dubins_paths(start, goal, rho))
         if len(lengths) > 1 and lengths[1] > lengths[0] * (1 + 1e-9) + 1e-12:
             words_checked += 1
@@ -497,7 +494,7 @@ def test_sampled_paths(path: DubinsPath, goal) -> None:
     scale = max(path.radius, path.length)
     assert math.hypot(samples[-1, 0] - goal[0], samples[-1, 1] - goal[1]) <= 1e-9 * scale
     if not math.isnan(goal[2]):
-        assert abs(_wrap(samples[-1, 2] - goal[2])) <= 1e-9
+        assert abs(wrap_pi(samples[-1, 2] - goal[2])) <= 1e-9
     chords = np.hypot(*np.diff(samples[:, :2], axis=0).T)
     assert np.all(chords <= step_m * (1 + 1e-12))
     # Curvature of each triple of consecutive samples (Menger): 2|cross| / (|a||b||c|).
@@ -510,7 +507,7 @@ def test_sampled_paths(path: DubinsPath, goal) -> None:
     ds = path.length / (n - 1)
     directions = np.arctan2(b[:, 1], b[:, 0])
     for heading in (samples[1:-1, 2], samples[2:, 2]):
-        off = np.abs((directions - heading + np.pi) % (2 * np.pi) - np.pi)
+        off = np.abs(wrap_pi(directions - heading))
         assert np.all(off <= ds / path.radius + 1e-9)
     # Positions and headings agree with an independent integration of the vehicle model.
     s_m = path.length * np.arange(n) / (n - 1)

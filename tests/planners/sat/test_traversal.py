@@ -15,8 +15,8 @@ from planners.sat.traversal import (
     all_traversals,
     best_traversal,
     time_sequence,
-    wrap_angle,
 )
+from sat_replay.angles import wrap_pi
 from sat_replay.types import Area
 
 SPEED = 22.0
@@ -115,7 +115,7 @@ def _brute_force(pose, cycle, area=None):
             c = []
             for k in (0, 1):
                 q = visits[k][2]
-                d = abs(wrap_angle(pose[2] - math.atan2(q[1] - pose[1], q[0] - pose[0])))
+                d = abs(wrap_pi(pose[2] - math.atan2(q[1] - pose[1], q[0] - pose[0])))
                 c.append(max(0.0, d - math.pi / 2) ** 2)
             c3 = sum((cycle[i].t_ideal_s - tv) ** 2 for i, tv, _ in visits if cycle[i].is_object)
             found.append(((c[0], c[1], c3), order))
