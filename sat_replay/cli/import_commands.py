@@ -13,7 +13,7 @@ from sat_replay.cli.json_output import json_text
 from sat_replay.importers import KINDS, POSITION_SOURCES, read_flight, write_mission
 from sat_replay.importers.base import DEFAULT_MAX_SPEED_MPS, crop
 from sat_replay.importers.errors import ImportOptionError, UnknownKindError
-from sat_replay.importers.projection import parse_origin
+from sat_replay.importers.origin import parse_origin
 
 
 @app.command("import")

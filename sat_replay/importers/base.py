@@ -37,7 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sat_replay.log.geodesy import local_radii_m
+from sat_replay.angles import wrap_pi
+from sat_replay.geodesy import local_radii_m
 
 DROP_REASONS = (
     "not_finite",
@@ -307,7 +308,7 @@ def _sequential_checks(
     def speed_mps(i: int, j: int) -> float:
         """Speed needed from record i to record j (equirectangular distance: exact to 1e-6
         over the metres between consecutive fixes)."""
-        dlon = (lon[j] - lon[i] + math.pi) % (2.0 * math.pi) - math.pi
+        dlon = wrap_pi(lon[j] - lon[i])
         d = math.hypot(dlon * east_m_per_rad, (lat[j] - lat[i]) * north_m_per_rad)
         return d / (t[j] - t[i])
 

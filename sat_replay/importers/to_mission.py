@@ -3,7 +3,7 @@
 What the log holds:
 
 * ``/uav/0/state``: one UavState per kept fix, at its mission time. x, y from the local
-  transverse Mercator (:mod:`sat_replay.importers.projection`); heading from the attitude yaw
+  transverse Mercator (:mod:`sat_replay.geodesy`); heading from the attitude yaw
   interpolated at the fix time where an attitude sample lies within ``MAX_ATTITUDE_GAP_S``,
   else the GPS course, else the direction of the track between neighbouring fixes (each true
   bearing turned into a grid heading, counter-clockwise from east); speed the log's ground speed
@@ -33,12 +33,13 @@ from typing import Any
 import numpy as np
 
 import sat_replay
+from sat_replay.angles import wrap_pi
+from sat_replay.geodesy import LocalProjection
 from sat_replay.importers.base import DEFAULT_MAX_SPEED_MPS, ImportedFlight, utc_text
 from sat_replay.importers.errors import ImportOptionError
-from sat_replay.importers.projection import LocalProjection, wrap_pi
 from sat_replay.importers.virtual_targets import TargetSetup, resolve_targets, simulate_sensor
 from sat_replay.log import topics
-from sat_replay.log.geodesy import GeoFix
+from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.types import Event, GeoOrigin, MissionConfig, ParamValue, UavState
 

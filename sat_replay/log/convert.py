@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import struct
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -26,8 +25,9 @@ from foxglove_schemas_protobuf.Log_pb2 import Log as FoxLog
 from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
 from google.protobuf.message import DecodeError, Message
 
+from sat_replay.geodesy import LocalProjection
 from sat_replay.log import wire
-from sat_replay.log.geodesy import GeoFix, LocalTangentPlane, bearing_from_heading, velocity_en
+from sat_replay.log.fix import GeoFix, fix_fields
 from sat_replay.log.pb import (
     detections_pb2,
     estimate_pb2,
@@ -61,8 +61,6 @@ from sat_replay.types import (
 FRAME_ID = wire.GRID_FRAME_ID
 """Foxglove frame of the local planar frame (x east, y north): "map"."""
 NS_PER_S = 1_000_000_000
-_TWO_PI = 2.0 * math.pi
-_HALF_PI = 0.5 * math.pi
 
 MESSAGE_CLASSES: dict[TopicKind, type[Message]] = {
     TopicKind.UAV_STATE: uav_pb2.UavState,
@@ -151,18 +149,10 @@ class Encoder:
             f.velocity_north_mps,
         )
 
-    def fix_of_state(self, s: UavState, plane: LocalTangentPlane) -> bytes:
-        """The fix of a UAV state (what :func:`~sat_replay.log.geodesy.fix_from_state` gives),
+    def fix_of_state(self, s: UavState, projection: LocalProjection) -> bytes:
+        """The fix of a UAV state (what :func:`~sat_replay.log.fix.fix_from_state` gives),
         encoded without building the GeoFix."""
-        latitude_deg, longitude_deg, altitude_m = plane.to_geodetic(s.x_m, s.y_m)
-        heading, speed = s.heading_rad, s.speed_mps
-        if -_TWO_PI < heading < _TWO_PI:  # geodesy.velocity_en / bearing_from_heading inlined
-            east, north = speed * math.cos(heading), speed * math.sin(heading)
-            bearing = (_HALF_PI - heading) % _TWO_PI
-            bearing = 0.0 if bearing == _TWO_PI else bearing
-        else:
-            east, north = velocity_en(speed, heading)
-            bearing = bearing_from_heading(heading)
+        latitude_deg, longitude_deg, altitude_m, bearing, east, north = fix_fields(s, projection)
         return wire.location_fix(
             s.t_s, FRAME_ID, latitude_deg, longitude_deg, altitude_m, bearing, east, north
         )

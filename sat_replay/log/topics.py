@@ -4,7 +4,7 @@
 topic                       protobuf schema                      domain type when read
 =========================== ==================================== =============================
 ``/uav/<id>/state``         ``sat_replay.UavState``              ``UavState``
-``/uav/<id>/fix``           ``foxglove.LocationFix``             ``GeoFix`` (sat_replay.log.geodesy)
+``/uav/<id>/fix``           ``foxglove.LocationFix``             ``GeoFix`` (sat_replay.log.fix)
 ``/detections``             ``sat_replay.DetectionSet``          ``DetectionSet``
 ``/truth/targets``          ``sat_replay.TruthSet``              ``TruthSet`` (simulation only)
 ``/estimate/tracks``        ``sat_replay.TrackSet``              ``TrackSet``

@@ -26,6 +26,7 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
 import sat_replay
+from sat_replay.geodesy import LocalProjection
 from sat_replay.log import topics, wire
 from sat_replay.log.convert import (
     DOMAIN_TYPES,
@@ -38,7 +39,6 @@ from sat_replay.log.convert import (
     time_ns,
 )
 from sat_replay.log.errors import LogWriteError
-from sat_replay.log.geodesy import LocalTangentPlane
 from sat_replay.log.mcapfile import Compression, McapFileWriter
 from sat_replay.log.topics import TopicKind
 from sat_replay.types import (
@@ -85,7 +85,7 @@ class MissionWriter:
         self.path = Path(path)
         self.config = config
         try:
-            self._plane = LocalTangentPlane(config.origin)
+            self._projection = LocalProjection(config.origin)
         except ValueError as exc:
             raise LogWriteError(self.path, f"mission config origin: {exc}") from None
         if not (math.isfinite(chunk_span_s) and chunk_span_s > 0):
@@ -197,7 +197,7 @@ class MissionWriter:
         add = self._add_message
         add(pair[0].id, t_ns, data, t_ns)
         if self._write_fix:
-            add(pair[1].id, t_ns, self._encoder.fix_of_state(state, self._plane), t_ns)
+            add(pair[1].id, t_ns, self._encoder.fix_of_state(state, self._projection), t_ns)
 
     def write_detections(self, detections: DetectionSet) -> None:
         t_s = detections.t_s

@@ -6,44 +6,28 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from sat_replay.log.geodesy import LocalTangentPlane
 from sat_replay.types import DetectionSet
 from sat_replay.views import geometry as geo
 from sat_replay.views import style
 from sat_replay.views.context import LogContext, strips_array
-from sat_replay.views.mission_data import UavSeries, geodetic_plane
-
-
-def lat_lon_deg(plane: LocalTangentPlane, xy_m: np.ndarray) -> np.ndarray:
-    """(n, 2) latitude and longitude (degrees) of local points (n, 2), vectorised.
-
-    The plane's mapping is affine in x and y (geodesy.py: equirectangular about the origin), so
-    its two scale factors are read off the plane once, through its public ``to_geodetic``."""
-    lat0, lon0, _ = plane.to_geodetic(0.0, 0.0)
-    ref_m = 1000.0
-    deg_per_m_north = (plane.to_geodetic(0.0, ref_m)[0] - lat0) / ref_m
-    dlon = plane.to_geodetic(ref_m, 0.0)[1] - lon0
-    deg_per_m_east = ((dlon + 180.0) % 360.0 - 180.0) / ref_m
-    xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
-    lat = lat0 + xy[:, 1] * deg_per_m_north
-    lon = (lon0 + xy[:, 0] * deg_per_m_east + 180.0) % 360.0 - 180.0
-    return np.column_stack([lat, lon])
+from sat_replay.views.mission_data import UavSeries, geodetic_projection
 
 
 def log_uavs(ctx: LogContext) -> None:
-    plane = geodetic_plane(ctx.data)
+    projection = geodetic_projection(ctx.data)
     for series in ctx.data.uavs.values():
         _log_pose(ctx, series)
         _log_fov(ctx, series)
         _log_trail(ctx, series)
-        if plane is not None:
+        if projection is not None:
             path = ctx.paths.geo_uav(series.uav_id)
             ctx.static(
                 path,
                 rr.GeoPoints.from_fields(colors=[style.uav_colour(series.uav_id)], radii=-4.0),
             )
-            lat_lon = lat_lon_deg(plane, series.xy_m)
-            ctx.columns(path, series.t_s, rr.GeoPoints.columns(positions=lat_lon))
+            lat, lon = projection.to_geodetic(series.xy_m[:, 0], series.xy_m[:, 1])
+            positions = np.column_stack([lat, lon])
+            ctx.columns(path, series.t_s, rr.GeoPoints.columns(positions=positions))
     _log_detections(ctx)
 
 

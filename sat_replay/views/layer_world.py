@@ -23,7 +23,7 @@ from sat_replay.views import entities as ent
 from sat_replay.views import geometry as geo
 from sat_replay.views import style
 from sat_replay.views.context import LogContext
-from sat_replay.views.mission_data import geodetic_plane
+from sat_replay.views.mission_data import geodetic_projection
 
 
 def log_frame(ctx: LogContext) -> None:
@@ -55,9 +55,11 @@ def log_frame(ctx: LogContext) -> None:
                 draw_order=style.DRAW_CELLS,
             ),
         )
-    plane = geodetic_plane(ctx.data)
-    if plane is not None:
-        corners = [plane.to_geodetic(x, y)[:2] for x, y in geo.rectangle_strip(ctx.area)]
+    projection = geodetic_projection(ctx.data)
+    if projection is not None:
+        strip = geo.rectangle_strip(ctx.area)
+        lat, lon = projection.to_geodetic(strip[:, 0], strip[:, 1])
+        corners = np.column_stack([lat, lon])
         ctx.static(p.geo_area, rr.GeoLineStrings(lat_lon=[corners], colors=[style.AREA_COLOUR]))
     ctx.static(p.about, rr.TextDocument(about_text(ctx), media_type="text/markdown"))
 

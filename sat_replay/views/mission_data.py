@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sat_replay.geodesy import LocalProjection
 from sat_replay.log import topics as mtopics
-from sat_replay.log.geodesy import LocalTangentPlane
 from sat_replay.log.reader import LogSummary, MissionReader
 from sat_replay.types import (
     Area,
@@ -103,11 +103,11 @@ def load_mission(path: str | Path) -> MissionData:
     return data
 
 
-def geodetic_plane(data: MissionData) -> LocalTangentPlane | None:
-    """The local tangent plane at the mission's geodetic origin (None for an origin the plane
-    refuses, e.g. within 1 degree of a pole)."""
+def geodetic_projection(data: MissionData) -> LocalProjection | None:
+    """The local projection about the mission's geodetic origin (None for an origin it refuses,
+    e.g. within 1 degree of a pole)."""
     try:
-        return LocalTangentPlane(data.config.origin)
+        return LocalProjection(data.config.origin)
     except ValueError:
         return None
 

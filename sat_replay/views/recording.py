@@ -35,7 +35,12 @@ from sat_replay.views.layer_plans import log_plans
 from sat_replay.views.layer_targets import log_tracks, log_truth
 from sat_replay.views.layer_uav import log_uavs
 from sat_replay.views.layer_world import log_frame, log_grid
-from sat_replay.views.mission_data import MissionData, geodetic_plane, load_mission, mission_area
+from sat_replay.views.mission_data import (
+    MissionData,
+    geodetic_projection,
+    load_mission,
+    mission_area,
+)
 
 APPLICATION_ID = "sat_replay"
 
@@ -169,7 +174,7 @@ def write_recording(
 
 def _layout(ctx: LogContext) -> MissionLayout:
     label = ctx.paths.root.lstrip("/") or ctx.data.path.stem
-    has_geo = geodetic_plane(ctx.data) is not None and bool(ctx.data.uavs)
+    has_geo = geodetic_projection(ctx.data) is not None and bool(ctx.data.uavs)
     return MissionLayout(ctx.paths, ctx.area, tuple(ctx.data.uavs), has_geo, label)
 
 

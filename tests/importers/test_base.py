@@ -1,4 +1,4 @@
-"""Importer building blocks: the fix checks, GPS time, the local projection, the time window."""
+"""Importer building blocks: the fix checks, GPS time, the --origin option, the time window."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from pyproj import Geod, Proj
+from pyproj import Geod
 
 from sat_replay.importers.base import (
     DROP_REASONS,
@@ -20,7 +20,7 @@ from sat_replay.importers.base import (
     utc_text,
 )
 from sat_replay.importers.errors import ImportOptionError
-from sat_replay.importers.projection import LocalProjection, parse_origin, wrap_pi
+from sat_replay.importers.origin import parse_origin
 from sat_replay.types import GeoOrigin
 
 GEOD = Geod(ellps="WGS84")
@@ -112,42 +112,6 @@ def test_gps_time_uses_the_leap_seconds_of_its_date() -> None:
     t = gps_to_unix_s(np.array([1871]), np.array([603882400]))[0]
     assert utc_text(t) == "2015-11-21T23:44:25.400Z"
     assert math.isnan(gps_to_unix_s(np.array([0]), np.array([1000]))[0])
-
-
-@pytest.mark.parametrize("lat0", [-35.36, 0.5, 51.64, 78.92])
-def test_projected_distances_match_geodesics(lat0: float) -> None:
-    """x, y distances against pyproj.Geod inverse (the ellipsoid's exact geodesics)."""
-    rng = np.random.default_rng(int(lat0 * 100) % 1000)
-    proj = LocalProjection(GeoOrigin(lat0, 10.0))
-    lons, lats, _ = GEOD.fwd(
-        np.full(300, 10.0), np.full(300, lat0), rng.uniform(0, 360, 300), rng.uniform(0, 3000, 300)
-    )
-    x, y = proj.to_local(lats, lons)
-    _, _, d = GEOD.inv(lons[:-1], lats[:-1], lons[1:], lats[1:])
-    assert np.allclose(np.hypot(np.diff(x), np.diff(y)), d, rtol=2e-7, atol=1e-6)
-    lat_back, lon_back = proj.to_geodetic(x, y)
-    assert np.allclose(lat_back, lats, atol=1e-10) and np.allclose(lon_back, lons, atol=1e-10)
-
-
-def test_headings_follow_geodesic_bearings_in_the_grid() -> None:
-    """A true bearing b at a point -> the grid direction of a 1 m step along b."""
-    rng = np.random.default_rng(1)
-    proj = LocalProjection(GeoOrigin(78.92, 11.90))
-    lons, lats, _ = GEOD.fwd(
-        np.full(50, 11.90), np.full(50, 78.92), rng.uniform(0, 360, 50), rng.uniform(0, 4000, 50)
-    )
-    bearing = rng.uniform(0, 2 * math.pi, 50)
-    lon1, lat1, _ = GEOD.fwd(lons, lats, np.degrees(bearing), np.ones(50))
-    x0, y0 = proj.to_local(lats, lons)
-    x1, y1 = proj.to_local(lat1, lon1)
-    expected = np.arctan2(y1 - y0, x1 - x0)
-    got = proj.heading_from_bearing(bearing, lats, lons)
-    assert np.allclose(wrap_pi(got - expected), 0.0, atol=2e-6)
-    # the convergence is PROJ's meridian convergence with the opposite sign
-    factors = Proj(proj.proj4).get_factors(lons, lats)
-    assert np.allclose(
-        proj.grid_convergence_rad(lats, lons), -np.radians(factors.meridian_convergence), atol=1e-7
-    )
 
 
 def test_parse_origin() -> None:

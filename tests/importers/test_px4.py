@@ -10,9 +10,10 @@ from pyproj import Geod
 from pyulog import ULog
 from scipy.spatial.transform import Rotation
 
+from sat_replay.angles import wrap_pi
+from sat_replay.geodesy import LocalProjection
 from sat_replay.importers import read_flight
 from sat_replay.importers.errors import NoPositionError, UnreadableFlightLogError
-from sat_replay.importers.projection import LocalProjection
 from sat_replay.importers.px4 import quaternion_yaw_rad
 from sat_replay.importers.to_mission import build_track, default_origin
 
@@ -60,7 +61,7 @@ def test_quaternion_yaw_matches_scipy() -> None:
     q = Rotation.random(200, random_state=3).as_quat()  # x, y, z, w
     yaw = quaternion_yaw_rad(q[:, 3], q[:, 0], q[:, 1], q[:, 2])
     expected = Rotation.from_quat(q).as_euler("ZYX")[:, 0]
-    assert np.allclose(np.angle(np.exp(1j * (yaw - expected))), 0.0, atol=1e-9)
+    assert np.allclose(wrap_pi(yaw - expected), 0.0, atol=1e-9)
 
 
 def test_a_ulog_without_gps_is_a_clear_error(shared_data: Path, tmp_path: Path) -> None:

@@ -16,6 +16,7 @@ from foxglove_schemas_protobuf.Log_pb2 import Log
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sat_replay.geodesy import LocalProjection
 from sat_replay.log import MissionReader, MissionWriter
 from sat_replay.log.convert import (
     DOMAIN_TYPES,
@@ -29,7 +30,7 @@ from sat_replay.log.convert import (
 )
 from sat_replay.log.convert import Encoder as ConvertEncoder
 from sat_replay.log.errors import LogWriteError
-from sat_replay.log.geodesy import LocalTangentPlane, fix_from_state
+from sat_replay.log.fix import fix_from_state
 from sat_replay.log.pb import detections_pb2, truth_pb2, uav_pb2
 from sat_replay.log.topics import TopicKind
 from sat_replay.types import (
@@ -174,10 +175,10 @@ local = st.floats(min_value=-1e7, max_value=1e7)
 )
 def test_fix_bytes_are_the_api_location_fix_of_the_state(state: UavState) -> None:
     """The fix written beside a state is foxglove.LocationFix as the API builds it from
-    geodesy.fix_from_state, and decodes back to exactly that GeoFix."""
-    plane = LocalTangentPlane(GeoOrigin(63.43, 10.39, 12.0))
-    data = ENCODER.fix_of_state(state, plane)
-    fix = fix_from_state(state, plane)
+    fix.fix_from_state, and decodes back to exactly that GeoFix."""
+    projection = LocalProjection(GeoOrigin(63.43, 10.39, 12.0))
+    data = ENCODER.fix_of_state(state, projection)
+    fix = fix_from_state(state, projection)
     t_ns = round(state.t_s * 1e9)
     api = LocationFix(
         frame_id="map",

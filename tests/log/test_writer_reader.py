@@ -19,6 +19,7 @@ from mcap.reader import NonSeekingReader, make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from mcap_protobuf.writer import Writer as ProtobufWriter
 
+from sat_replay.geodesy import LocalProjection
 from sat_replay.log import MissionReader, MissionWriter
 from sat_replay.log.convert import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_to_json
 from sat_replay.log.errors import (
@@ -27,7 +28,7 @@ from sat_replay.log.errors import (
     NotMcapError,
     NotMissionLogError,
 )
-from sat_replay.log.geodesy import LocalTangentPlane, fix_from_state
+from sat_replay.log.fix import fix_from_state
 from sat_replay.log.pb import uav_pb2
 from sat_replay.types import GeoOrigin, ProbabilityGrid, UavState
 from tests.support.paths import REPO
@@ -167,11 +168,11 @@ def test_out_of_order_writes_come_back_in_time_order(tmp_path: Path) -> None:
 
 def test_fix_topic_carries_the_geodetic_position(sample_log: tuple[Path, list[Any]]) -> None:
     path, objects = sample_log
-    plane = LocalTangentPlane(sample_config().origin)
+    projection = LocalProjection(sample_config().origin)
     states = [o for o in objects if isinstance(o, UavState) and o.uav_id == 1]
     with MissionReader(path) as reader:
         fixes = [obj for _, _, obj in reader.messages(["/uav/1/fix"])]
-    assert fixes == [fix_from_state(s, plane) for s in states]
+    assert fixes == [fix_from_state(s, projection) for s in states]
 
 
 def test_finished_chunks_are_on_disk_before_close(tmp_path: Path) -> None:

@@ -13,7 +13,8 @@ from typing import Any
 
 import pytest
 
-from sat_replay.log.geodesy import LocalTangentPlane, fix_from_state
+from sat_replay.geodesy import LocalProjection
+from sat_replay.log.fix import fix_from_state
 from sat_replay.types import UavState
 from tests.support.sample_logs import sample_config, sample_objects, write_sample
 
@@ -63,10 +64,10 @@ def test_convert_decodes_fixes_into_geo_points(
     rrd = tmp_path / "out.rrd"
     proc = rerun("mcap", "convert", str(path), "-o", str(rrd))
     assert proc.returncode == 0, proc.stderr
-    plane = LocalTangentPlane(sample_config().origin)
+    projection = LocalProjection(sample_config().origin)
     for uav in (0, 1):
         want = [
-            (round(o.t_s * 1e9), fix_from_state(o, plane))
+            (round(o.t_s * 1e9), fix_from_state(o, projection))
             for o in objects
             if isinstance(o, UavState) and o.uav_id == uav
         ]
