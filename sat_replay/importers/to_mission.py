@@ -22,8 +22,6 @@ Records timed before the first fix (a mode set at boot) are written at t = 0 and
 
 from __future__ import annotations
 
-import contextlib
-import hashlib
 import math
 from collections import Counter
 from dataclasses import dataclass, field
@@ -32,7 +30,6 @@ from typing import Any
 
 import numpy as np
 
-import sat_replay
 from sat_replay.angles import wrap_pi
 from sat_replay.geodesy import LocalProjection
 from sat_replay.importers.base import DEFAULT_MAX_SPEED_MPS, ImportedFlight, utc_text
@@ -41,6 +38,7 @@ from sat_replay.importers.virtual_targets import TargetSetup, resolve_targets, s
 from sat_replay.log import topics
 from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
+from sat_replay.provenance import IMPORT_DISTRIBUTIONS, file_sha256, software_versions
 from sat_replay.types import Event, GeoOrigin, MissionConfig, ParamValue, UavState
 
 IMPORTER_VERSION = "1.0"
@@ -227,14 +225,6 @@ class ImportSummary:
             "notes": list(self.notes),
             "targets": self.targets,
         }
-
-
-def sha256_of(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def write_mission(
@@ -437,16 +427,6 @@ def _target_summary(setup: TargetSetup, run: Any, track: UavTrack) -> dict[str, 
     }
 
 
-def _software() -> dict[str, str]:
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {"sat_replay": sat_replay.__version__, "importer": IMPORTER_VERSION}
-    for dist in ("pymavlink", "pyulog", "pyproj", "numpy"):
-        with contextlib.suppress(PackageNotFoundError):
-            out[dist] = version(dist)
-    return out
-
-
 def _config(
     flight: ImportedFlight,
     origin: GeoOrigin,
@@ -469,7 +449,7 @@ def _config(
         params.update(setup.params())
     provenance = {
         "input_file": flight.path.name,
-        "input_sha256": sha256_of(flight.path),
+        "input_sha256": file_sha256(flight.path),
         "importer": f"sat_replay.importers.{flight.kind}",
         "importer_version": IMPORTER_VERSION,
         "log_format": flight.log_format,
@@ -478,7 +458,7 @@ def _config(
     }
     for i, extra in enumerate(f for f in flight.input_files if f != flight.path):
         provenance[f"input_file_{i + 2}"] = extra.name
-        provenance[f"input_sha256_{i + 2}"] = sha256_of(extra)
+        provenance[f"input_sha256_{i + 2}"] = file_sha256(extra)
     utc0 = flight.fixes.gps_unix_s[0]
     if math.isfinite(utc0):
         provenance["gps_utc_at_t0"] = utc_text(float(utc0))
@@ -490,7 +470,7 @@ def _config(
         planner_version="",
         origin=origin,
         params=params,
-        software=_software(),
+        software={**software_versions(IMPORT_DISTRIBUTIONS), "importer": IMPORTER_VERSION},
         source=f"import:{flight.kind}",
         provenance=provenance,
     )

@@ -2,42 +2,19 @@
 
 from __future__ import annotations
 
-import contextlib
-import platform
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from sat_replay import __version__
 from sat_replay.errors import ParameterError, PlannerError
 from sat_replay.mission.loop import MissionLoop, MissionResult, Sink
 from sat_replay.mission.recorder_process import open_recorder
 from sat_replay.mission.world import World, rng_stream
 from sat_replay.planning import registry
+from sat_replay.provenance import software_versions
 from sat_replay.scenarios import get_scenario
 from sat_replay.sim.simulator import SimulatedSource
 from sat_replay.types import MissionConfig, ParamValue
-
-_VERSIONED = (
-    "numpy",
-    "scipy",
-    "casadi",
-    "pulp",
-    "highspy",
-    "filterpy",
-    "mcap",
-    "polars",
-    "rerun-sdk",
-)
-
-
-def software_versions() -> dict[str, str]:
-    out = {"sat_replay": __version__, "python": platform.python_version()}
-    for dist in _VERSIONED:
-        with contextlib.suppress(PackageNotFoundError):
-            out[dist] = version(dist)
-    return out
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,6 @@ targets and the noise draws are those of the recorded mission.
 from __future__ import annotations
 
 import bisect
-import hashlib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -27,7 +26,8 @@ from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.loop import MissionLoop, MissionResult, PlannerPolicy
 from sat_replay.mission.recorder import McapSink
-from sat_replay.mission.run import prepare, prepare_planner, run_prepared, software_versions
+from sat_replay.mission.run import prepare, prepare_planner, run_prepared
+from sat_replay.provenance import file_sha256, software_versions
 from sat_replay.replay.divergence import PlanDivergence, compare_plans, departs
 from sat_replay.replay.log_source import LogSource, RecordedMission
 from sat_replay.replay.world_of import world_of
@@ -38,14 +38,6 @@ MODES = ("open", "closed")
 
 class ReplayError(SatReplayError):
     pass
-
-
-def file_sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 @dataclass
