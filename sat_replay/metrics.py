@@ -9,6 +9,7 @@ area wraps (5.7.1).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -88,6 +89,22 @@ def mean_uncertainty(samples: pl.DataFrame) -> float:
     """Time-average of the mean position uncertainty (samples without tracks left out)."""
     col = samples["mean_position_uncertainty_m2"].drop_nans().drop_nulls()
     return float(col.mean()) if col.len() else float("nan")  # type: ignore[arg-type]
+
+
+def quantile(values: Iterable[float], q: float) -> float:
+    """The q-quantile (0 <= q <= 1) of ``values``; NaN for no values.
+
+    Linear interpolation between the order statistics: with the n values sorted as
+    x_0 <= ... <= x_(n-1) and h = (n - 1) q, x_floor(h) + (h - floor(h)) (x_ceil(h) - x_floor(h))
+    (Hyndman and Fan's definition 7). It is the default of numpy.quantile and of polars, so what
+    ``simulate``, ``replay``, ``compare`` and a campaign's table report is what a reader computes
+    from the log or the table with either, and the campaign plots' quartiles are the same
+    quantiles; its median is the usual one (the mean of the two middle values of an even count),
+    which the nearest-rank median is not. The price: the p95 of fewer than 20 values lies between
+    the two largest rather than being one of them.
+    """
+    data = np.fromiter(values, dtype=float)
+    return float(np.quantile(data, q)) if data.size else math.nan
 
 
 def metrics_from_pairs(

@@ -2,11 +2,12 @@
 stage, and the score H against other planners flown with the same world seeds.
 
 Prints JSON, one object per line: one ``"kind": "mission"`` line per (planner, seed), then one
-``"kind": "summary"`` line per planner over all its missions. Times are seconds; ``p95`` is the
-95th percentile (nearest rank). CPU time is the planner process's own (time.process_time), which
-is what the planner costs when the machine is shared; wall time is what the mission loop waits.
+``"kind": "summary"`` line per planner over all its missions. Times are seconds; medians and
+``p95`` (the 95th percentile) are those of ``sat_replay.metrics.quantile``, as ``simulate``
+reports them. CPU time is the planner process's own (time.process_time), which is what the
+planner costs when the machine is shared; wall time is what the mission loop waits.
 
-    .venv/bin/python tools/bench_sat.py --seeds 0 1 2 --duration 1800 --area-x 2200 \\
+    .venv/bin/python -m tools.bench_sat --seeds 0 1 2 --duration 1800 --area-x 2200 \\
         --compare lawnmower oracle
 
 The planners are built directly (``sat``, ``oracle`` and the base cases), so the benchmark runs
@@ -30,6 +31,7 @@ from planners.baselines.loop import LoopPlanner
 from planners.baselines.oracle import OraclePlanner
 from planners.baselines.random_waypoints import RandomWaypointPlanner
 from planners.sat.planner import SatPlanner
+from sat_replay.metrics import quantile
 from sat_replay.mission.loop import MissionLoop
 from sat_replay.mission.world import rng_stream
 from sat_replay.scenarios import get_scenario
@@ -42,14 +44,6 @@ PLANNERS: dict[str, Any] = {
     "loop": LoopPlanner,
     "random": RandomWaypointPlanner,
 }
-
-
-def quantile(values: list[float], q: float) -> float:
-    """Nearest-rank quantile (nan for no values)."""
-    if not values:
-        return math.nan
-    ordered = sorted(values)
-    return float(ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))])
 
 
 class TimedPlanner:

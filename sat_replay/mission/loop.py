@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, score_h
+from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, quantile, score_h
 from sat_replay.mission.estimator import Estimator
 from sat_replay.mission.source import Source, StepData
 from sat_replay.mission.world import World
@@ -81,23 +81,18 @@ class MissionResult:
     plans: list[Plan] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
-        walls = sorted(self.planner_wall_s)
+        """The headline figures; the planner's wall times are those its plans record (what
+        ``compare`` reads back from the log)."""
+        walls = [p.stats.wall_s for p in self.plans]
         return {
             "score_H": self.score_h,
             "mean_position_uncertainty_m2": self.mean_position_uncertainty_m2,
             "duration_s": self.duration_s,
             "replans": self.replans,
             "fallbacks": self.fallbacks,
-            "planner_wall_s_median": _quantile(walls, 0.5),
-            "planner_wall_s_p95": _quantile(walls, 0.95),
+            "planner_wall_s_median": quantile(walls, 0.5),
+            "planner_wall_s_p95": quantile(walls, 0.95),
         }
-
-
-def _quantile(sorted_values: Sequence[float], q: float) -> float:
-    if not sorted_values:
-        return float("nan")
-    idx = min(len(sorted_values) - 1, max(0, math.ceil(q * len(sorted_values)) - 1))
-    return float(sorted_values[idx])
 
 
 class MissionLoop:

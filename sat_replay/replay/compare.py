@@ -13,7 +13,7 @@ import polars as pl
 from sat_replay.errors import ScenarioError
 from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
-from sat_replay.metrics import mean_uncertainty, metrics_from_pairs, score_h
+from sat_replay.metrics import mean_uncertainty, metrics_from_pairs, quantile, score_h
 from sat_replay.replay.divergence import first_point, order_agreement
 from sat_replay.replay.world_of import world_of
 from sat_replay.types import MissionConfig, Plan, TrackSet, TruthSet
@@ -47,10 +47,6 @@ def _fov_and_area(config: MissionConfig) -> tuple[float, Any]:
         return float(config.params.get("fov_radius_m", 200.0)), None
 
 
-def _quantile(values: list[float], q: float) -> float:
-    return float(np.quantile(values, q)) if values else math.nan
-
-
 def mission_row(path: Path) -> dict[str, Any]:
     config, plans, samples = read_mission(path)
     walls = [p.stats.wall_s for p in plans]
@@ -65,8 +61,8 @@ def mission_row(path: Path) -> dict[str, Any]:
         "mean_position_uncertainty_m2": mean_uncertainty(samples),
         "replans": len(plans),
         "fallbacks": sum(1 for p in plans if p.stats.status == "fallback"),
-        "planner_wall_s_median": _quantile(walls, 0.5),
-        "planner_wall_s_p95": _quantile(walls, 0.95),
+        "planner_wall_s_median": quantile(walls, 0.5),
+        "planner_wall_s_p95": quantile(walls, 0.95),
         "plan_divergence_m_mean": float(np.nanmean(deviations)) if deviations else math.nan,
     }
 
