@@ -1,122 +1,34 @@
 """Benchmark the mission log: write and read back a 30-minute mission's worth of messages.
 
-    .venv/bin/python tools/bench_log.py [--duration-s 1800] [--repeat 3] [--out DIR]
+    .venv/bin/python -m tools.bench_log [--duration-s 1800] [--repeat 3] [--out DIR]
 
-The mission: 10 Hz telemetry of one UAV (state + fix), 10 Hz detection sets of 0-10 targets,
-1 Hz tracks of 10 targets with covariances and the truth of the 10 targets beside them (the
-mission loop records the truth at the estimate times), an 80-cell grid (plus its foxglove.Grid
-view) and an NVP set, a plan every 40 s with a 200-point path and an event. The
-domain objects are built first (seeded), then timed: writing them (per message), reading them
-back decoded into domain types (primary topics, and with the views), the cost of a reader
-opening the file, and the file size. Prints one JSON object per line; the best of ``--repeat``
+The mission: ``tests.support.synthetic_mission.BENCH_LOG``: 10 Hz telemetry of one UAV (state +
+fix) and its detection sets (the targets in its FOV), 1 Hz tracks of the targets found so far
+(of 10) with covariances and the truth of the 10 targets beside them (the mission loop records
+the truth at the estimate times), an 80-cell grid (plus its foxglove.Grid view) and an NVP set,
+a plan every 40 s with a 200-point path, and events. The domain objects are built first
+(seeded), then timed: writing them (per message), reading them back decoded into domain types
+(primary topics, and with the views), the cost of a reader opening the file, and the file
+size. Prints one JSON object per line; the best of ``--repeat``
 runs is reported (the machine is shared, so the minimum is the least disturbed figure).
 
 What writing adds to a simulation (where the recorder runs on a second core) is measured by
-``tools/bench_sim.py``, recorded against unrecorded.
+``tools.bench_sim``, recorded against unrecorded.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from sat_replay.log import MissionReader, MissionWriter
-from sat_replay.types import (
-    Detection,
-    DetectionSet,
-    Event,
-    GeoOrigin,
-    MissionConfig,
-    NvpSet,
-    NvpWindow,
-    Plan,
-    PlanStage,
-    ProbabilityGrid,
-    SolverStats,
-    TargetTruth,
-    TrackEstimate,
-    TrackSet,
-    TruthSet,
-    UavPlan,
-    UavState,
-    Waypoint,
-)
-
-TELEMETRY_HZ = 10
-TARGETS = 10
-GRID_NX, GRID_NY = 10, 8
-
-
-def mission_config(duration_s: float) -> MissionConfig:
-    return MissionConfig(
-        scenario="bench",
-        seed=7,
-        duration_s=duration_s,
-        planner="bench",
-        planner_version="0",
-        origin=GeoOrigin(63.44, 10.40, 0.0),
-        params={"area_x_m": 2000.0, "fov_radius_m": 200.0},
-    )
-
-
-def mission_objects(duration_s: float, seed: int = 7) -> list[Any]:
-    """The domain objects of a mission, in time order (typed-method order)."""
-    rng = np.random.default_rng(seed)
-    steps = round(duration_s * TELEMETRY_HZ)
-    pos = rng.uniform(0, 2000, size=(TARGETS, 2))
-    vel = rng.uniform(-0.5, 0.5, size=(TARGETS, 2))
-    out: list[Any] = []
-    for k in range(steps):
-        t_s = k / TELEMETRY_HZ
-        heading = 0.01 * k
-        x, y = 1000 + 500 * math.cos(heading), 800 + 500 * math.sin(heading)
-        out.append(UavState(0, t_s, x, y, heading + math.pi / 2, 22.0, 0.044))
-        seen = rng.permutation(TARGETS)[: rng.integers(0, TARGETS + 1)]
-        noise = rng.normal(0, 5, size=(TARGETS, 2))
-        dets = tuple(
-            Detection(int(i), float(pos[i, 0] + noise[i, 0]), float(pos[i, 1] + noise[i, 1]))
-            for i in seen
-        )
-        out.append(DetectionSet(t_s, 0, dets))
-        if k % TELEMETRY_HZ == 0:
-            truth = [TargetTruth(i, *pos[i].tolist(), *vel[i].tolist()) for i in range(TARGETS)]
-            out.append(TruthSet(t_s, tuple(truth)))
-            out.extend(_estimates(t_s, pos, vel, rng))
-        pos += vel / TELEMETRY_HZ
-        if k % (40 * TELEMETRY_HZ) == 0:
-            out.append(_plan(t_s, rng))
-            out.append(Event(t_s, "replan", f"plan {k // 400}", "info"))
-    return out
-
-
-def _estimates(t_s: float, pos: np.ndarray, vel: np.ndarray, rng: np.random.Generator) -> list:
-    tracks = []
-    for i in range(TARGETS):
-        a = rng.normal(size=(4, 4))
-        cov = a @ a.T + np.eye(4)
-        mean = (float(pos[i, 0]), float(pos[i, 1]), float(vel[i, 0]), float(vel[i, 1]))
-        tracks.append(TrackEstimate(i, mean, tuple(map(float, cov.ravel())), float(i)))
-    grid = ProbabilityGrid(
-        t_s, 0.0, 0.0, 200.0, GRID_NX, GRID_NY, tuple(map(float, rng.random(GRID_NX * GRID_NY)))
-    )
-    nvp = NvpSet(t_s, tuple(NvpWindow(i, 100.0 + i, t_s + 100.0 + i, 0.85) for i in range(TARGETS)))
-    return [TrackSet(t_s, tuple(tracks)), grid, nvp]
-
-
-def _plan(t_s: float, rng: np.random.Generator) -> Plan:
-    path = tuple((float(x), float(y)) for x, y in rng.uniform(0, 2000, size=(200, 2)))
-    order = tuple(int(i) for i in rng.permutation(TARGETS))
-    uav = UavPlan(0, tuple(Waypoint(x, y, 0.0, -1) for x, y in path[::20]), path, order)
-    stats = SolverStats("optimal", float(rng.random()), 0.5, 120, 0.0, "")
-    stage = PlanStage("mpctsp", path[:50], order, SolverStats("time_limit", math.nan, 1.0))
-    return Plan(t_s, "bench", "0", (uav,), stats, (stage,), (("F1", 1.0), ("F2", 2.0)))
+from sat_replay.types import MissionConfig, UavState
+from tests.support.synthetic_mission import BENCH_LOG
 
 
 def bench_once(
@@ -166,8 +78,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=None, help="directory for the log")
     parser.add_argument("--no-views", action="store_true", help="no fix or foxglove grid topics")
     args = parser.parse_args(argv)
-    config = mission_config(args.duration_s)
-    objects = mission_objects(args.duration_s)
+    mission = replace(BENCH_LOG, duration_s=args.duration_s)
+    config, objects = mission.config(), mission.objects()
     with tempfile.TemporaryDirectory() as tmp:
         path = (args.out or Path(tmp)) / "bench_mission.mcap"
         runs = [bench_once(objects, config, path, not args.no_views) for _ in range(args.repeat)]

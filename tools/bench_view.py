@@ -1,14 +1,14 @@
 """Benchmark: convert an 1800 s ``sat`` mission log into a Rerun recording.
 
 The log comes from ``sat-replay simulate sat --planner lawnmower --duration 1800`` when that
-works, else from the synthetic mission of ``tests.support.synthetic_mission`` (same message rates:
-10 Hz UAV state, truth and detections; 1 Hz tracks, grid and NVP; a plan every 40 s), or from
-``--log``. Prints one JSON object per line: one per repetition, then a summary (median and
-best of the wall times of reading, logging and in total, and the process CPU time, s; the
-SDK encodes on its own threads, which the CPU time includes). On a shared machine the CPU time
-is the steadier figure.
+works, else from ``tests.support.synthetic_mission.SAT_LIKE`` (same message rates: 10 Hz UAV
+state, truth and detections; 1 Hz tracks, grid and NVP; a plan every 40 s), or from ``--log``.
+Prints one JSON object per line: one per repetition, then a summary (median and best of the
+wall times of reading, logging and in total, and the process CPU time, s; the SDK encodes on
+its own threads, which the CPU time includes). On a shared machine the CPU time is the steadier
+figure.
 
-    .venv/bin/python tools/bench_view.py [--log LOG.mcap] [--repeat 3] [--compare]
+    .venv/bin/python -m tools.bench_view [--log LOG.mcap] [--repeat 3] [--compare]
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 os.environ.setdefault("RERUN_ANALYTICS", "0")
@@ -36,9 +37,9 @@ def make_log(directory: Path) -> tuple[Path, str]:
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode == 0 and log.exists():
         return log, "simulate"
-    from tests.support.synthetic_mission import SampleMission, write_sample_log
+    from tests.support.synthetic_mission import SAT_LIKE, write_mission
 
-    write_sample_log(log, SampleMission(duration_s=DURATION_S))
+    write_mission(log, replace(SAT_LIKE, duration_s=DURATION_S), write_foxglove_grid=False)
     return log, "synthetic"
 
 

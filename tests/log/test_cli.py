@@ -12,14 +12,14 @@ import pytest
 
 from sat_replay.cli.app import main
 from tests.support.paths import REPO
-from tests.support.sample_logs import sample_objects, write_sample
+from tests.support.synthetic_mission import write_mission
 
 
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("cli")
     good = root / "good.mcap"
-    write_sample(good, sample_objects(duration_s=20.0), chunk_size_bytes=8192)
+    write_mission(good, chunk_size_bytes=8192)
     data = good.read_bytes()
     cut = root / "cut.mcap"
     cut.write_bytes(data[: len(data) * 2 // 3])

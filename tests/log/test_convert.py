@@ -46,7 +46,7 @@ from sat_replay.types import (
     TruthSet,
     UavState,
 )
-from tests.support.sample_logs import assert_identical, sample_config
+from tests.support.sample_logs import assert_identical
 from tests.support.strategies import (
     detection_sets,
     domain_objects,
@@ -59,6 +59,7 @@ from tests.support.strategies import (
     truth_sets,
     uav_states,
 )
+from tests.support.synthetic_mission import SMALL
 
 KIND_OF_TYPE = {
     t: k for k, t in DOMAIN_TYPES.items() if k not in (TopicKind.UAV_FIX, TopicKind.GRID_FOXGLOVE)
@@ -116,7 +117,7 @@ def test_plan_with_stages_and_nan_objective_round_trips() -> None:
 def test_objects_written_to_a_log_read_back_identical(tmp_path: Path, objs: list[Any]) -> None:
     objs.sort(key=lambda o: o.t_s)
     path = tmp_path / "rt.mcap"
-    with MissionWriter(path, sample_config(), chunk_size_bytes=512) as writer:
+    with MissionWriter(path, SMALL.config(), chunk_size_bytes=512) as writer:
         writer.write_all(objs)
     with MissionReader(path) as reader:
         back = list(reader.messages())
@@ -301,7 +302,7 @@ def test_mission_config_json_round_trips(
 
 
 def test_mission_json_is_plain_json_with_a_format_version() -> None:
-    doc = json.loads(config_to_json(sample_config()))
+    doc = json.loads(config_to_json(SMALL.config()))
     assert doc["format"] == "sat_replay.mission" and doc["format_version"] == 1
     assert doc["scenario"] == "sat" and doc["planner_version"] == "1.2.0"
 
@@ -335,7 +336,7 @@ def test_malformed_mission_json_gives_a_clear_error(text_: str, needle: str) -> 
     ],
 )
 def test_mission_json_fields_are_type_checked(key: str, value: Any, needle: str) -> None:
-    doc = json.loads(config_to_json(sample_config()))
+    doc = json.loads(config_to_json(SMALL.config()))
     doc[key] = value
     with pytest.raises(MissionConfigFormatError, match=needle):
         config_from_json(json.dumps(doc))
@@ -357,7 +358,7 @@ def test_mission_json_fields_are_type_checked(key: str, value: Any, needle: str)
     ids=["negative-time", "nan-time", "inf-time", "negative-uav", "surrogate", "huge-id"],
 )
 def test_writer_refuses_what_it_cannot_store(tmp_path: Path, obj: Any, needle: str) -> None:
-    with MissionWriter(tmp_path / "x.mcap", sample_config()) as writer:
+    with MissionWriter(tmp_path / "x.mcap", SMALL.config()) as writer:
         with pytest.raises(LogWriteError, match=needle):
             writer.write_all([obj])
         writer.write_uav_state(UavState(0, 1.0, 0.0, 0.0, 0.0, 0.0))  # the log goes on
@@ -367,7 +368,7 @@ def test_writer_refuses_what_it_cannot_store(tmp_path: Path, obj: Any, needle: s
 
 def test_generic_write_checks_topic_and_type(tmp_path: Path) -> None:
     state = UavState(3, 0.0, 0.0, 0.0, 0.0, 0.0)
-    with MissionWriter(tmp_path / "x.mcap", sample_config()) as writer:
+    with MissionWriter(tmp_path / "x.mcap", SMALL.config()) as writer:
         writer.write("/uav/3/state", 0.0, state)
         for topic, obj, needle in [
             ("/camera", state, "not a mission-log topic"),

@@ -10,7 +10,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ from sat_replay.log import MissionReader, doctor, inspect, recover
 from sat_replay.log.errors import NotMcapError, NotMissionLogError, RecoveryError
 from sat_replay.log.mcapfile import MAGIC
 from sat_replay.types import DetectionSet, Event, UavState
-from tests.support.sample_logs import sample_config, sample_objects, write_sample
+from tests.support.synthetic_mission import SMALL, write_mission
 
 MessageKey = tuple[str, int, bytes]  # topic, log time, payload
 
@@ -90,7 +90,7 @@ def check_recovered(out: Path, oracle: Oracle, cut: int) -> list[MessageKey]:
     assert oracle.before(cut) <= set(got), f"cut at {cut}: lost messages of whole chunks"
     assert set(got) <= oracle.universe, f"cut at {cut}: recovered messages that were not written"
     with MissionReader(out) as reader:
-        assert reader.summary.complete and reader.config == sample_config()
+        assert reader.summary.complete and reader.config == SMALL.config()
         assert reader.summary.messages == len(got)
         assert sum(1 for _ in reader.messages(include_views=True)) == len(got)
     return got
@@ -109,7 +109,7 @@ def tiny_log(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Oracle]:
     objects.insert(6, Event(1.5, "replan", "x"))
     objects.insert(9, DetectionSet(1.75, 0, ()))
     path = tmp_path_factory.mktemp("tiny") / "tiny.mcap"
-    write_sample(path, objects, compression="none", chunk_size_bytes=400, write_fix=False)
+    write_mission(path, SMALL, objects, compression="none", chunk_size_bytes=400, write_fix=False)
     oracle = oracle_of(path)
     assert len(oracle.chunk_ends) >= 4
     return path, oracle
@@ -118,7 +118,7 @@ def tiny_log(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Oracle]:
 @pytest.fixture(scope="module")
 def zstd_log(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Oracle]:
     path = tmp_path_factory.mktemp("zstd") / "mission.mcap"
-    write_sample(path, sample_objects(duration_s=20.0), chunk_size_bytes=8192)
+    write_mission(path, chunk_size_bytes=8192)
     return path, oracle_of(path)
 
 
@@ -173,7 +173,7 @@ def test_zstd_chunk_cut_mid_way_gives_its_first_messages(tmp_path: Path) -> None
     """One 200 KB chunk cut in half: streaming decompression of the stored prefix gives whole
     zstd blocks, hence the chunk's first messages, exactly."""
     path = tmp_path / "one.mcap"
-    write_sample(path, sample_objects(duration_s=20.0), chunk_size_bytes=1 << 22, chunk_span_s=1e4)
+    write_mission(path, chunk_size_bytes=1 << 22, chunk_span_s=1e4)
     oracle = oracle_of(path)
     assert len(oracle.chunk_ends) == 1
     cut = oracle.chunk_ends[0] - (oracle.chunk_ends[0] - oracle.metadata_end) // 2
@@ -188,9 +188,10 @@ def test_zstd_chunk_cut_mid_way_gives_its_first_messages(tmp_path: Path) -> None
 
 def test_uncompressed_chunk_cut_keeps_every_whole_message(tmp_path: Path) -> None:
     path = tmp_path / "raw.mcap"
-    write_sample(
+    write_mission(
         path,
-        sample_objects(duration_s=5.0),
+        SMALL,
+        replace(SMALL, duration_s=5.0).objects(),
         compression="none",
         chunk_size_bytes=1 << 22,
         chunk_span_s=1e4,

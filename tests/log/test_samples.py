@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 from sat_replay.types import UavState
-from tests.support.sample_logs import assert_identical, sample_objects, write_sample
+from tests.support.sample_logs import assert_identical
+from tests.support.synthetic_mission import SMALL, write_mission
 
 
 def test_same_mission_gives_byte_identical_logs(tmp_path: Path) -> None:
     """DESIGN: the same seed gives the same log (no wall-clock time, no random ids inside)."""
-    write_sample(tmp_path / "a.mcap", sample_objects(seed=3))
-    write_sample(tmp_path / "b.mcap", sample_objects(seed=3))
-    write_sample(tmp_path / "c.mcap", sample_objects(seed=4))
+    write_mission(tmp_path / "a.mcap", replace(SMALL, seed=3))
+    write_mission(tmp_path / "b.mcap", replace(SMALL, seed=3))
+    write_mission(tmp_path / "c.mcap", replace(SMALL, seed=4))
     a, b, c = ((tmp_path / n).read_bytes() for n in ("a.mcap", "b.mcap", "c.mcap"))
     assert a == b
     assert a != c

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 from collections import Counter
+from dataclasses import replace
 from itertools import pairwise
 from pathlib import Path
 from typing import Any
@@ -32,7 +33,8 @@ from sat_replay.log.fix import fix_from_state
 from sat_replay.log.pb import uav_pb2
 from sat_replay.types import GeoOrigin, ProbabilityGrid, UavState
 from tests.support.paths import REPO
-from tests.support.sample_logs import assert_identical, sample_config, sample_objects, write_sample
+from tests.support.sample_logs import assert_identical
+from tests.support.synthetic_mission import SMALL, write_mission
 
 PRIMARY_TOPIC = {
     "UavState": "/uav/{}/state",
@@ -60,17 +62,20 @@ def expected_counts(objects: list[Any]) -> Counter[str]:
     return counts
 
 
+MISSION = replace(SMALL, duration_s=30.0, uavs=2)
+
+
 @pytest.fixture(scope="module")
 def sample_log(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Any]]:
     path = tmp_path_factory.mktemp("log") / "mission.mcap"
-    objects = write_sample(path, sample_objects(duration_s=30.0, uavs=2), chunk_size_bytes=16384)
+    objects = write_mission(path, MISSION, chunk_size_bytes=16384)
     return path, objects
 
 
 def test_reads_back_config_counts_and_objects(sample_log: tuple[Path, list[Any]]) -> None:
     path, objects = sample_log
     with MissionReader(path) as reader:
-        assert reader.config == sample_config()
+        assert reader.config == MISSION.config()
         summary = reader.summary
         back = [obj for _, _, obj in reader.messages()]
     assert summary.complete and summary.chunks > 3
@@ -102,7 +107,7 @@ def test_mcap_library_reads_the_same_messages(sample_log: tuple[Path, list[Any]]
         if channel.topic.endswith("/fix"):
             assert (decoded.latitude, decoded.heading) == (obj.latitude_deg, obj.bearing_rad)
     assert [m.name for m in metadata] == [MISSION_METADATA_NAME]
-    assert metadata[0].metadata[MISSION_METADATA_KEY] == config_to_json(sample_config())
+    assert metadata[0].metadata[MISSION_METADATA_KEY] == config_to_json(MISSION.config())
     with open(path, "rb") as f:
         streamed = sum(1 for _ in NonSeekingReader(f, validate_crcs=True).iter_messages())
     assert streamed == len(ours)
@@ -110,7 +115,7 @@ def test_mcap_library_reads_the_same_messages(sample_log: tuple[Path, list[Any]]
 
 def test_chunks_respect_size_and_span(tmp_path: Path) -> None:
     path = tmp_path / "m.mcap"
-    write_sample(path, sample_objects(duration_s=60.0), chunk_size_bytes=64 * 1024)
+    write_mission(path, replace(SMALL, duration_s=60.0), chunk_size_bytes=64 * 1024)
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
     assert summary is not None and summary.statistics is not None
@@ -157,7 +162,7 @@ def test_out_of_order_writes_come_back_in_time_order(tmp_path: Path) -> None:
     """Within a chunk the writer sorts; across chunks the reader merges."""
     path = tmp_path / "ooo.mcap"
     times = [0.5, 0.1, 0.3, 0.2, 2.0, 1.0, 1.5, 0.05, 3.0, 2.5]
-    with MissionWriter(path, sample_config(), chunk_size_bytes=200) as writer:
+    with MissionWriter(path, SMALL.config(), chunk_size_bytes=200) as writer:
         for k, t in enumerate(times):
             writer.write_uav_state(UavState(0, t, float(k), 0.0, 0.0, 1.0))
     with MissionReader(path) as reader:
@@ -168,7 +173,7 @@ def test_out_of_order_writes_come_back_in_time_order(tmp_path: Path) -> None:
 
 def test_fix_topic_carries_the_geodetic_position(sample_log: tuple[Path, list[Any]]) -> None:
     path, objects = sample_log
-    projection = LocalProjection(sample_config().origin)
+    projection = LocalProjection(MISSION.origin)
     states = [o for o in objects if isinstance(o, UavState) and o.uav_id == 1]
     with MissionReader(path) as reader:
         fixes = [obj for _, _, obj in reader.messages(["/uav/1/fix"])]
@@ -179,7 +184,7 @@ def test_finished_chunks_are_on_disk_before_close(tmp_path: Path) -> None:
     """Each finished chunk is handed to the OS at once: a second reader of the file sees it
     while the writer is still open."""
     path = tmp_path / "open.mcap"
-    writer = MissionWriter(path, sample_config(), chunk_size_bytes=1024)
+    writer = MissionWriter(path, SMALL.config(), chunk_size_bytes=1024)
     k = 0
     while k < 200 or writer.pending_messages == 0:
         writer.write_uav_state(UavState(0, k * 0.1, float(k), 0.0, 0.0, 22.0))
@@ -201,10 +206,10 @@ _RECORDER = textwrap.dedent(
     """
     import sys
     sys.path.insert(0, {repo!r})
-    from tests.support.sample_logs import sample_config
+    from tests.support.synthetic_mission import SMALL
     from sat_replay.log import MissionWriter
     from sat_replay.types import UavState
-    writer = MissionWriter({path!r}, sample_config(), chunk_size_bytes=2048)
+    writer = MissionWriter({path!r}, SMALL.config(), chunk_size_bytes=2048)
     k = 0
     while True:
         writer.write_uav_state(UavState(0, k * 0.1, float(k), 0.0, 0.0, 22.0))
@@ -241,7 +246,7 @@ def test_reads_a_log_written_by_the_mcap_library(tmp_path: Path) -> None:
     path = tmp_path / "lib.mcap"
     with open(path, "wb") as f, ProtobufWriter(f, chunk_size=2048) as writer:
         writer.add_metadata(
-            MISSION_METADATA_NAME, {MISSION_METADATA_KEY: config_to_json(sample_config())}
+            MISSION_METADATA_NAME, {MISSION_METADATA_KEY: config_to_json(SMALL.config())}
         )
         for k in range(300):
             msg = uav_pb2.UavState(t_s=k * 0.5, uav_id=2, x_m=float(k))
@@ -271,11 +276,11 @@ def test_metadata_is_found_without_a_metadata_index(tmp_path: Path) -> None:
         writer = Writer(f, index_types=IndexType.CHUNK | IndexType.MESSAGE)
         writer.start()
         writer.add_metadata(
-            MISSION_METADATA_NAME, {MISSION_METADATA_KEY: config_to_json(sample_config())}
+            MISSION_METADATA_NAME, {MISSION_METADATA_KEY: config_to_json(SMALL.config())}
         )
         writer.finish()
     with MissionReader(path) as reader:
-        assert reader.summary.complete and reader.config == sample_config()
+        assert reader.summary.complete and reader.config == SMALL.config()
 
 
 def test_opening_what_is_not_a_mission_log(tmp_path: Path) -> None:
@@ -300,6 +305,6 @@ def test_writer_reports_a_log_it_cannot_create(tmp_path: Path) -> None:
     from sat_replay.log.errors import LogWriteError
 
     with pytest.raises(LogWriteError, match="cannot create"):
-        MissionWriter(tmp_path / "no" / "such" / "dir.mcap", sample_config())
+        MissionWriter(tmp_path / "no" / "such" / "dir.mcap", SMALL.config())
     with pytest.raises(LogWriteError, match="latitude"):
-        MissionWriter(tmp_path / "pole.mcap", sample_config(origin=GeoOrigin(90.0, 0.0)))
+        MissionWriter(tmp_path / "pole.mcap", SMALL.config(origin=GeoOrigin(90.0, 0.0)))

@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import pytest
 from sat_replay.geodesy import LocalProjection
 from sat_replay.log.fix import fix_from_state
 from sat_replay.types import UavState
-from tests.support.sample_logs import sample_config, sample_objects, write_sample
+from tests.support.synthetic_mission import SMALL, write_mission
 
 RERUN = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
 pytestmark = pytest.mark.skipif(RERUN is None, reason="the rerun CLI is not installed")
@@ -33,7 +34,7 @@ def rerun(*args: str) -> subprocess.CompletedProcess[str]:
 @pytest.fixture(scope="module")
 def mission(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Any]]:
     path = tmp_path_factory.mktemp("rerun") / "mission.mcap"
-    objects = write_sample(path, sample_objects(duration_s=25.0, uavs=2), chunk_size_bytes=16384)
+    objects = write_mission(path, replace(SMALL, duration_s=25.0, uavs=2), chunk_size_bytes=16384)
     return path, objects
 
 
@@ -64,7 +65,7 @@ def test_convert_decodes_fixes_into_geo_points(
     rrd = tmp_path / "out.rrd"
     proc = rerun("mcap", "convert", str(path), "-o", str(rrd))
     assert proc.returncode == 0, proc.stderr
-    projection = LocalProjection(sample_config().origin)
+    projection = LocalProjection(SMALL.origin)
     for uav in (0, 1):
         want = [
             (round(o.t_s * 1e9), fix_from_state(o, projection))
@@ -99,7 +100,7 @@ def test_check_would_see_an_issue(tmp_path: Path) -> None:
     """The check is not vacuous: chunks written out of time order are flagged."""
     path = tmp_path / "bad.mcap"
     backwards = [UavState(0, (99 - k) * 0.1, 0.0, 0.0, 0.0, 1.0) for k in range(100)]
-    write_sample(path, backwards, chunk_size_bytes=300, write_fix=False)
+    write_mission(path, SMALL, backwards, chunk_size_bytes=300, write_fix=False)
     proc = rerun("mcap", "check", str(path))
     rows = check_rows(proc.stdout)
     assert rows and rows[0][0] == "PROBLEM"

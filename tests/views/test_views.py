@@ -9,7 +9,7 @@ import os
 import shutil
 import subprocess
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +31,7 @@ from sat_replay.views.recording import RecordingError, write_recording
 from sat_replay.views.style import viridis
 from sat_replay.views.visits import intercept_time_s, planned_visits
 from tests.support.paths import REPO
-from tests.support.synthetic_mission import SampleMission, write_sample_log
+from tests.support.synthetic_mission import SAT_LIKE, write_mission
 
 RERUN_CLI = REPO / ".venv" / "bin" / "rerun"
 SCALARS = "Scalars:scalars"
@@ -305,7 +305,8 @@ def _rows(entities: dict[str, Entity], path: str, component: str) -> int:
 @pytest.fixture(scope="module")
 def sample(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("views") / "sample.mcap"
-    write_sample_log(path, SampleMission(duration_s=90.0, replan_s=30.0, seed=11))
+    mission = replace(SAT_LIKE, duration_s=90.0, replan_s=30.0, seed=11)
+    write_mission(path, mission, write_foxglove_grid=False)
     return path
 
 
@@ -471,7 +472,7 @@ def test_planned_visit_series_uses_the_latest_plan(sample, recording) -> None:
 
 def test_comparison_puts_each_log_under_its_root(sample, tmp_path) -> None:
     other = tmp_path / "other.mcap"
-    write_sample_log(other, SampleMission(duration_s=40.0, seed=12))
+    write_mission(other, replace(SAT_LIKE, duration_s=40.0, seed=12), write_foxglove_grid=False)
     rrd = tmp_path / "cmp.rrd"
     result = write_recording([sample, other], rrd, names=["orig", "replay"])
     entities = read_rrd(rrd)
