@@ -1,6 +1,6 @@
 """Timing of planners/dubins.py, one JSON object per line (never asserted in tests).
 
-Usage: ``.venv/bin/python tools/bench_dubins.py [--calls N] [--seed S]``. Figures are wall-clock
+Usage: ``.venv/bin/python -m tools.bench_dubins [--calls N] [--seed S]``. Figures are wall-clock
 medians of 5 repeats on whatever machine runs this (shared cores make them noisy); OMPL's
 DubinsStateSpace.distance is timed beside ours when it can be imported.
 """

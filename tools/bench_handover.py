@@ -9,7 +9,7 @@ running a second process beside it (docs/benchmarks.md). Two runs in a row gave 
 4.5 %. Use this benchmark to judge a change to the handover: instruction counts
 (``tools/bench_recording_cost.py``) have pointed the wrong way for one. Prints one JSON object.
 
-    .venv/bin/python tools/bench_handover.py [--repeat 7] [--duration 1800]
+    .venv/bin/python -m tools.bench_handover [--repeat 7] [--duration 1800]
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Benchmark the importers: a real flight log -> a mission log, timed end to end.
 
-    .venv/bin/python tools/bench_import.py [--data ../shared/data] [--repeat 3]
+    .venv/bin/python -m tools.bench_import [--data ../shared/data] [--repeat 3]
 
 Cases: the 681 s ArduPlane flight (mavlogdump CSV dump, 3403 GPS fixes), the same with the
 Ny-Ålesund virtual targets (1362 scans), the ArduCopter DataFlash .bin (2.9 MB, 1199 GPS

@@ -13,7 +13,7 @@ within 200 m (across the edges). The detections are generated first, then timed:
 Prints one JSON object a line; times are the best of ``--repeat`` runs, in seconds. The machine
 is shared (2 cores with other work), so treat the numbers as indicative.
 
-    .venv/bin/python tools/bench_observers.py [--repeat 3] [--seed 0]
+    .venv/bin/python -m tools.bench_observers [--repeat 3] [--seed 0]
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ Prints one JSON object per line per (strategy, icebergs), then, with ``--profile
 included, one-off transcription and compilation excluded: ``build_s``), with CPU seconds beside
 them, since the machine may be shared. The thesis ran MATLAB-era IPOPT with MA57.
 
-    .venv/bin/python tools/bench_ocp.py --icebergs 1 2 3 --cases 5 --strategies fast collocation
+    .venv/bin/python -m tools.bench_ocp --icebergs 1 2 3 --cases 5 --strategies fast collocation
 """
 
 from __future__ import annotations
@@ -23,12 +23,8 @@ import argparse
 import json
 import math
 import statistics
-import sys
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from planners.ocp.cases import seeded_case
 from planners.ocp.problem import OcpInstance

@@ -13,7 +13,7 @@ made the simulation's CPU time with the handover grow (docs/benchmarks.md, sessi
 Needs valgrind and a C compiler; a warm-up mission first, so that first-use imports are not
 counted. Prints one JSON object.
 
-    .venv/bin/python tools/bench_recording_cost.py [--duration 200]
+    .venv/bin/python -m tools.bench_recording_cost [--duration 200]
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 planner: the recorded plans are not recomputed; a do-nothing planner is asked at the recorded
 times). Goal: at least 1000x faster than real time (under 1.8 s). Prints JSON lines.
 
-    .venv/bin/python tools/bench_replay.py [--repeat 3]
+    .venv/bin/python -m tools.bench_replay [--repeat 3]
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ by that much while it runs, so the figure says how to read the overhead (it was 
 ``--planner sat`` flies the SaT planner instead (a plan every 40 s, the mission
 ``tools/bench_log.py`` writes): its solves, not the simulation, take most of the run.
 
-    .venv/bin/python tools/bench_sim.py [--repeat 3] [--duration 1800] [--no-probe]
+    .venv/bin/python -m tools.bench_sim [--repeat 3] [--duration 1800] [--no-probe]
         [--planner lawnmower]
 """
 

@@ -11,8 +11,8 @@ and is counted in ``capped``; ``mean_uncapped_s`` is the thesis's way of averagi
 is elapsed time, ``cpu_s`` the process CPU time (the machine is shared: when other jobs run, wall
 time grows and CPU time does not).
 
-    .venv/bin/python tools/bench_tsp.py                       # the full table (long: MTZ caps)
-    .venv/bin/python tools/bench_tsp.py --sizes 120,200 --methods dfj --instances 20
+    .venv/bin/python -m tools.bench_tsp                       # the full table (long: MTZ caps)
+    .venv/bin/python -m tools.bench_tsp --sizes 120,200 --methods dfj --instances 20
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ formulations (thesis MTZ, and the position-indexed one this project uses by defa
 instances in the boat scenario's field. Goal: 3 UAVs and 10 icebergs in under 0.5 s (median),
 well inside the 5 s replanning period. Prints JSON lines.
 
-    .venv/bin/python tools/bench_visitation.py [--icebergs 5 10 15] [--instances 10]
+    .venv/bin/python -m tools.bench_visitation [--icebergs 5 10 15] [--instances 10]
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Reproduce Figs. 5.10 / 5.11 (Albert 2018, 5.7.4): run the campaign, draw the figure and print
 the numbers of docs/results.md as JSON, one object per line.
 
-    .venv/bin/python tools/campaign_thesis.py --figure 5.10 --runs 10 --duration 1800 --workers 2
+    .venv/bin/python -m tools.campaign_thesis --figure 5.10 --runs 10 --duration 1800 --workers 2
 
 runs (and prints) ``sat-replay campaign --scenario sat --planners ... --runs 10
 --set area_x=1000,...,2200 --duration 1800 --seed 2018 --workers 2 --resume --out ...

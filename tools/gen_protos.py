@@ -1,7 +1,7 @@
 """Regenerate the checked-in protobuf modules of the mission log format.
 
-    .venv/bin/python tools/gen_protos.py           # rewrite sat_replay/log/pb/*_pb2.py(i)
-    .venv/bin/python tools/gen_protos.py --check   # exit 1 if the checked-in files are stale
+    .venv/bin/python -m tools.gen_protos           # rewrite sat_replay/log/pb/*_pb2.py(i)
+    .venv/bin/python -m tools.gen_protos --check   # exit 1 if the checked-in files are stale
 
 The .proto files live in ``sat_replay/log/schemas/`` and are compiled under the virtual
 directory ``sat_replay/`` (``-Isat_replay=sat_replay/log/schemas``), so their descriptors are

@@ -1,7 +1,7 @@
 """Regenerate the simulated sample logs in logs/ (the imported real flight is made by
 ``sat-replay import``; see logs/README.md). Each is small: a few minutes of mission.
 
-    .venv/bin/python tools/make_sample_logs.py
+    .venv/bin/python -m tools.make_sample_logs
 """
 
 from __future__ import annotations

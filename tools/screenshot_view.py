@@ -4,7 +4,7 @@ Needs a Vulkan adapter: a GPU, or Mesa's software one (Debian: ``apt-get install
 mesa-vulkan-drivers``). Analytics are off (``CI=1`` for the viewer, see
 ``sat_replay.views.recording.VIEWER_ENV``). Prints one JSON line.
 
-    .venv/bin/python tools/screenshot_view.py REC.rrd OUT.png --time 400
+    .venv/bin/python -m tools.screenshot_view REC.rrd OUT.png --time 400
 """
 
 from __future__ import annotations
