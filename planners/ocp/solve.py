@@ -169,7 +169,7 @@ def solver_for(
     return fn, time.perf_counter() - t0
 
 
-_STATUS = {
+_IPOPT_STATUS = {
     "Solve_Succeeded": "optimal",
     "Solved_To_Acceptable_Level": "feasible",
     "Maximum_Iterations_Exceeded": "time_limit",
@@ -179,10 +179,11 @@ _STATUS = {
 }
 
 
-def _status(stats: Mapping[str, Any]) -> str:
+def ipopt_status(stats: Mapping[str, Any]) -> str:
+    """The SolverStats status of a CasADi/IPOPT solve from its ``stats()``."""
     ret = str(stats.get("return_status", ""))
-    if ret in _STATUS:
-        return _STATUS[ret]
+    if ret in _IPOPT_STATUS:
+        return _IPOPT_STATUS[ret]
     return "optimal" if stats.get("success", False) else "failed"
 
 
@@ -272,7 +273,7 @@ def solve(
     wall_s = time.perf_counter() - t_start - build_s
     cpu_s = time.process_time() - c_start - build_cpu_s
     stats = SolveStats(
-        status=_status(st),
+        status=ipopt_status(st),
         success=bool(st.get("success", False)),
         iterations=int(st.get("iter_count", 0)),
         wall_s=wall_s,

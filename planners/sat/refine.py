@@ -46,6 +46,7 @@ import casadi as ca
 import numpy as np
 
 from planners.ocp.dubins_model import PathBounds, dubins_arc, dubins_rhs
+from planners.ocp.solve import ipopt_status
 from planners.ocp.uncertainty import attraction_rhs
 
 MU_NUMERATOR = 6.0
@@ -230,16 +231,6 @@ def _nlp(
     return ca.nlpsol(f"sat_ocp_{n}_{n_intervals}", "ipopt", nlp, options), nx
 
 
-_STATUS = {
-    "Solve_Succeeded": "optimal",
-    "Solved_To_Acceptable_Level": "feasible",
-    "Maximum_Iterations_Exceeded": "time_limit",
-    "Maximum_CpuTime_Exceeded": "time_limit",
-    "Maximum_WallTime_Exceeded": "time_limit",
-    "Infeasible_Problem_Detected": "infeasible",
-}
-
-
 def prepare(
     n_slots: int, horizon_s: float, dt_s: float, time_limit_s: float, substeps: int = 2
 ) -> None:
@@ -292,9 +283,7 @@ def refine(
     p_guess = attraction_along(guess_z, guess_u, problem, nodes, grid)
     guess_objective = objective_value(problem, guess_u, p_guess, grid)
     dense = sample_arcs(problem.z0, u, problem.speed_mps, grid, 0.5)[1:, :2]
-    status = _STATUS.get(str(stats.get("return_status", "")), "failed")
-    if status == "failed" and stats.get("success", False):
-        status = "optimal"
+    status = ipopt_status(stats)
     return Refined(
         status=status,
         objective=objective,
