@@ -42,6 +42,11 @@ def bearing_from_heading(heading_rad: float) -> float:
     return 0.0 if bearing == TAU else bearing  # % can round up to 2π for tiny negatives
 
 
-def heading_from_bearing(bearing_rad: float) -> float:
-    """Heading (counter-clockwise from east, in (-π, π]) of a bearing (clockwise from north)."""
+@overload
+def heading_from_bearing(bearing_rad: float) -> float: ...
+@overload
+def heading_from_bearing(bearing_rad: np.ndarray) -> np.ndarray: ...
+def heading_from_bearing(bearing_rad: float | np.ndarray) -> float | np.ndarray:
+    """Heading (counter-clockwise from east, in (-π, π]) of a bearing (clockwise from north);
+    floats or arrays, as :func:`wrap_pi`."""
     return wrap_pi(0.5 * math.pi - bearing_rad)

@@ -30,7 +30,7 @@ from typing import TypeVar
 import numpy as np
 from pyproj import CRS, Transformer
 
-from sat_replay.angles import wrap_pi
+from sat_replay.angles import heading_from_bearing
 from sat_replay.types import GeoOrigin
 
 WGS84_A_M = 6378137.0
@@ -98,7 +98,7 @@ class LocalProjection:
         gamma = self.grid_convergence_rad(
             np.asarray(latitude_deg, dtype=float), np.asarray(longitude_deg, dtype=float)
         )
-        return wrap_pi(0.5 * math.pi - (np.asarray(bearing_rad, dtype=float) + gamma))
+        return heading_from_bearing(np.asarray(bearing_rad, dtype=float) + gamma)
 
 
 def local_radii_m(latitude_deg: float) -> tuple[float, float]:

@@ -27,10 +27,12 @@ def test_wrap_is_the_exact_remainder_in_the_half_open_interval(angle_rad: float)
 
 @settings(max_examples=100, deadline=None)
 @given(st.lists(angles, min_size=1, max_size=20))
-def test_arrays_wrap_bit_for_bit_like_floats(values: list[float]) -> None:
+def test_arrays_convert_bit_for_bit_like_floats(values: list[float]) -> None:
     got = wrap_pi(np.array(values))
     want = np.array([wrap_pi(v) for v in values])
     assert got.dtype == np.float64 and got.tobytes() == want.tobytes()
+    headings = heading_from_bearing(np.array(values))
+    assert headings.tobytes() == np.array([heading_from_bearing(v) for v in values]).tobytes()
 
 
 def test_the_boundary_goes_to_plus_pi_and_nan_stays() -> None:
