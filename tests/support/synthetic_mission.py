@@ -150,8 +150,8 @@ def write_mission(
 
 
 class _Generator:
-    """One pass over the mission's steps; the state is the targets' first and last detection
-    times and the probability map."""
+    """One pass over the mission's steps, keeping each target's last detection time (-inf
+    before its first) and the probability map."""
 
     def __init__(self, m: SyntheticMission) -> None:
         self.m = m
