@@ -241,3 +241,44 @@ def test_files_that_are_not_ardupilot_logs(shared_data: Path, tmp_path: Path) ->
     )
     with pytest.raises(NoPositionError, match="--position nav"):
         read_flight("ardupilot", only_pos)
+
+
+@pytest.mark.parametrize(
+    ("source", "renamed", "needle"),
+    [
+        (
+            TLOG,
+            "vtol.bin",
+            r"MAVLink v\d start byte F[ED] after an 8-byte tlog timestamp.*vtol.tlog",
+        ),
+        (BIN, "copter.tlog", r"DataFlash FMT header bytes A3 95.*copter.bin"),
+        (BIN, "copter.csv", r"DataFlash FMT header bytes A3 95.*copter.bin"),
+    ],
+    ids=["tlog-as-bin", "bin-as-tlog", "bin-as-csv"],
+)
+def test_a_log_renamed_to_another_format_is_refused_in_one_line(
+    shared_data: Path, tmp_path: Path, source: str, renamed: str, needle: str
+) -> None:
+    """The format is told by the bytes; a name that says otherwise gives one line naming the
+    file and what it looks like (not a traceback from the wrong pymavlink reader)."""
+    path = tmp_path / renamed
+    path.write_bytes((shared_data / source).read_bytes())
+    with pytest.raises(UnreadableFlightLogError, match=needle) as info:
+        read_flight("ardupilot", path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ") and "\n" not in message
+
+
+def test_the_format_comes_from_the_bytes_not_the_path(shared_data: Path, tmp_path: Path) -> None:
+    """A .tlog under a directory named bin, and a DataFlash log without a suffix, import as
+    what they are (pymavlink's own chooser would take the path for a program to run)."""
+    folder = tmp_path / "bin"
+    folder.mkdir()
+    (folder / "vtol.tlog").write_bytes((shared_data / TLOG).read_bytes())
+    (folder / "copter").write_bytes((shared_data / BIN).read_bytes())
+    assert read_flight("ardupilot", folder / "vtol.tlog").log_format == "mavlink-tlog"
+    assert read_flight("ardupilot", folder / "copter").log_format == "dataflash-bin"
+    empty = tmp_path / "empty.bin"
+    empty.write_bytes(b"")
+    with pytest.raises(UnreadableFlightLogError, match="empty"):
+        read_flight("ardupilot", empty)
