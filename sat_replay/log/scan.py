@@ -500,8 +500,9 @@ def salvage_partial_chunk(buf: Buffer, ref: ChunkRef) -> bytes:
 def parse_chunk_records(raw: bytes, offset: int, *, partial: bool = False) -> ChunkContent:
     """The message, schema and channel records in uncompressed chunk data.
 
-    ``partial``: the data is a prefix; stop at the first record that is not whole instead of
-    raising ChunkError (kind malformed).
+    ``partial``: the data is a prefix (of a chunk cut short); stop at the first record that is
+    not whole or not well formed instead of raising ChunkError (kind malformed): what follows
+    it is not to be trusted.
     """
     messages: list[RawMessage] = []
     content = ChunkContent(messages, [], [])
@@ -523,6 +524,8 @@ def parse_chunk_records(raw: bytes, offset: int, *, partial: bool = False) -> Ch
             raise ChunkError("malformed", offset, f"chunk record at {pos} runs past the chunk")
         if opcode == Opcode.MESSAGE:
             if length < 22:
+                if partial:
+                    break
                 raise ChunkError("malformed", offset, f"message record at {pos} too short")
             append((channel_id, sequence, log_ns, publish_ns, raw[pos + 31 : end]))
         elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
@@ -532,6 +535,8 @@ def parse_chunk_records(raw: bytes, offset: int, *, partial: bool = False) -> Ch
                 else:
                     content.channels.append(_read_exact(Channel.read, raw[pos + 9 : end]))
             except _PARSE_ERRORS as exc:
+                if partial:
+                    break
                 raise ChunkError(
                     "malformed", offset, f"malformed record in chunk ({exc})"
                 ) from None

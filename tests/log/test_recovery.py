@@ -218,6 +218,34 @@ def test_uncompressed_chunk_cut_keeps_every_whole_message(tmp_path: Path) -> Non
         assert report.messages_salvaged == report.messages_kept == whole
 
 
+def test_malformed_record_in_a_chunk_cut_short_ends_the_salvage(tmp_path: Path) -> None:
+    """A message record too short to be one, inside the chunk the file ends in: the messages
+    before it are kept, the rest dropped and reported (no exception from the chunk parser)."""
+    path = tmp_path / "raw.mcap"
+    write_sample(
+        path,
+        sample_objects(duration_s=5.0),
+        compression="none",
+        chunk_size_bytes=1 << 22,
+        chunk_span_s=1e4,
+    )
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    (index,) = summary.chunk_indexes
+    data = bytearray(path.read_bytes())
+    records_at = index.chunk_length - index.uncompressed_size + index.chunk_start_offset
+    pos = records_at
+    for _ in range(3):  # the fourth record claims 10 bytes, less than a message's fixed fields
+        pos += 9 + int.from_bytes(data[pos + 1 : pos + 9], "little")
+    data[pos] = 0x05
+    data[pos + 1 : pos + 9] = (10).to_bytes(8, "little")
+    cut = records_at + index.uncompressed_size // 2
+    report = recover(cut_copy(bytes(data), cut, tmp_path / "c.mcap"), tmp_path / "o.mcap")
+    assert report.messages_salvaged == report.messages_kept == 3
+    assert any("cut short" in d for d in report.dropped)
+
+
 # --- damaged logs --------------------------------------------------------------------------
 
 
