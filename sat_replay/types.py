@@ -3,7 +3,8 @@
 Frozen dataclasses holding plain Python values (floats, ints, tuples), so that equality is exact
 and a value read back from a log compares equal to the value written. Arrays are exposed as
 numpy views through properties where algorithms need them. Conversions to and from the on-disk
-protobuf messages live in :mod:`sat_replay.log.convert`, not here.
+protobuf messages live in :mod:`sat_replay.log.encode` and :mod:`sat_replay.log.decode`, not
+here.
 
 Conventions: local planar frame in metres (x east, y north), headings in radians from the x axis,
 times in seconds of mission time (``t_s``).

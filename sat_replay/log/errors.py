@@ -38,6 +38,15 @@ class NotMissionLogError(LogError):
         super().__init__(path, f"not a sat_replay mission log: {detail}")
 
 
+class MissionConfigFormatError(NotMissionLogError):
+    """The mission configuration JSON of a log is malformed or of an unsupported version;
+    ``reason`` names the field at fault."""
+
+    def __init__(self, path: str | Path, reason: str) -> None:
+        self.reason = reason
+        super().__init__(path, reason)
+
+
 class DamagedLogError(LogError):
     """A mission log whose data cannot be read as stored; `sat-replay recover` may save it."""
 

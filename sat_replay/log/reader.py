@@ -23,16 +23,13 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 
 from sat_replay.log import scan as mscan
 from sat_replay.log import topics as mtopics
-from sat_replay.log.convert import (
+from sat_replay.log.config_json import (
     MISSION_METADATA_KEY,
     MISSION_METADATA_NAME,
-    NS_PER_S,
-    MessageDecodeError,
-    MissionConfigFormatError,
     config_from_json,
-    decoder_for,
-    time_ns,
 )
+from sat_replay.log.decode import MessageDecodeError, decoder_for
+from sat_replay.log.encode import NS_PER_S, time_ns
 from sat_replay.log.errors import (
     DamagedLogError,
     LogError,
@@ -341,10 +338,7 @@ class MissionReader:
             raise NotMissionLogError(
                 self.path, f"the {MISSION_METADATA_NAME!r} record has no {MISSION_METADATA_KEY!r}"
             )
-        try:
-            return config_from_json(text)
-        except MissionConfigFormatError as exc:
-            raise NotMissionLogError(self.path, str(exc)) from None
+        return config_from_json(text, self.path)
 
 
 def _sorted(messages: list[RawMessage]) -> bool:

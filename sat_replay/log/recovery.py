@@ -23,16 +23,16 @@ from typing import Any
 from mcap.records import Channel, Metadata, Schema
 
 from sat_replay.log import scan as mscan
-from sat_replay.log.convert import (
+from sat_replay.log.config_json import (
     MISSION_METADATA_KEY,
     MISSION_METADATA_NAME,
-    NS_PER_S,
-    MessageDecodeError,
-    MissionConfigFormatError,
     config_from_json,
 )
+from sat_replay.log.decode import MessageDecodeError
+from sat_replay.log.encode import NS_PER_S
 from sat_replay.log.errors import (
     LogNotFoundError,
+    MissionConfigFormatError,
     NotMcapError,
     NotMissionLogError,
     RecoveryError,
@@ -159,9 +159,9 @@ def _doctor(path: Path, buf: bytes | mmap.mmap) -> DoctorReport:
     problems = list(result.problems)
     mission = _mission_metadata(path, result)
     try:
-        config_from_json(mission.metadata.get(MISSION_METADATA_KEY, ""))
+        config_from_json(mission.metadata.get(MISSION_METADATA_KEY, ""), path)
     except MissionConfigFormatError as exc:
-        problems.append(Problem("malformed", None, f"mission metadata: {exc}"))
+        problems.append(Problem("malformed", None, f"mission metadata: {exc.reason}"))
     schemas = dict(result.schemas)
     channels = {
         cid: _make_channel(ch, schemas.get(ch.schema_id)) for cid, ch in result.channels.items()
@@ -337,10 +337,7 @@ def _check_paths(in_path: Path, out_path: Path, overwrite: bool) -> None:
 def _salvage(path: Path, buf: bytes | mmap.mmap) -> _Salvage:
     result = mscan.scan(buf)
     mission = _mission_metadata(path, result)
-    try:
-        config_from_json(mission.metadata.get(MISSION_METADATA_KEY, ""))
-    except MissionConfigFormatError as exc:
-        raise NotMissionLogError(path, str(exc)) from None
+    config_from_json(mission.metadata.get(MISSION_METADATA_KEY, ""), path)
     plan = _Salvage(
         metadata=[m for _, m in result.metadata],
         schemas=dict(result.schemas),

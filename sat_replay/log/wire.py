@@ -8,7 +8,7 @@ simulation. These functions write the same messages straight in the protobuf wir
 message equals the one the API would build; doubles keep their exact bits, -0.0 included). The
 field numbers and types come from the generated descriptors at import time, and an
 import-time check refuses a schema whose field types changed, so these cannot silently drift
-from the ``.proto`` files. tests/test_log_convert.py checks each against the protobuf API.
+from the ``.proto`` files. tests/log/test_convert.py checks each against the protobuf API.
 """
 
 from __future__ import annotations

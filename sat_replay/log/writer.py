@@ -27,16 +27,8 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 import sat_replay
 from sat_replay.log import topics, wire
-from sat_replay.log.convert import (
-    DOMAIN_TYPES,
-    MESSAGE_CLASSES,
-    MISSION_METADATA_KEY,
-    MISSION_METADATA_NAME,
-    NS_PER_S,
-    Encoder,
-    config_to_json,
-    time_ns,
-)
+from sat_replay.log.config_json import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_to_json
+from sat_replay.log.encode import DOMAIN_TYPES, MESSAGE_CLASSES, NS_PER_S, Encoder, time_ns
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.geodesy import LocalTangentPlane
 from sat_replay.log.mcapfile import Compression, McapFileWriter

@@ -16,19 +16,13 @@ from foxglove_schemas_protobuf.Log_pb2 import Log
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sat_replay.errors import SatReplayError
 from sat_replay.log import MissionReader, MissionWriter
-from sat_replay.log.convert import (
-    DOMAIN_TYPES,
-    MissionConfigFormatError,
-    config_from_json,
-    config_to_json,
-    decode_event,
-    decode_fix,
-    decode_grid_foxglove,
-    decoder_for,
-)
-from sat_replay.log.convert import Encoder as ConvertEncoder
-from sat_replay.log.errors import LogWriteError
+from sat_replay.log.config_json import config_from_json, config_to_json
+from sat_replay.log.decode import decode_event, decode_fix, decode_grid_foxglove, decoder_for
+from sat_replay.log.encode import DOMAIN_TYPES
+from sat_replay.log.encode import Encoder as ConvertEncoder
+from sat_replay.log.errors import LogError, LogWriteError, MissionConfigFormatError
 from sat_replay.log.geodesy import LocalTangentPlane, fix_from_state
 from sat_replay.log.pb import detections_pb2, truth_pb2, uav_pb2
 from sat_replay.log.topics import TopicKind
@@ -262,7 +256,7 @@ def test_foxglove_messages_without_trailer_take_their_timestamp() -> None:
 
 
 def test_garbage_bytes_raise_a_decode_error_not_something_else() -> None:
-    from sat_replay.log.convert import MessageDecodeError
+    from sat_replay.log.decode import MessageDecodeError
 
     for kind in KIND_OF_TYPE.values():
         with pytest.raises(MessageDecodeError):
@@ -321,6 +315,14 @@ def test_mission_json_is_plain_json_with_a_format_version() -> None:
 def test_malformed_mission_json_gives_a_clear_error(text_: str, needle: str) -> None:
     with pytest.raises(MissionConfigFormatError, match=needle):
         config_from_json(text_)
+
+
+def test_a_malformed_mission_json_is_a_one_line_log_error_naming_the_log() -> None:
+    with pytest.raises(MissionConfigFormatError) as info:
+        config_from_json('{"format": "sat_replay.mission"}', Path("f.mcap"))
+    assert isinstance(info.value, LogError) and isinstance(info.value, SatReplayError)
+    assert str(info.value).startswith("f.mcap: not a sat_replay mission log: mission metadata")
+    assert "format_version" in info.value.reason
 
 
 @pytest.mark.parametrize(

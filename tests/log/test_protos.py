@@ -13,7 +13,7 @@ import pytest
 from google.protobuf.descriptor_pb2 import FileDescriptorSet
 from mcap.reader import make_reader
 
-from sat_replay.log.convert import MESSAGE_CLASSES
+from sat_replay.log.encode import MESSAGE_CLASSES
 from sat_replay.log.topics import TopicKind
 from tests.support.paths import REPO
 from tests.support.sample_logs import write_sample

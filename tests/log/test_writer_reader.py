@@ -20,7 +20,7 @@ from mcap_protobuf.decoder import DecoderFactory
 from mcap_protobuf.writer import Writer as ProtobufWriter
 
 from sat_replay.log import MissionReader, MissionWriter
-from sat_replay.log.convert import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_to_json
+from sat_replay.log.config_json import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_to_json
 from sat_replay.log.errors import (
     LogError,
     LogNotFoundError,
