@@ -1,11 +1,12 @@
-"""Separation of (generalized) subtour elimination constraints on a support graph.
+"""Exact separation of (generalized) subtour elimination constraints on a support graph, for the
+TSP (:mod:`planners.routing.tsp`) and the prize-collecting TSP (:mod:`planners.routing.pctsp`).
 
 The graph carries an LP (or integer) value y_e on each undirected edge and a value x_i on each node
 (x_i = 1 for a node that must be visited, 0 ≤ x_i ≤ 1 for an optional one, as in the
 prize-collecting TSP of (5.24)). With degree equations y(δ(i)) = 2 x_i, the generalized subtour
 elimination constraint (GSEC) for a node set S not containing the root and a key node k ∈ S,
 
-    Σ_{e∈E(S)} y_e ≤ Σ_{i∈S∖{k}} x_i,                         (ERRATA, replaces (5.24e))
+    Σ_{e∈E(S)} y_e ≤ Σ_{i∈S∖{k}} x_i,                 (the GSEC that replaces (5.24e))
 
 is the same inequality as the cut form y(δ(S)) ≥ 2 x_k. For the plain TSP (every x_i = 1) it is
 the subtour elimination constraint (3.13e), Σ_{e∈E(S)} y_e ≤ |S| − 1, i.e. y(δ(S)) ≥ 2.
@@ -18,7 +19,21 @@ the subtour elimination constraint (3.13e), Σ_{e∈E(S)} y_e ≤ |S| − 1, i.e
    on the graph shrunk with the Padberg–Rinaldi rule (contract {u, v} when
    2 y_uv ≥ min(d(u), d(v)), which keeps a minimum cut), returning every cut-of-the-phase and
    every shrunk singleton whose value is below 2;
-3. with optional nodes: a minimum root–k cut (max-flow) for every k with x_k > 0.
+3. with optional nodes: minimum root–k cuts on the graph shrunk for them. Groups U, V (neither
+   holding the root) are merged when 2 y(U, V) ≥ max(y(δ(U)), y(δ(V))): for any set S holding U
+   but not V, S ∪ V has a cut no larger (y(δ(S ∪ V)) = y(δ(S)) + y(δ(V)) − 2 y(V, S) ≤ y(δ(S)))
+   and a key no smaller, and likewise with U and V swapped, so a most violated set never
+   separates them. Paths of y_e = 1 through x = 1 nodes, the bulk of an mPCTSP point, shrink
+   to single nodes. Then for every group k (largest key first) a maximum root–k flow
+   (Edmonds–Karp, pure Python on the small shrunk graph: a SciPy max-flow call costs more than
+   that whole flow here); below 2 x_k, the sink side of the minimum cut (the groups not reachable
+   from the root in the residual graph) is a violated set. With ``skip_covered``, groups inside
+   a set already found are skipped in the same call (they rarely give another cut, and the
+   caller separates again after re-solving); a call that finds nothing has still checked every
+   group, so an empty answer means no GSEC is violated.
+
+:func:`threshold_subtour_sets` is a cheap heuristic for the cut loop: the components of the
+edges above a few thresholds.
 
 References: M. Stoer and F. Wagner, "A simple min-cut algorithm", J. ACM 44 (1997);
 M. Padberg and G. Rinaldi, "An efficient algorithm for the minimum capacity cut problem",
@@ -32,12 +47,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
+from scipy.sparse.csgraph import connected_components
 
 SUPPORT_EPS = 1e-9  # an edge with y_e at or below this is not in the support graph
-# scipy's maximum_flow takes int32 capacities (larger int64 values overflow silently): y_e·1e8
-# keeps every capacity and every flow of interest (≤ 2 x_k ≤ 2) below 2³¹.
-_FLOW_SCALE = 1e8
 
 
 @dataclass(frozen=True)
@@ -97,24 +109,79 @@ class ViolatedSet:
 
 
 def separate_subtour_sets(
-    graph: SupportGraph, root: int = 0, tol: float = 1e-6, mandatory_tol: float = 1e-9
+    graph: SupportGraph,
+    root: int = 0,
+    tol: float = 1e-6,
+    mandatory_tol: float = 1e-9,
+    *,
+    rooted: bool | None = None,
+    max_sets: int | None = None,
+    skip_covered: bool = False,
 ) -> list[ViolatedSet]:
-    """Violated (generalized) subtour elimination sets, most violated first.
+    """Violated (generalized) subtour elimination sets, most violated first; empty when the
+    point satisfies every one (up to ``tol``).
 
-    Components are the fast first check; the min-cut stage runs only when the support graph is
-    connected (as far as nodes with x_i > 0 go). A set is reported only if its violation exceeds
-    ``tol``. Nodes with x_i ≥ 1 − ``mandatory_tol`` count as mandatory.
+    Components are the fast first check; the min-cut stage runs only when they give nothing.
+    ``rooted``: the root–k cuts of step 3 (for a problem with optional nodes, whatever the
+    point), or the global minimum cut of step 2; None chooses step 2 when every x_i ≥
+    1 − ``mandatory_tol``. In step 3, ``max_sets`` stops after that many sets and
+    ``skip_covered`` skips the groups inside a set found (see the module docstring); without
+    either, the most violated set is always among the answers. At most ``max_sets`` are
+    returned.
     """
     found = _component_sets(graph, root, tol)
     if not found:
-        if np.all(graph.node_values >= 1.0 - mandatory_tol):
-            found = _global_min_cut_sets(graph, root, tol)
+        if rooted is None:
+            rooted = not bool(np.all(graph.node_values >= 1.0 - mandatory_tol))
+        if rooted:
+            found = _rooted_cut_sets(graph, root, tol, max_sets, skip_covered)
         else:
-            found = _rooted_cut_sets(graph, root, tol)
+            found = _global_min_cut_sets(graph, root, tol)
+    return _most_violated(found, max_sets)
+
+
+def threshold_subtour_sets(
+    graph: SupportGraph,
+    root: int = 0,
+    tol: float = 1e-6,
+    thresholds: tuple[float, ...] = (0.0, 0.3, 0.6, 0.99),
+    max_sets: int = 30,
+) -> list[ViolatedSet]:
+    """A cheap heuristic separation: the connected components of the edges with y_e above each
+    threshold; a component without the root whose cut y(δ(C)) is below 2 max_C x_i is a
+    violated set. At threshold 0 these are the support's components, so on an integral point
+    this is exact: an integral point satisfies every GSEC iff its support is one cycle through
+    the root (plus isolated unvisited nodes). ``graph`` may hold edges with y_e at or below
+    SUPPORT_EPS: they count in the cut values, not in the components."""
+    n, edges, y, x = graph.n_nodes, graph.edges, graph.edge_values, graph.node_values
+    found: list[ViolatedSet] = []
+    order = np.argsort(-y, kind="stable")
+    for t in thresholds:
+        sel = order[y[order] > max(t, SUPPORT_EPS)]
+        labels, n_comp = _union_find(n, edges[sel])
+        if n_comp == 1:
+            continue
+        crossing = labels[edges[:, 0]] != labels[edges[:, 1]]
+        cut = np.bincount(labels[edges[crossing, 0]], y[crossing], n_comp)
+        cut += np.bincount(labels[edges[crossing, 1]], y[crossing], n_comp)
+        best_x = np.full(n_comp, -1.0)
+        np.maximum.at(best_x, labels, x)
+        viol = 2.0 * best_x - cut
+        for c in np.flatnonzero(viol > tol).tolist():
+            if c == labels[root]:
+                continue
+            nodes = np.flatnonzero(labels == c)
+            key = int(nodes[np.argmax(x[nodes])])
+            found.append(ViolatedSet(nodes, key, float(cut[c]), float(viol[c])))
+    return _most_violated(found, max_sets)
+
+
+def _most_violated(found: list[ViolatedSet], max_sets: int | None) -> list[ViolatedSet]:
+    """Each node set once (its first report), most violated first, at most ``max_sets``."""
     unique: dict[bytes, ViolatedSet] = {}
     for vs in found:
         unique.setdefault(vs.nodes.tobytes(), vs)
-    return sorted(unique.values(), key=lambda vs: -vs.violation)
+    return sorted(unique.values(), key=lambda vs: -vs.violation)[:max_sets]
 
 
 def _make_set(graph: SupportGraph, in_set: np.ndarray, root: int, tol: float) -> ViolatedSet | None:
@@ -145,7 +212,31 @@ def _component_sets(graph: SupportGraph, root: int, tol: float) -> list[Violated
     return found
 
 
-def _shrink(
+def _union_find(n: int, edges: np.ndarray) -> tuple[np.ndarray, int]:
+    """Component labels 0..c-1 of the graph on n nodes with ``edges`` (k, 2), and c (pure
+    Python: on the few hundred edges of an mPCTSP point, cheaper than a sparse matrix for each
+    threshold)."""
+    parent = list(range(n))
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for i, j in edges.tolist():
+        ri, rj = find(i), find(j)
+        if ri != rj:
+            parent[ri] = rj
+    roots = np.array([find(i) for i in range(n)])
+    _, labels = np.unique(roots, return_inverse=True)
+    return labels, int(labels.max()) + 1
+
+
+# --- mandatory nodes: global minimum cut ---------------------------------------------------
+
+
+def _pr_shrink(
     graph: SupportGraph, threshold: float
 ) -> tuple[list[list[int]], np.ndarray, list[np.ndarray]]:
     """Padberg–Rinaldi shrinking: contract {u, v} when 2 y_uv ≥ min(d(u), d(v)).
@@ -287,7 +378,7 @@ def _shrink_dense(
 
 
 def _global_min_cut_sets(graph: SupportGraph, root: int, tol: float) -> list[ViolatedSet]:
-    groups, w, candidates = _shrink(graph, 2.0 - tol)
+    groups, w, candidates = _pr_shrink(graph, 2.0 - tol)
     members = [np.array(g, dtype=np.int64) for g in groups]
     candidates.extend(_stoer_wagner_phase_sets(w, members, threshold=2.0 - tol))
     found = []
@@ -336,28 +427,110 @@ def _stoer_wagner_phase_sets(
     return out
 
 
-def _rooted_cut_sets(graph: SupportGraph, root: int, tol: float) -> list[ViolatedSet]:
-    """For each k with x_k > tol/2 (largest first), a minimum root–k cut by max-flow; the sink side
-    S violates its GSEC if y(δ(S)) < 2 x_k."""
-    n = graph.n_nodes
-    cap = graph.adjacency()
-    cap.data = np.rint(np.minimum(cap.data, 20.0) * _FLOW_SCALE)  # a cut above 2 never matters
-    cap = csr_matrix(cap.astype(np.int32))
-    found = []
-    order = np.argsort(-graph.node_values)
-    for k in order.tolist():
-        if k == root or graph.node_values[k] <= tol / 2:
+# --- optional nodes: minimum root-k cuts ---------------------------------------------------
+
+
+def _rooted_cut_sets(
+    graph: SupportGraph, root: int, tol: float, max_sets: int | None, skip_covered: bool
+) -> list[ViolatedSet]:
+    """Step 3 of the module docstring."""
+    n, e, w, x = graph.n_nodes, graph.edges, graph.edge_values, graph.node_values
+    label, k = _rooted_shrink(n, e, w, root)
+    weights = _group_weights(label, k, e, w)
+    key_x = np.full(k, -1.0)
+    order_nodes = np.argsort(-x, kind="stable")
+    for i in order_nodes[::-1].tolist():  # so the largest x of each group wins
+        key_x[label[i]] = x[i]
+    cap = weights.tolist()
+    adjacency = [np.flatnonzero(weights[a] > 0).tolist() for a in range(k)]
+    source = int(label[root])
+    found: list[ViolatedSet] = []
+    covered = np.zeros(k, dtype=bool)
+    for g in np.argsort(-key_x, kind="stable").tolist():
+        if g == source or 2.0 * key_x[g] <= tol or covered[g]:
             continue
-        flow = maximum_flow(cap, root, k)
-        if flow.flow_value / _FLOW_SCALE >= 2.0 * graph.node_values[k] - tol:
+        flow, reach = _max_flow(cap, adjacency, source, g, 2.0 * key_x[g])
+        if 2.0 * key_x[g] - flow <= tol:
             continue
-        residual = cap - flow.flow
-        residual.data[residual.data < 0] = 0
-        residual.eliminate_zeros()
-        reach = breadth_first_order(residual, root, directed=True, return_predecessors=False)
-        source_side = np.zeros(n, dtype=bool)
-        source_side[reach] = True
-        vs = _make_set(graph, source_side, root, tol)
-        if vs is not None:
-            found.append(vs)
+        sink_groups = np.flatnonzero(~reach)
+        if skip_covered:
+            covered[sink_groups] = True
+        nodes = np.flatnonzero(np.isin(label, sink_groups))
+        key = int(nodes[np.argmax(x[nodes])])
+        cut = float(weights[np.ix_(reach, ~reach)].sum())
+        found.append(ViolatedSet(nodes, key, cut, 2.0 * float(x[key]) - cut))
+        if max_sets is not None and len(found) >= max_sets:
+            break
     return found
+
+
+def _group_weights(label: np.ndarray, k: int, e: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Dense symmetric (k, k) weights between the groups ``label`` (zero diagonal)."""
+    weights = np.zeros((k, k))
+    np.add.at(weights, (label[e[:, 0]], label[e[:, 1]]), w)
+    weights = weights + weights.T
+    np.fill_diagonal(weights, 0.0)
+    return weights
+
+
+def _rooted_shrink(n: int, e: np.ndarray, w: np.ndarray, root: int) -> tuple[np.ndarray, int]:
+    """Group label of every node after the shrinking of step 3, and the count of groups."""
+    label = np.arange(n)
+    while True:
+        k = int(label.max()) + 1
+        weights = _group_weights(label, k, e, w)
+        cut = weights.sum(axis=1)
+        iu, ju = np.nonzero(np.triu(weights, 1))
+        ok = 2.0 * weights[iu, ju] >= np.maximum(cut[iu], cut[ju]) - 1e-9
+        ok &= (iu != label[root]) & (ju != label[root])
+        if not ok.any():
+            return label, k
+        merged = np.zeros(k, dtype=bool)
+        target = np.arange(k)
+        for a, b in zip(iu[ok].tolist(), ju[ok].tolist(), strict=True):
+            if merged[a] or merged[b]:
+                continue
+            merged[a] = merged[b] = True
+            target[b] = a
+        _, label = np.unique(target[label], return_inverse=True)
+
+
+def _max_flow(
+    cap: list[list[float]], adjacency: list[list[int]], s: int, t: int, enough: float
+) -> tuple[float, np.ndarray]:
+    """Edmonds–Karp from s to t on the symmetric capacities ``cap``; stops once the flow
+    reaches ``enough`` (then no cut below it exists). Returns the flow and, when it is below
+    ``enough``, the nodes reachable from s in the residual graph (the source side)."""
+    k = len(cap)
+    flow = [[0.0] * k for _ in range(k)]
+    total = 0.0
+    while True:
+        parent = [-1] * k
+        parent[s] = s
+        queue = [s]
+        for u in queue:
+            cu, fu = cap[u], flow[u]
+            for v in adjacency[u]:
+                if parent[v] < 0 and cu[v] - fu[v] > 1e-12:
+                    parent[v] = u
+                    queue.append(v)
+            if parent[t] >= 0:
+                break
+        if parent[t] < 0:
+            reach = np.array([p >= 0 for p in parent], dtype=bool)
+            return total, reach
+        bottleneck = np.inf
+        v = t
+        while v != s:
+            u = parent[v]
+            bottleneck = min(bottleneck, cap[u][v] - flow[u][v])
+            v = u
+        v = t
+        while v != s:
+            u = parent[v]
+            flow[u][v] += bottleneck
+            flow[v][u] -= bottleneck
+            v = u
+        total += bottleneck
+        if total >= enough - 1e-12:
+            return total, np.ones(k, dtype=bool)

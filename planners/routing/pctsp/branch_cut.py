@@ -13,7 +13,7 @@ is done here:
    neighbours, every edge at an object node, the incumbent's edges): the logical bounds
    y_e <= x_i and the generalized subtour elimination constraints (GSEC) violated by the
    *fractional* solution are added (exact separation: components, then minimum root-k cuts on
-   the shrunk support graph, :mod:`planners.routing.pctsp.separation`) and the LP re-solved warm
+   the shrunk support graph, :mod:`planners.routing.subtours`) and the LP re-solved warm
    until no cut is violated or the bound stalls; then every missing edge is priced (its
    reduced cost from the row duals) and the ones with negative reduced cost are added, until
    none is left: the root bound is then valid over all edges;
@@ -49,7 +49,11 @@ import numpy as np
 from planners.routing.pctsp.heuristics import PrizeCycleHeuristics
 from planners.routing.pctsp.lp import LpResult, PctspLp, Row
 from planners.routing.pctsp.problem import PrizeCycle, PrizeCycleProblem
-from planners.routing.pctsp.separation import threshold_gsecs, violated_gsecs
+from planners.routing.subtours import (
+    SupportGraph,
+    separate_subtour_sets,
+    threshold_subtour_sets,
+)
 
 _INTEGRAL_TOL = 1e-6
 _CUT_TOL = 1e-6
@@ -57,6 +61,7 @@ _MAX_ROUNDS_ROOT = 80
 _EXACT_ROUNDS_NODE = 2
 _MAX_ROUNDS_NODE = 20
 _MAX_LOGICAL = 300
+_MAX_GSECS = 30  # exact separation: sets per round
 _STALL_ROUNDS = 5
 _STALL_REL = 2e-4
 _HEURISTIC_EVERY = 8
@@ -180,10 +185,18 @@ class PrizeCycleSearch:
             cand = np.flatnonzero((viol > _CUT_TOL) & ~p.mandatory[nodes])
             cand = cand[np.argsort(-viol[cand])][:_MAX_LOGICAL]
             rows += [lp.logical_row(int(c) + lp.k, int(nodes[c])) for c in cand]
-        found = threshold_gsecs(p.n, e, y, xv, 0, tol=_CUT_TOL)
+        # every LP column, so that the cut values are those of the rows at this point
+        found = threshold_subtour_sets(SupportGraph(p.n, e, y, xv), 0, tol=_CUT_TOL)
         if not found and exact:
-            found = violated_gsecs(p.n, e, y, xv, 0, tol=_CUT_TOL)
-        rows += [lp.gsec_row(g.nodes, g.key) for g in found]
+            found = separate_subtour_sets(
+                SupportGraph.from_edges(p.n, e, y, xv),
+                0,
+                tol=_CUT_TOL,
+                rooted=True,
+                max_sets=_MAX_GSECS,
+                skip_covered=True,
+            )
+        rows += [lp.gsec_row(vs.nodes, vs.key_node) for vs in found]
         return rows
 
     def _cut_loop(self, root: bool) -> LpResult | None:

@@ -23,8 +23,12 @@ from planners.routing.pctsp.problem import (
     ordered_keys,
     path_problem,
 )
-from planners.routing.pctsp.separation import threshold_gsecs, violated_gsecs
-from planners.routing.subtours import SupportGraph, separate_subtour_sets
+from planners.routing.subtours import (
+    SupportGraph,
+    ViolatedSet,
+    separate_subtour_sets,
+    threshold_subtour_sets,
+)
 
 
 def _dist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -208,32 +212,67 @@ def _random_point(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndar
     return edges, y, x
 
 
+def _max_flow_per_node(n: int, edges: np.ndarray, y: np.ndarray, x: np.ndarray) -> float:
+    """The most violated GSEC that the separation should report, found independently of
+    planners.routing.subtours: the components without node 0 (cut 0) if one is violated, else
+    SciPy's max-flow from node 0 to every other node k, the sink side S of each minimum cut
+    with its violation 2 max_S x - y(delta(S)) computed exactly; 0 when none exceeds 1e-6."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
+
+    keep = y > 1e-9
+    e, w = edges[keep], y[keep]
+    scale = 1e8  # scipy's maximum_flow takes int32 capacities
+    data = np.rint(np.minimum(np.r_[w, w], 20.0) * scale).astype(np.int32)
+    cap = coo_matrix((data, (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), (n, n)).tocsr()
+    n_comp, labels = connected_components(cap, directed=False)
+    best = 2.0 * x[labels != labels[0]].max() if n_comp > 1 else 0.0
+    if best > 1e-6:
+        return best
+    for k in range(1, n):
+        if x[k] <= 0:
+            continue
+        residual = cap - maximum_flow(cap, 0, k).flow
+        residual.data[residual.data < 0] = 0
+        residual.eliminate_zeros()
+        sink = np.ones(n, dtype=bool)
+        sink[breadth_first_order(residual, 0, directed=True, return_predecessors=False)] = False
+        cut = w[sink[e[:, 0]] != sink[e[:, 1]]].sum()
+        if sink.any():
+            best = max(best, 2.0 * x[sink].max() - cut)
+    return best if best > 1e-6 else 0.0
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_exact_separation_agrees_with_the_max_flow_per_node(seed: int) -> None:
-    """Thorough, the most violated GSEC found equals the one of SciPy's max-flow for every node
-    (planners.routing.subtours); with skipping, it finds one exactly when there is one."""
+    """Thorough, the most violated GSEC found equals the one of SciPy's max-flow for every
+    node; with skipping, it finds one exactly when there is one."""
     rng = np.random.default_rng(seed)
     n = int(rng.integers(8, 25))
     edges, y, x = _random_point(rng, n)
-    thorough = violated_gsecs(n, edges, y, x, 0, max_sets=10_000, skip_covered=False)
-    ours = violated_gsecs(n, edges, y, x, 0)
-    theirs = separate_subtour_sets(SupportGraph.from_edges(n, edges, y, x), 0)
+    graph = SupportGraph.from_edges(n, edges, y, x)
+    thorough = separate_subtour_sets(graph, 0, rooted=True, max_sets=10_000, skip_covered=False)
+    ours = separate_subtour_sets(graph, 0, rooted=True, max_sets=30, skip_covered=True)
     best_ours = max((g.violation for g in thorough), default=0.0)
-    best_theirs = max((vs.violation for vs in theirs), default=0.0)
+    best_theirs = _max_flow_per_node(n, edges, y, x)
     assert best_ours == pytest.approx(best_theirs, abs=1e-9)
-    assert bool(ours) == bool(theirs)
+    assert bool(ours) == (best_theirs > 0)
     for g in ours + thorough:  # every reported set really is violated by the stated amount
-        assert 0 not in g.nodes
-        mask = np.zeros(n, dtype=bool)
-        mask[g.nodes] = True
-        cut = y[mask[edges[:, 0]] != mask[edges[:, 1]]].sum()
-        assert g.violation == pytest.approx(2.0 * x[g.key] - cut, abs=1e-9)
-        assert g.violation > 0
-    for g in threshold_gsecs(n, edges, y, x, 0):
-        mask = np.zeros(n, dtype=bool)
-        mask[g.nodes] = True
-        cut = y[mask[edges[:, 0]] != mask[edges[:, 1]]].sum()
-        assert 2.0 * x[g.key] - cut == pytest.approx(g.violation, abs=1e-9) and g.violation > 0
+        _assert_violated_as_stated(g, edges, y, x)
+    for g in threshold_subtour_sets(graph, 0):
+        _assert_violated_as_stated(g, edges, y, x)
+
+
+def _assert_violated_as_stated(
+    g: ViolatedSet, edges: np.ndarray, y: np.ndarray, x: np.ndarray
+) -> None:
+    assert 0 not in g.nodes
+    mask = np.zeros(x.size, dtype=bool)
+    mask[g.nodes] = True
+    cut = y[mask[edges[:, 0]] != mask[edges[:, 1]]].sum()
+    assert g.violation == pytest.approx(2.0 * x[g.key_node] - cut, abs=1e-9)
+    assert g.cut_value == pytest.approx(cut, abs=1e-9)
+    assert g.violation > 0
 
 
 def test_heuristics_repair_a_warm_start_to_feasibility() -> None:
