@@ -13,6 +13,13 @@ runs is reported (the machine is shared, so the minimum is the least disturbed f
 
 What writing adds to a simulation (where the recorder runs on a second core) is measured by
 ``tools/bench_sim.py``, recorded against unrecorded.
+
+``--library`` adds two lines comparing with the libraries the project could use instead
+(:mod:`tools.log_library`): the log read back by the mcap library's reader
+(``mcap.reader.make_reader(...).iter_messages``, decoded by the project's decoders into the same
+objects, checked equal) against ``MissionReader``'s scanner; the same messages written by
+``mcap.writer.Writer`` against the project's ``McapFileWriter``; and encoded by protobuf's API
+against ``log/wire.py``.
 """
 
 from __future__ import annotations
@@ -28,6 +35,12 @@ from typing import Any
 import numpy as np
 
 from sat_replay.log import MissionReader, MissionWriter
+from sat_replay.log.decode import decoder_for
+from sat_replay.log.encode import time_ns
+from sat_replay.log.geodesy import LocalTangentPlane
+from sat_replay.log.mcapfile import McapFileWriter
+from sat_replay.log.topics import TopicKind
+from sat_replay.log.writer import DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_CHUNK_SPAN_S
 from sat_replay.types import (
     Detection,
     DetectionSet,
@@ -48,6 +61,7 @@ from sat_replay.types import (
     UavState,
     Waypoint,
 )
+from tools import log_library
 
 TELEMETRY_HZ = 10
 TARGETS = 10
@@ -150,6 +164,123 @@ def bench_once(
     }
 
 
+def _best_time(fn: Any, repeat: int) -> tuple[float, float]:
+    """(best wall s, best CPU s) of ``repeat`` calls of ``fn``."""
+    walls, cpus = [], []
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    return min(walls), min(cpus)
+
+
+def bench_library_read(path: Path, repeat: int) -> dict[str, Any]:
+    """The primary topics read by MissionReader and by the mcap library's reader."""
+    names = log_library.primary_topics(path)
+    with MissionReader(path) as reader:
+        ours = list(reader.messages())
+    theirs = log_library.read_with_library(path, names)
+    if repr(ours) != repr(theirs):  # repr: NaN objectives compare unequal otherwise
+        raise SystemExit("the mcap library's reader gave other objects than MissionReader")
+
+    def scanner() -> None:
+        with MissionReader(path) as reader:
+            for _ in reader.messages():
+                pass
+
+    out: dict[str, Any] = {"bench": "log_read_library", "messages": len(ours), "same": True}
+    for name, fn in (
+        ("scanner_read", scanner),
+        ("library_read", lambda: log_library.read_with_library(path, names)),
+        ("library_iterate", lambda: log_library.read_with_library(path, names, decode=False)),
+        (
+            "library_iterate_file_order",
+            lambda: log_library.read_with_library(path, names, decode=False, log_time_order=False),
+        ),
+        ("library_protobuf_read", lambda: log_library.read_protobuf_with_library(path, names)),
+    ):
+        wall, cpu = _best_time(fn, repeat)
+        out[f"{name}_s"], out[f"{name}_cpu_s"] = round(wall, 4), round(cpu, 4)
+    return out
+
+
+def _write_ours(path: Path, records: list[log_library.RawRecord], compressed: bool) -> int:
+    writer = McapFileWriter(
+        path,
+        chunk_size_bytes=DEFAULT_CHUNK_SIZE_BYTES,
+        chunk_span_ns=time_ns(DEFAULT_CHUNK_SPAN_S),
+        compression="zstd" if compressed else "none",
+    )
+    schema_ids: dict[str, int] = {}
+    channel_ids: dict[str, int] = {}
+    for topic, schema_name, schema_data, log_ns, data in records:
+        channel_id = channel_ids.get(topic)
+        if channel_id is None:
+            if schema_name not in schema_ids:
+                schema_ids[schema_name] = writer.add_schema(schema_name, "protobuf", schema_data)
+            channel_id = channel_ids[topic] = writer.add_channel(
+                topic, "protobuf", schema_ids[schema_name], None
+            )
+        writer.add_message(channel_id, log_ns, data, log_ns)
+    writer.close(sync=False)
+    return path.stat().st_size
+
+
+def _encodings(objects: list[Any], config: MissionConfig) -> list[tuple[Any, Any, Any]]:
+    """(our encoder, protobuf's, object) for every message that log/wire.py encodes; checks
+    that both give bytes that decode to the same object."""
+    table = log_library.encoders(LocalTangentPlane(config.origin))
+    kinds: dict[type, tuple[TopicKind, ...]] = {
+        UavState: (TopicKind.UAV_STATE, TopicKind.UAV_FIX),
+        DetectionSet: (TopicKind.DETECTIONS,),
+        TruthSet: (TopicKind.TRUTH,),
+        TrackSet: (TopicKind.TRACKS,),
+        ProbabilityGrid: (TopicKind.GRID, TopicKind.GRID_FOXGLOVE),
+        NvpSet: (TopicKind.NVP,),
+    }
+    out = []
+    for obj in objects:
+        for kind in kinds.get(type(obj), ()):
+            ours, api = table[kind]
+            decode = decoder_for(kind, getattr(obj, "uav_id", None))
+            if repr(decode(ours(obj))) != repr(decode(api(obj))):
+                raise SystemExit(f"protobuf's encoder gave another {type(obj).__name__}")
+            out.append((ours, api, obj))
+    return out
+
+
+def bench_library_write(
+    objects: list[Any], config: MissionConfig, path: Path, repeat: int
+) -> dict[str, Any]:
+    """The log's messages written by McapFileWriter and mcap.writer.Writer, and encoded by
+    log/wire.py and protobuf's API."""
+    records = log_library.raw_records(path)
+    out: dict[str, Any] = {"bench": "log_write_library", "messages": len(records)}
+    other = path.with_name("library.mcap")
+    for name, compressed in (("zstd", True), ("none", False)):
+        wall, cpu = _best_time(lambda c=compressed: _write_ours(other, records, c), repeat)
+        out[f"writer_{name}_s"], out[f"writer_{name}_cpu_s"] = round(wall, 4), round(cpu, 4)
+        out[f"writer_{name}_bytes"] = other.stat().st_size
+        wall, cpu = _best_time(
+            lambda c=compressed: log_library.write_with_library(
+                other, records, chunk_size=DEFAULT_CHUNK_SIZE_BYTES, compressed=c
+            ),
+            repeat,
+        )
+        out[f"library_writer_{name}_s"] = round(wall, 4)
+        out[f"library_writer_{name}_cpu_s"] = round(cpu, 4)
+        out[f"library_writer_{name}_bytes"] = other.stat().st_size
+    if log_library.raw_records(other) != records:
+        raise SystemExit("mcap.writer.Writer wrote other messages")
+    encodings = _encodings(objects, config)
+    for name, side in (("wire_encode", 0), ("protobuf_encode", 1)):
+        wall, cpu = _best_time(lambda s=side: [e[s](e[2]) for e in encodings], repeat)
+        out[f"{name}_s"], out[f"{name}_cpu_s"] = round(wall, 4), round(cpu, 4)
+    out["encoded_messages"] = len(encodings)
+    return out
+
+
 def reference_us() -> float:
     """µs to build one small frozen dataclass: a yardstick of this machine's Python speed at
     the time of the run (the machine is shared), to compare runs made under different load."""
@@ -165,12 +296,22 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--out", type=Path, default=None, help="directory for the log")
     parser.add_argument("--no-views", action="store_true", help="no fix or foxglove grid topics")
+    parser.add_argument(
+        "--library",
+        action="store_true",
+        help="also the mcap library's reader and writer and protobuf's encoder",
+    )
     args = parser.parse_args(argv)
     config = mission_config(args.duration_s)
     objects = mission_objects(args.duration_s)
     with tempfile.TemporaryDirectory() as tmp:
         path = (args.out or Path(tmp)) / "bench_mission.mcap"
         runs = [bench_once(objects, config, path, not args.no_views) for _ in range(args.repeat)]
+        if args.library:
+            library = [
+                bench_library_read(path, args.repeat),
+                bench_library_write(objects, config, path, args.repeat),
+            ]
     reference = min(reference_us() for _ in range(args.repeat))
     best = {key: min(r[key] for r in runs) for key in runs[0]}
     n = best["messages"]
@@ -211,6 +352,8 @@ def main(argv: list[str] | None = None) -> None:
             }
         )
     )
+    for line in library if args.library else []:
+        print(json.dumps(line | {"runs": args.repeat}))
 
 
 if __name__ == "__main__":
