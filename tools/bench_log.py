@@ -36,11 +36,9 @@ import numpy as np
 
 from sat_replay.log import MissionReader, MissionWriter
 from sat_replay.log.decode import decoder_for
-from sat_replay.log.encode import time_ns
 from sat_replay.log.geodesy import LocalTangentPlane
-from sat_replay.log.mcapfile import McapFileWriter
 from sat_replay.log.topics import TopicKind
-from sat_replay.log.writer import DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_CHUNK_SPAN_S
+from sat_replay.log.writer import DEFAULT_CHUNK_SIZE_BYTES
 from sat_replay.types import (
     Detection,
     DetectionSet,
@@ -205,28 +203,6 @@ def bench_library_read(path: Path, repeat: int) -> dict[str, Any]:
     return out
 
 
-def _write_ours(path: Path, records: list[log_library.RawRecord], compressed: bool) -> int:
-    writer = McapFileWriter(
-        path,
-        chunk_size_bytes=DEFAULT_CHUNK_SIZE_BYTES,
-        chunk_span_ns=time_ns(DEFAULT_CHUNK_SPAN_S),
-        compression="zstd" if compressed else "none",
-    )
-    schema_ids: dict[str, int] = {}
-    channel_ids: dict[str, int] = {}
-    for topic, schema_name, schema_data, log_ns, data in records:
-        channel_id = channel_ids.get(topic)
-        if channel_id is None:
-            if schema_name not in schema_ids:
-                schema_ids[schema_name] = writer.add_schema(schema_name, "protobuf", schema_data)
-            channel_id = channel_ids[topic] = writer.add_channel(
-                topic, "protobuf", schema_ids[schema_name], None
-            )
-        writer.add_message(channel_id, log_ns, data, log_ns)
-    writer.close(sync=False)
-    return path.stat().st_size
-
-
 def _encodings(objects: list[Any], config: MissionConfig) -> list[tuple[Any, Any, Any]]:
     """(our encoder, protobuf's, object) for every message that log/wire.py encodes; checks
     that both give bytes that decode to the same object."""
@@ -259,7 +235,10 @@ def bench_library_write(
     out: dict[str, Any] = {"bench": "log_write_library", "messages": len(records)}
     other = path.with_name("library.mcap")
     for name, compressed in (("zstd", True), ("none", False)):
-        wall, cpu = _best_time(lambda c=compressed: _write_ours(other, records, c), repeat)
+        wall, cpu = _best_time(
+            lambda c=compressed: log_library.write_with_project(other, records, compressed=c),
+            repeat,
+        )
         out[f"writer_{name}_s"], out[f"writer_{name}_cpu_s"] = round(wall, 4), round(cpu, 4)
         out[f"writer_{name}_bytes"] = other.stat().st_size
         wall, cpu = _best_time(
@@ -271,8 +250,8 @@ def bench_library_write(
         out[f"library_writer_{name}_s"] = round(wall, 4)
         out[f"library_writer_{name}_cpu_s"] = round(cpu, 4)
         out[f"library_writer_{name}_bytes"] = other.stat().st_size
-    if log_library.raw_records(other) != records:
-        raise SystemExit("mcap.writer.Writer wrote other messages")
+        if log_library.raw_records(other) != records:
+            raise SystemExit("mcap.writer.Writer wrote other messages")
     encodings = _encodings(objects, config)
     for name, side in (("wire_encode", 0), ("protobuf_encode", 1)):
         wall, cpu = _best_time(lambda s=side: [e[s](e[2]) for e in encodings], repeat)

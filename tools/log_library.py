@@ -11,7 +11,7 @@ order, the same messages in the file, bytes that parse to the same protobuf mess
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,10 +24,12 @@ from mcap_protobuf.decoder import DecoderFactory
 
 from sat_replay.log import topics as mtopics
 from sat_replay.log.decode import decoder_for
-from sat_replay.log.encode import FRAME_ID, NS_PER_S, Encoder
+from sat_replay.log.encode import FRAME_ID, NS_PER_S, Encoder, time_ns
 from sat_replay.log.geodesy import LocalTangentPlane, fix_from_state
+from sat_replay.log.mcapfile import McapFileWriter
 from sat_replay.log.pb import detections_pb2, estimate_pb2, trailer_pb2, truth_pb2, uav_pb2
 from sat_replay.log.topics import TopicKind
+from sat_replay.log.writer import DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_CHUNK_SPAN_S
 
 RawRecord = tuple[str, str, bytes, int, bytes]
 """(topic, schema name, schema data, log_ns, message data) of one message of a log."""
@@ -101,7 +103,7 @@ def raw_records(path: Path) -> list[RawRecord]:
 
 
 def write_with_library(
-    path: Path, records: Iterable[RawRecord], *, chunk_size: int, compressed: bool
+    path: Path, records: list[RawRecord], *, chunk_size: int, compressed: bool
 ) -> int:
     """The messages written by ``mcap.writer.Writer`` (zstd at its own level, or none);
     returns the file's size."""
@@ -109,21 +111,48 @@ def write_with_library(
     with open(path, "wb") as f:
         writer = Writer(f, chunk_size=chunk_size, compression=compression)
         writer.start(profile="", library="mcap-python")
-        schema_ids: dict[str, int] = {}
-        channel_ids: dict[str, int] = {}
-        for topic, schema_name, schema_data, log_ns, data in records:
-            channel_id = channel_ids.get(topic)
-            if channel_id is None:
-                if schema_name not in schema_ids:
-                    schema_ids[schema_name] = writer.register_schema(
-                        schema_name, "protobuf", schema_data
-                    )
-                channel_id = channel_ids[topic] = writer.register_channel(
-                    topic, "protobuf", schema_ids[schema_name]
-                )
-            writer.add_message(channel_id, log_ns, data, log_ns)
+        add_records(records, writer.register_schema, writer.register_channel, writer.add_message)
         writer.finish()
     return path.stat().st_size
+
+
+def write_with_project(path: Path, records: list[RawRecord], *, compressed: bool) -> int:
+    """The messages written by the project's ``McapFileWriter`` with MissionWriter's chunking;
+    returns the file's size."""
+    writer = McapFileWriter(
+        path,
+        chunk_size_bytes=DEFAULT_CHUNK_SIZE_BYTES,
+        chunk_span_ns=time_ns(DEFAULT_CHUNK_SPAN_S),
+        compression="zstd" if compressed else "none",
+    )
+    add_records(
+        records,
+        writer.add_schema,
+        lambda topic, encoding, schema_id: writer.add_channel(topic, encoding, schema_id, None),
+        writer.add_message,
+    )
+    writer.close(sync=False)
+    return path.stat().st_size
+
+
+def add_records(
+    records: list[RawRecord],
+    add_schema: Callable[[str, str, bytes], int],
+    add_channel: Callable[[str, str, int], int],
+    add_message: Callable[[int, int, bytes, int], None],
+) -> None:
+    """Give a writer the messages, each schema and channel before its first message."""
+    schema_ids: dict[str, int] = {}
+    channel_ids: dict[str, int] = {}
+    for topic, schema_name, schema_data, log_ns, data in records:
+        channel_id = channel_ids.get(topic)
+        if channel_id is None:
+            if schema_name not in schema_ids:
+                schema_ids[schema_name] = add_schema(schema_name, "protobuf", schema_data)
+            channel_id = channel_ids[topic] = add_channel(
+                topic, "protobuf", schema_ids[schema_name]
+            )
+        add_message(channel_id, log_ns, data, log_ns)
 
 
 # --- encoding ------------------------------------------------------------------------------
