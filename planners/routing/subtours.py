@@ -199,16 +199,21 @@ def _make_set(graph: SupportGraph, in_set: np.ndarray, root: int, tol: float) ->
 
 
 def _component_sets(graph: SupportGraph, root: int, tol: float) -> list[ViolatedSet]:
+    """Step 1: a component without the root has cut value 0, so it is violated for its
+    largest x_k when 2 x_k > ``tol``."""
     n_comp, labels = connected_components(graph.adjacency(), directed=False)
     if n_comp == 1:
         return []
+    x = graph.node_values
+    best_x = np.full(n_comp, -np.inf)
+    np.maximum.at(best_x, labels, x)
     found = []
-    for c in range(n_comp):
+    for c in np.flatnonzero(2.0 * best_x > tol).tolist():
         if c == labels[root]:
             continue
-        vs = _make_set(graph, labels == c, root, tol)
-        if vs is not None:
-            found.append(vs)
+        nodes = np.flatnonzero(labels == c)
+        key = int(nodes[np.argmax(x[nodes])])
+        found.append(ViolatedSet(nodes, key, 0.0, 2.0 * float(x[key])))
     return found
 
 
