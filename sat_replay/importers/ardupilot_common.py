@@ -1,7 +1,7 @@
 """What the ArduPilot readers (:mod:`~sat_replay.importers.dataflash`,
 :mod:`~sat_replay.importers.tlog`, :mod:`~sat_replay.importers.csv_dump`) share: the import
-kind, the format sniffed from a file's first bytes, pymavlink's printing silenced, the bytes of a
-damaged file that no record covers, the vehicle named in the log's texts and flight-mode times."""
+kind, pymavlink's printing silenced, the bytes of a damaged file that no record covers, the
+vehicle named in the log's texts and the times of flight-mode changes."""
 
 from __future__ import annotations
 

@@ -61,6 +61,8 @@ def _dataflash_boot_s(msg: Any, fields: tuple[str, ...]) -> float:
 
 
 def read_dataflash(path: Path, position_source: str, max_speed_mps: float) -> ImportedFlight:
+    """The flight in a DataFlash log (see the module docstring); raises
+    UnreadableFlightLogError or NoPositionError naming the file."""
     with quiet():
         try:
             from pymavlink import DFReader

@@ -72,6 +72,8 @@ _TLOG_TYPES = [
 
 
 def read_tlog(path: Path, position_source: str, max_speed_mps: float) -> ImportedFlight:
+    """The flight of the first vehicle in a MAVLink telemetry log (see the module docstring);
+    raises UnreadableFlightLogError or NoPositionError naming the file."""
     from pymavlink import mavutil
 
     pos_types = ["GPS_RAW_INT"] + (["GLOBAL_POSITION_INT"] if position_source == "nav" else [])

@@ -4,6 +4,12 @@ A complete log is read through its summary (chunk indexes: only the chunks that 
 topics and times are decompressed). A log cut short (no summary) is read through a front-to-back
 scan: every complete chunk is read; the chunk the file ends in is not (``sat-replay recover``
 salvages its whole messages into a new, complete log).
+
+Both read chunks with :mod:`sat_replay.log.scan`. The mcap library's reader
+(``mcap.reader.make_reader(...).iter_messages``) would give the same objects in the same order
+from a complete log, but at about twice the CPU time (``tools/bench_log.py --library``,
+docs/benchmarks.md): it builds a record object per message and merges them through a heap, where
+the scanner takes each chunk's records as tuples, in order.
 """
 
 from __future__ import annotations
