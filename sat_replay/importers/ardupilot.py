@@ -57,12 +57,14 @@ def detect_format(path: Path) -> str:
         head = f.read(16)
     found = sniff_format(head)
     promised = FORMAT_OF_SUFFIX.get(path.suffix.lower())
-    if found is None and promised in ("dataflash-csv", "mavlink-tlog"):
-        return promised  # text, or a .tlog damaged at its start: its reader says what it skips
+    if found is None and promised == "dataflash-csv":
+        return promised
+    if found is None and promised == "mavlink-tlog" and _other_format(head) is None:
+        return promised  # a .tlog damaged at its start: its reader says what it skips
     if found is None:
         raise UnreadableFlightLogError(
             path,
-            f"not an ArduPilot log ({describe_bytes(head)}): expected a DataFlash .bin "
+            f"not an ArduPilot log: {describe_bytes(head)}; expected a DataFlash .bin "
             "(starting A3 95), a MAVLink .tlog or a mavlogdump CSV dump (.csv)",
         )
     if promised is not None and promised != found:
@@ -90,20 +92,25 @@ def sniff_format(head: bytes) -> str | None:
 
 def describe_bytes(head: bytes) -> str:
     """What a file's first bytes look like, for a message."""
-    if not head:
-        return "the file is empty"
     if head.startswith(dataflash.MAGIC):
         return "it starts with the DataFlash FMT header bytes A3 95"
     start = head[tlog.TIMESTAMP_BYTES] if len(head) > tlog.TIMESTAMP_BYTES else None
     if start in (tlog.MAVLINK_V1_START, tlog.MAVLINK_V2_START):
         version = 1 if start == tlog.MAVLINK_V1_START else 2
         return f"it has a MAVLink v{version} start byte {start:02X} after an 8-byte tlog timestamp"
+    return _other_format(head) or f"it starts with bytes {head[:4].hex(' ').upper()}"
+
+
+def _other_format(head: bytes) -> str | None:
+    """What the first bytes are when they are of a known kind that no ArduPilot reader reads."""
+    if not head:
+        return "the file is empty"
     for magic, what in _OTHER_MAGIC.items():
         if head.startswith(magic):
             return f"it looks like {what}"
     if all(32 <= b < 127 or b in b"\t\r\n" for b in head):
         return "it is text"
-    return f"it starts with bytes {head[:4].hex(' ').upper()}"
+    return None
 
 
 def read_ardupilot(

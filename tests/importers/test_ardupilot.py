@@ -253,8 +253,9 @@ def test_files_that_are_not_ardupilot_logs(shared_data: Path, tmp_path: Path) ->
         ),
         (BIN, "copter.tlog", r"DataFlash FMT header bytes A3 95.*copter.bin"),
         (BIN, "copter.csv", r"DataFlash FMT header bytes A3 95.*copter.bin"),
+        ("flights/sample.ulg", "px4.tlog", r"not an ArduPilot log: it looks like a PX4 ULog"),
     ],
-    ids=["tlog-as-bin", "bin-as-tlog", "bin-as-csv"],
+    ids=["tlog-as-bin", "bin-as-tlog", "bin-as-csv", "ulog-as-tlog"],
 )
 def test_a_log_renamed_to_another_format_is_refused_in_one_line(
     shared_data: Path, tmp_path: Path, source: str, renamed: str, needle: str
@@ -278,7 +279,7 @@ def test_the_format_comes_from_the_bytes_not_the_path(shared_data: Path, tmp_pat
     (folder / "copter").write_bytes((shared_data / BIN).read_bytes())
     assert read_flight("ardupilot", folder / "vtol.tlog").log_format == "mavlink-tlog"
     assert read_flight("ardupilot", folder / "copter").log_format == "dataflash-bin"
-    empty = tmp_path / "empty.bin"
-    empty.write_bytes(b"")
-    with pytest.raises(UnreadableFlightLogError, match="empty"):
-        read_flight("ardupilot", empty)
+    for name, content, needle in (("empty.bin", b"", "empty"), ("notes.tlog", b"a b\n", "text")):
+        (tmp_path / name).write_bytes(content)
+        with pytest.raises(UnreadableFlightLogError, match=f"not an ArduPilot log: .*{needle}"):
+            read_flight("ardupilot", tmp_path / name)
