@@ -178,24 +178,26 @@ def bench_library_read(path: Path, repeat: int) -> dict[str, Any]:
     names = log_library.primary_topics(path)
     with MissionReader(path) as reader:
         ours = list(reader.messages())
-    theirs = log_library.read_with_library(path, names)
+    theirs = list(log_library.read_with_library(path, names))
     if repr(ours) != repr(theirs):  # repr: NaN objectives compare unequal otherwise
         raise SystemExit("the mcap library's reader gave other objects than MissionReader")
+    out: dict[str, Any] = {"bench": "log_read_library", "messages": len(ours), "same": True}
+    del ours, theirs  # timed below without them: live objects slow the garbage collector
 
     def scanner() -> None:
         with MissionReader(path) as reader:
             for _ in reader.messages():
                 pass
 
-    out: dict[str, Any] = {"bench": "log_read_library", "messages": len(ours), "same": True}
+    def library(**options: bool) -> None:
+        for _ in log_library.read_with_library(path, names, **options):
+            pass
+
     for name, fn in (
         ("scanner_read", scanner),
-        ("library_read", lambda: log_library.read_with_library(path, names)),
-        ("library_iterate", lambda: log_library.read_with_library(path, names, decode=False)),
-        (
-            "library_iterate_file_order",
-            lambda: log_library.read_with_library(path, names, decode=False, log_time_order=False),
-        ),
+        ("library_read", library),
+        ("library_iterate", lambda: library(decode=False)),
+        ("library_iterate_file_order", lambda: library(decode=False, log_time_order=False)),
         ("library_protobuf_read", lambda: log_library.read_protobuf_with_library(path, names)),
     ):
         wall, cpu = _best_time(fn, repeat)

@@ -11,7 +11,7 @@ order, the same messages in the file, bytes that parse to the same protobuf mess
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -52,12 +52,10 @@ def primary_topics(path: Path) -> list[str]:
 
 def read_with_library(
     path: Path, topic_names: list[str], *, decode: bool = True, log_time_order: bool = True
-) -> list[tuple[str, float, Any]]:
+) -> Iterator[tuple[str, float, Any]]:
     """``(topic, t_s, obj)`` as ``MissionReader.messages(topic_names)`` yields them, through
     ``mcap.reader.make_reader(...).iter_messages`` and the project's decoders (obj is the raw
     bytes when not ``decode``)."""
-    out: list[tuple[str, float, Any]] = []
-    append = out.append
     decoders: dict[int, Callable[[bytes], Any]] = {}
     with open(path, "rb") as f:
         reader = make_reader(f)
@@ -74,8 +72,7 @@ def read_with_library(
                         kind, mtopics.uav_id_of(channel.topic)
                     )
                 data = decode_fn(data)
-            append((channel.topic, message.log_time / NS_PER_S, data))
-    return out
+            yield channel.topic, message.log_time / NS_PER_S, data
 
 
 def read_protobuf_with_library(path: Path, topic_names: list[str]) -> int:
