@@ -7,7 +7,7 @@ salvages its whole messages into a new, complete log).
 
 Both read chunks with :mod:`sat_replay.log.scan`. The mcap library's reader
 (``mcap.reader.make_reader(...).iter_messages``) would give the same objects in the same order
-from a complete log, but at about twice the CPU time (``tools/bench_log.py --library``,
+from a complete log, but at 2.5 times the CPU time (``tools/bench_log.py --library``,
 docs/benchmarks.md): it builds a record object per message and merges them through a heap, where
 the scanner takes each chunk's records as tuples, in order.
 """
