@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from sat_replay.errors import ParameterError
-from sat_replay.log.convert import config_from_json, config_to_json
+from sat_replay.log.config_json import config_from_json, config_to_json
 from sat_replay.mission.run import prepare, resolve_planner_params
 from sat_replay.mission.world import rng_stream
 from sat_replay.params import Params, ParamSpec
