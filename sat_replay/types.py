@@ -276,6 +276,22 @@ class Event:
 
 
 @dataclass(frozen=True)
+class MavlinkRaw:
+    """One MAVLink packet of a live link, kept as its bytes: the mission time it was received
+    (or sent), the sender's system and component ids, the message id and the packet itself.
+    ``bad``: bytes the parser could not frame or check (ids 0); ``sent``: a packet the recorder
+    sent. The bytes are data, parsed by a MAVLink parser, never evaluated."""
+
+    t_s: float
+    system_id: int
+    component_id: int
+    message_id: int
+    data: bytes
+    bad: bool = False
+    sent: bool = False
+
+
+@dataclass(frozen=True)
 class Area:
     """The rectangle [x_min, x_max] x [y_min, y_max]; ``wrap`` gives it the periodic boundary of
     5.7.1 (objects leave one side and reappear on the other; the sensor sees across)."""

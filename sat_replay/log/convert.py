@@ -31,6 +31,7 @@ from sat_replay.log.geodesy import GeoFix, LocalTangentPlane, bearing_from_headi
 from sat_replay.log.pb import (
     detections_pb2,
     estimate_pb2,
+    mavlink_pb2,
     plan_pb2,
     trailer_pb2,
     truth_pb2,
@@ -42,6 +43,7 @@ from sat_replay.types import (
     DetectionSet,
     Event,
     GeoOrigin,
+    MavlinkRaw,
     MissionConfig,
     NvpSet,
     NvpWindow,
@@ -75,6 +77,7 @@ MESSAGE_CLASSES: dict[TopicKind, type[Message]] = {
     TopicKind.NVP: estimate_pb2.NvpSet,
     TopicKind.PLAN: plan_pb2.Plan,
     TopicKind.EVENTS: FoxLog,
+    TopicKind.MAVLINK_RAW: mavlink_pb2.MavlinkRaw,
 }
 """The protobuf message class (hence schema) of each topic kind."""
 
@@ -89,6 +92,7 @@ DOMAIN_TYPES: dict[TopicKind, type] = {
     TopicKind.NVP: NvpSet,
     TopicKind.PLAN: Plan,
     TopicKind.EVENTS: Event,
+    TopicKind.MAVLINK_RAW: MavlinkRaw,
 }
 """The domain type written to and read from each topic kind."""
 
@@ -188,6 +192,11 @@ class Encoder:
     def nvp(self, n: NvpSet) -> bytes:
         return wire.nvp_set(n.t_s, n.windows)
 
+    def mavlink_raw(self, r: MavlinkRaw) -> bytes:
+        return wire.mavlink_raw(
+            r.t_s, r.system_id, r.component_id, r.message_id, r.data, r.bad, r.sent
+        )
+
     def plan(self, p: Plan) -> bytes:
         m = plan_pb2.Plan(t_s=p.t_s, planner=p.planner, version=p.version)
         _stats_to_pb(p.stats, m.stats)
@@ -249,6 +258,7 @@ _ENCODERS: dict[TopicKind, Callable[[Encoder, Any], bytes]] = {
     TopicKind.NVP: Encoder.nvp,
     TopicKind.PLAN: Encoder.plan,
     TopicKind.EVENTS: Encoder.event,
+    TopicKind.MAVLINK_RAW: Encoder.mavlink_raw,
 }
 
 
@@ -474,6 +484,11 @@ def decode_event(data: bytes) -> Event:
     return Event(t_s, m.name, m.message, level)
 
 
+def decode_mavlink_raw(data: bytes) -> MavlinkRaw:
+    m = mavlink_pb2.MavlinkRaw.FromString(data)
+    return MavlinkRaw(m.t_s, m.system_id, m.component_id, m.message_id, m.data, m.bad, m.sent)
+
+
 _DECODERS: dict[TopicKind, Callable[[bytes], Any]] = {
     TopicKind.UAV_STATE: decode_uav_state,
     TopicKind.DETECTIONS: decode_detections,
@@ -484,6 +499,7 @@ _DECODERS: dict[TopicKind, Callable[[bytes], Any]] = {
     TopicKind.NVP: decode_nvp,
     TopicKind.PLAN: decode_plan,
     TopicKind.EVENTS: decode_event,
+    TopicKind.MAVLINK_RAW: decode_mavlink_raw,
 }
 
 

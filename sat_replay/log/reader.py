@@ -223,7 +223,8 @@ class MissionReader:
         """Yield ``(topic, t_s, obj)`` in log-time order, decoded into domain types.
 
         ``topics``: the topics to read (None: every topic of the format in the log except the
-        views ``/uav/<id>/fix`` and ``/estimate/grid/foxglove``, unless ``include_views``).
+        views ``/uav/<id>/fix`` and ``/estimate/grid/foxglove``, unless ``include_views``, and
+        the raw ``/mavlink/raw``, read only when named).
         Messages logged at or after ``start_s`` and before ``end_s`` (s of mission time). ``t_s``
         is the MCAP log time in seconds (ns resolution); ``obj.t_s`` holds the exact time.
         Topics of other formats are skipped. Raises DamagedLogError on a chunk or message that
@@ -260,7 +261,10 @@ class MissionReader:
             return {
                 cid: ch
                 for cid, ch in self._channels.items()
-                if ch.decode is not None and (include_views or not ch.kind.is_view)  # type: ignore[union-attr]
+                if ch.decode is not None
+                and ch.kind is not None
+                and not ch.kind.is_raw
+                and (include_views or not ch.kind.is_view)
             }
         names = {topics} if isinstance(topics, str) else set(topics)
         wanted = {}

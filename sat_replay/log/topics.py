@@ -15,10 +15,13 @@ topic                       protobuf schema                      domain type whe
 ``/replay/recorded_plan``   ``sat_replay.Plan``                  ``Plan`` (open-loop replays: the
                                                                  recorded plan beside each new one)
 ``/events``                 ``foxglove.Log``                     ``Event``
+``/mavlink/raw``            ``sat_replay.MavlinkRaw``            ``MavlinkRaw`` (live links: every
+                                                                 packet received or sent)
 =========================== ==================================== =============================
 
 ``/uav/<id>/fix`` and ``/estimate/grid/foxglove`` are *views*: written from another topic's
 message for viewers (Foxglove, Rerun), and skipped by a reader unless asked for.
+``/mavlink/raw`` is *raw*: the link's bytes, read only when named.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ NVP = "/estimate/nvp"
 PLAN = "/plan"
 RECORDED_PLAN = "/replay/recorded_plan"
 EVENTS = "/events"
+MAVLINK_RAW = "/mavlink/raw"
 
 _UAV_TOPIC = re.compile(r"^/uav/(0|[1-9][0-9]{0,9})/(state|fix)$")
 
@@ -52,6 +56,7 @@ class TopicKind(Enum):
     NVP = "sat_replay.NvpSet"
     PLAN = "sat_replay.Plan"
     EVENTS = "foxglove.Log"
+    MAVLINK_RAW = "sat_replay.MavlinkRaw"
 
     @property
     def schema_name(self) -> str:
@@ -61,6 +66,11 @@ class TopicKind(Enum):
     def is_view(self) -> bool:
         """True for topics that re-state another topic's data for viewers."""
         return self in (TopicKind.UAV_FIX, TopicKind.GRID_FOXGLOVE)
+
+    @property
+    def is_raw(self) -> bool:
+        """True for the link's raw bytes: bulky, and of use only to whoever asks for them."""
+        return self is TopicKind.MAVLINK_RAW
 
 
 _FIXED_TOPICS = {
@@ -73,6 +83,7 @@ _FIXED_TOPICS = {
     PLAN: TopicKind.PLAN,
     RECORDED_PLAN: TopicKind.PLAN,
     EVENTS: TopicKind.EVENTS,
+    MAVLINK_RAW: TopicKind.MAVLINK_RAW,
 }
 
 

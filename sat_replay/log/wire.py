@@ -22,7 +22,14 @@ from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
 from google.protobuf import timestamp_pb2
 from google.protobuf.descriptor import FieldDescriptor
 
-from sat_replay.log.pb import detections_pb2, estimate_pb2, trailer_pb2, truth_pb2, uav_pb2
+from sat_replay.log.pb import (
+    detections_pb2,
+    estimate_pb2,
+    mavlink_pb2,
+    trailer_pb2,
+    truth_pb2,
+    uav_pb2,
+)
 
 _WIRE_VARINT, _WIRE_FIXED64, _WIRE_LENGTH = 0, 1, 2
 _WIRE_TYPES = {
@@ -35,6 +42,7 @@ _WIRE_TYPES = {
     FieldDescriptor.TYPE_STRING: _WIRE_LENGTH,
     FieldDescriptor.TYPE_BYTES: _WIRE_LENGTH,
     FieldDescriptor.TYPE_FIXED32: 5,
+    FieldDescriptor.TYPE_BOOL: _WIRE_VARINT,
 }
 _SMALL_VARINTS = [bytes((i,)) for i in range(128)]
 _U64_LIMIT = 1 << 64
@@ -135,6 +143,49 @@ def uav_state(
         + uint32(uav_id)
         + _UAV_DOUBLES.pack(
             k[0], t_s, k[1], x_m, k[2], y_m, k[3], heading_rad, k[4], speed_mps, k[5], turn_rate_rps
+        )
+    )
+
+
+# MavlinkRaw: t_s, system_id, component_id, message_id, data, bad, sent
+_RAW_T, _RAW_T_KEYS = _with_keys(mavlink_pb2.MavlinkRaw, ("t_s",))
+_RAW_SYSTEM = _key(mavlink_pb2.MavlinkRaw, "system_id", FieldDescriptor.TYPE_UINT32)
+_RAW_COMPONENT = _key(mavlink_pb2.MavlinkRaw, "component_id", FieldDescriptor.TYPE_UINT32)
+_RAW_MESSAGE = _key(mavlink_pb2.MavlinkRaw, "message_id", FieldDescriptor.TYPE_UINT32)
+_RAW_DATA = _key(mavlink_pb2.MavlinkRaw, "data", FieldDescriptor.TYPE_BYTES)
+_RAW_BAD = _key(mavlink_pb2.MavlinkRaw, "bad", FieldDescriptor.TYPE_BOOL)
+_RAW_SENT = _key(mavlink_pb2.MavlinkRaw, "sent", FieldDescriptor.TYPE_BOOL)
+_BOOLS = (b"\x00", b"\x01")
+
+
+def mavlink_raw(
+    t_s: float,
+    system_id: int,
+    component_id: int,
+    message_id: int,
+    data: bytes,
+    bad: bool,
+    sent: bool,
+) -> bytes:
+    """``sat_replay.MavlinkRaw`` bytes (a live link writes hundreds a second)."""
+    if not isinstance(data, bytes | bytearray | memoryview):
+        raise TypeError(f"MavlinkRaw data must be bytes, got {type(data).__name__}")
+    return b"".join(
+        (
+            _RAW_T.pack(_RAW_T_KEYS[0], t_s),
+            _RAW_SYSTEM,
+            uint32(system_id),
+            _RAW_COMPONENT,
+            uint32(component_id),
+            _RAW_MESSAGE,
+            uint32(message_id),
+            _RAW_DATA,
+            varint(len(data)),
+            data,
+            _RAW_BAD,
+            _BOOLS[bool(bad)],
+            _RAW_SENT,
+            _BOOLS[bool(sent)],
         )
     )
 

@@ -38,12 +38,13 @@ from sat_replay.log.convert import (
     time_ns,
 )
 from sat_replay.log.errors import LogWriteError
-from sat_replay.log.geodesy import LocalTangentPlane
+from sat_replay.log.geodesy import GeoFix, LocalTangentPlane
 from sat_replay.log.mcapfile import Compression, McapFileWriter
 from sat_replay.log.topics import TopicKind
 from sat_replay.types import (
     DetectionSet,
     Event,
+    MavlinkRaw,
     MissionConfig,
     NvpSet,
     Plan,
@@ -227,6 +228,32 @@ class MissionWriter:
         t_ns = round(t_s * NS_PER_S)
         self._add_message(channel.id, t_ns, data, t_ns)
 
+    def write_geo_fix(self, fix: GeoFix) -> None:
+        """``/uav/<id>/fix`` from a geodetic fix of its own (an importer's or a live link's,
+        beside states written with ``write_fix=False``)."""
+        try:
+            topic = topics.uav_fix_topic(fix.uav_id)
+        except ValueError as exc:
+            raise LogWriteError(self.path, str(exc)) from None
+        self._write(topic, TopicKind.UAV_FIX, fix.t_s, fix)
+
+    def write_mavlink_raw(self, raw: MavlinkRaw) -> None:
+        """``/mavlink/raw``: one packet of a live link."""
+        t_s = raw.t_s
+        if not 0.0 <= t_s < MAX_T_S:
+            raise self._time_error(topics.MAVLINK_RAW, t_s)
+        try:
+            data = wire.mavlink_raw(
+                t_s, raw.system_id, raw.component_id, raw.message_id, raw.data, raw.bad, raw.sent
+            )
+        except _ENCODE_ERRORS as exc:
+            raise LogWriteError(self.path, f"{topics.MAVLINK_RAW} at t={t_s!r} s: {exc}") from None
+        channel = self._channels.get(topics.MAVLINK_RAW)
+        if channel is None:
+            channel = self._add_channel(topics.MAVLINK_RAW, TopicKind.MAVLINK_RAW)
+        t_ns = round(t_s * NS_PER_S)
+        self._add_message(channel.id, t_ns, data, t_ns)
+
     def write_tracks(self, tracks: TrackSet) -> None:
         self._write(topics.TRACKS, TopicKind.TRACKS, tracks.t_s, tracks)
 
@@ -327,4 +354,6 @@ _TYPED_METHODS: dict[type, Any] = {
     NvpSet: MissionWriter.write_nvp,
     Plan: MissionWriter.write_plan,
     Event: MissionWriter.write_event,
+    GeoFix: MissionWriter.write_geo_fix,
+    MavlinkRaw: MissionWriter.write_mavlink_raw,
 }

@@ -16,7 +16,8 @@ from mcap.reader import make_reader
 from sat_replay.log.convert import MESSAGE_CLASSES
 from sat_replay.log.topics import TopicKind
 from tests.support.paths import REPO
-from tests.support.sample_logs import write_sample
+from sat_replay.types import MavlinkRaw
+from tests.support.sample_logs import sample_objects, write_sample
 
 
 @pytest.mark.skipif(importlib.util.find_spec("grpc_tools") is None, reason="grpcio-tools missing")
@@ -46,7 +47,7 @@ def test_stored_schemas_are_self_contained_descriptor_sets(tmp_path: Path) -> No
     """Each schema record holds the message's file and all its imports (what Foxglove and Rerun
     need to decode without our code)."""
     path = tmp_path / "m.mcap"
-    write_sample(path)
+    write_sample(path, [*sample_objects(), MavlinkRaw(19.95, 1, 1, 0, b"\xfd\x09", False)])
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
     assert summary is not None
