@@ -1,17 +1,21 @@
 """The mission loop, written once: a source feeds the observers; at replanning times the planner
 gets a snapshot and its plan goes to actuation; everything goes to the sinks.
 
-Simulation, closed-loop replay and open-loop replay are this loop with different sources.
+Simulation, closed-loop replay, open-loop replay and a live link are this loop with different
+sources. A world of infinite duration runs until its source ends (a live link: until stopped);
+a loop without a planner records what its source gives and never plans.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from sat_replay.log.geodesy import GeoFix
 from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, score_h
 from sat_replay.mission.estimator import Estimator
 from sat_replay.mission.source import Source, StepData
@@ -19,6 +23,7 @@ from sat_replay.mission.world import World
 from sat_replay.types import (
     DetectionSet,
     Event,
+    MavlinkRaw,
     NvpSet,
     Plan,
     ProbabilityGrid,
@@ -61,12 +66,17 @@ class PlannerPolicy:
 
 
 class Sink(Protocol):
+    """Where the loop's records go. ``geo_fix`` and ``mavlink_raw`` are called only for a
+    source that delivers them (a live link)."""
+
     def uav_state(self, state: UavState) -> None: ...
     def scan(self, scan: DetectionSet) -> None: ...
     def truth(self, truth: TruthSet) -> None: ...
     def estimates(self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet) -> None: ...
     def plan(self, plan: Plan) -> None: ...
     def event(self, event: Event) -> None: ...
+    def geo_fix(self, fix: GeoFix) -> None: ...
+    def mavlink_raw(self, raw: MavlinkRaw) -> None: ...
 
 
 @dataclass
@@ -105,7 +115,7 @@ class MissionLoop:
         self,
         world: World,
         source: Source,
-        planner: Any,
+        planner: Any | None,
         sinks: Sequence[Sink],
         planner_name: str,
         planner_version: str,
@@ -120,6 +130,7 @@ class MissionLoop:
         self.planner_version = planner_version
         self.oracle = oracle
         self.policy = policy or PlannerPolicy.of(planner, world.dt_s)
+        """Without a planner, ``_replan`` is never called."""
         n_objects = len(world.target_ids) + len(world.late_targets)
         self.estimator = Estimator(world, n_objects)
         self.metrics = MetricsAccumulator(world.fov_radius_m, world.area)
@@ -136,11 +147,18 @@ class MissionLoop:
             sink.event(event)
 
     def _record_step(self, data: StepData) -> None:
+        states = data.uavs if data.telemetry is None else data.telemetry
         for sink in self.sinks:
-            for state in data.uavs:
+            for state in states:
                 sink.uav_state(state)
+            for fix in data.fixes:
+                sink.geo_fix(fix)
+            for raw in data.link_messages:
+                sink.mavlink_raw(raw)
             for scan in data.scans:
                 sink.scan(scan)
+        for event in data.source_events:
+            self._emit(event)
 
     def _record_estimates(self, t_s: float, truth: TruthSet | None) -> TrackSet:
         """The estimates, and the truth beside them: the truth is recorded at the estimate times
@@ -180,11 +198,13 @@ class MissionLoop:
         )
 
     def _replan(self, data: StepData, reason: str) -> None:
+        planner = self.planner
+        assert planner is not None  # run() replans only with a planner
         snapshot = self._snapshot(data)
         self._events.clear()
         start = time.perf_counter()
         try:
-            plan = self.planner.plan(snapshot)
+            plan = planner.plan(snapshot)
         except Exception as exc:  # a plug-in's failure must not end the mission (DESIGN.md)
             plan = self._fallback_plan(data.t_s, f"{type(exc).__name__}: {exc}")
             self._emit(Event(data.t_s, "planner_failed", plan.stats.message, "error"))
@@ -214,15 +234,19 @@ class MissionLoop:
     def run(self, on_progress: Callable[[float], None] | None = None) -> MissionResult:
         world = self.world
         dt = world.dt_s
-        steps = round(world.duration_s / dt)
+        steps = round(world.duration_s / dt) if math.isfinite(world.duration_s) else None
         estimate_every = max(1, round(1.0 / (world.estimate_rate_hz * dt)))
+        planning = self.planner is not None
 
         data = self.source.initial()
         self._record_step(data)
         self._record_estimates(0.0, data.truth)
-        self._replan(data, "start")
+        if planning:
+            self._replan(data, "start")
         t_s = 0.0
-        for k in range(1, steps + 1):
+        for k in itertools.count(1):
+            if steps is not None and k > steps:
+                break
             step = self.source.step()
             if step is None:
                 break
@@ -244,7 +268,7 @@ class MissionLoop:
                 )
             if k % estimate_every == 0:
                 self._record_estimates(t_s, data.truth)
-            reason = self.policy.due(k, t_s, [ev.name for ev in data.events])
+            reason = self.policy.due(k, t_s, [ev.name for ev in data.events]) if planning else ""
             if reason:
                 self._replan(data, reason)
             if on_progress is not None and k % 100 == 0:

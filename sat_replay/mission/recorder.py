@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from sat_replay.log.geodesy import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.types import (
     DetectionSet,
     Event,
+    MavlinkRaw,
     MissionConfig,
     NvpSet,
     Plan,
@@ -19,8 +21,11 @@ from sat_replay.types import (
 
 
 class McapSink:
-    def __init__(self, path: Path, config: MissionConfig) -> None:
-        self.writer = MissionWriter(path, config)
+    """``write_fix=False``: the source gives the autopilots' own fixes (``geo_fix``), so none
+    is derived from the states."""
+
+    def __init__(self, path: Path, config: MissionConfig, write_fix: bool = True) -> None:
+        self.writer = MissionWriter(path, config, write_fix=write_fix)
 
     def uav_state(self, state: UavState) -> None:
         self.writer.write_uav_state(state)
@@ -42,6 +47,12 @@ class McapSink:
 
     def event(self, event: Event) -> None:
         self.writer.write_event(event)
+
+    def geo_fix(self, fix: GeoFix) -> None:
+        self.writer.write_geo_fix(fix)
+
+    def mavlink_raw(self, raw: MavlinkRaw) -> None:
+        self.writer.write_mavlink_raw(raw)
 
     def close(self) -> None:
         self.writer.close()

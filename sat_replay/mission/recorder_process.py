@@ -10,12 +10,15 @@ or every ``batch`` records; the child writes them in the order sent, with the sa
 same order (tests/test_recorder_process.py).
 
 The pipe carries pickles made by this process for its own child, never anything read from a
-log. A write error in the child (disk full, ...) is reported back and raised as
+log; a live link's raw packets cross it as ``bytes`` values, data the child writes as they
+are. A write error in the child (disk full, ...) is reported back and raised as
 ``LogWriteError`` a few batches later or at :meth:`close`. :meth:`close` returns once the
 child has written the summary and footer (the file is complete for every reader); the child
 then fsyncs it and exits. A parent that dies lets the child finish the log with what it was
-sent (at most the last 10 s are lost). Where a child cannot be forked (no ``fork`` start
-method, or inside a daemonic worker) :func:`open_recorder` falls back to the in-process sink.
+sent (at most the last 10 s are lost); the child ignores SIGINT and SIGTERM sent to the whole
+process group, so the parent, which handles them, can finish the log. Where a child cannot be
+forked (no ``fork`` start method, or inside a daemonic worker) :func:`open_recorder` falls
+back to the in-process sink.
 """
 
 from __future__ import annotations
@@ -32,12 +35,14 @@ from typing import Any
 
 from sat_replay.durable import fsync_file
 from sat_replay.log.errors import LogWriteError
+from sat_replay.log.geodesy import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.mission.recorder import McapSink
 from sat_replay.types import (
     Detection,
     DetectionSet,
     Event,
+    MavlinkRaw,
     MissionConfig,
     NvpSet,
     NvpWindow,
@@ -57,7 +62,7 @@ log chunk): what a crash of this process can lose, as a crash of the writer lose
 _CHECK_EVERY_SENDS = 8
 _PARENT_ENDS: weakref.WeakSet[multiprocessing.connection.Connection] = weakref.WeakSet()
 """The parent-side pipe ends of the live recorders of this process (closed in each child)."""
-_STATE, _SCAN, _TRUTH, _ESTIMATES, _PLAN, _EVENT = range(6)
+_STATE, _SCAN, _TRUTH, _ESTIMATES, _PLAN, _EVENT, _FIX, _RAW = range(8)
 
 
 class RecordBatcher:
@@ -115,6 +120,28 @@ class RecordBatcher:
     def event(self, event: Event) -> None:
         self._batch.append((_EVENT, event))
 
+    def geo_fix(self, f: GeoFix) -> None:
+        self._batch.append(
+            (
+                _FIX,
+                f.uav_id,
+                f.t_s,
+                f.latitude_deg,
+                f.longitude_deg,
+                f.altitude_m,
+                f.bearing_rad,
+                f.velocity_east_mps,
+                f.velocity_north_mps,
+            )
+        )
+
+    def mavlink_raw(self, r: MavlinkRaw) -> None:
+        self._batch.append(
+            (_RAW, r.t_s, r.system_id, r.component_id, r.message_id, bytes(r.data), r.bad, r.sent)
+        )
+        if len(self._batch) >= self._batch_size:
+            self._send()
+
     def _send(self) -> None:
         batch, self._batch = self._batch, []
         self._deliver(batch)
@@ -126,14 +153,16 @@ class RecordBatcher:
 class BackgroundMcapSink(RecordBatcher):
     """The MCAP sink of :mod:`sat_replay.mission.recorder`, written by a forked child."""
 
-    def __init__(self, path: Path, config: MissionConfig, batch: int = _BATCH) -> None:
+    def __init__(
+        self, path: Path, config: MissionConfig, batch: int = _BATCH, write_fix: bool = True
+    ) -> None:
         super().__init__(batch)
         self.path = Path(path)
         context = multiprocessing.get_context("fork")
         child_records, self._records = context.Pipe(duplex=False)  # (receiving, sending)
         self._errors, child_errors = context.Pipe(duplex=False)
         # Opening the log here, before the fork, reports a bad path at once, in this process.
-        writer = MissionWriter(self.path, config)
+        writer = MissionWriter(self.path, config, write_fix=write_fix)
         _PARENT_ENDS.update((self._records, self._errors))
         self._process = context.Process(
             target=_child_main,
@@ -219,9 +248,11 @@ def _child_main(
     """Write every batch received until the parent closes its end, then close the log, say so,
     and fsync it.
 
-    Ctrl-C reaches the whole process group: the child ignores it and lets the parent, which
-    handles it, close the stream (so the last batch is still written)."""
+    Ctrl-C (and a SIGTERM to the process group) reaches the child too: it ignores them and
+    lets the parent, which handles them, close the stream (so the last batch is still written).
+    A parent killed outright closes the stream by dying."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     for inherited in list(_PARENT_ENDS):  # the fork copied the parents' ends of every pipe:
         inherited.close()  # closed here, so a parent closing its end is seen as end of stream
     failed = False
@@ -285,8 +316,12 @@ def _write_batch(writer: MissionWriter, batch: list[tuple[Any, ...]]) -> None:
             writer.write_nvp(NvpSet(nvp_t_s, tuple(NvpWindow(*w) for w in windows)))
         elif kind == _PLAN:
             writer.write_plan(record[1])
-        else:
+        elif kind == _EVENT:
             writer.write_event(record[1])
+        elif kind == _FIX:
+            writer.write_geo_fix(GeoFix(*record[1:]))
+        else:
+            writer.write_mavlink_raw(MavlinkRaw(*record[1:]))
 
 
 def can_fork_recorder() -> bool:
@@ -298,12 +333,13 @@ def can_fork_recorder() -> bool:
 
 
 def open_recorder(
-    path: Path, config: MissionConfig, background: bool | None = None
+    path: Path, config: MissionConfig, background: bool | None = None, write_fix: bool = True
 ) -> McapSink | BackgroundMcapSink:
     """The MCAP sink for a mission: in a child process when ``background`` (None: when one can
-    be forked and ``SAT_REPLAY_RECORDER`` is not ``inline``), else in this process."""
+    be forked and ``SAT_REPLAY_RECORDER`` is not ``inline``), else in this process.
+    ``write_fix=False`` for a source that gives the autopilots' own fixes."""
     if background is None:
         background = os.environ.get("SAT_REPLAY_RECORDER", "") != "inline"
     if background and can_fork_recorder():
-        return BackgroundMcapSink(path, config)
-    return McapSink(path, config)
+        return BackgroundMcapSink(path, config, write_fix=write_fix)
+    return McapSink(path, config, write_fix=write_fix)

@@ -12,8 +12,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from sat_replay.log.geodesy import GeoFix
 from sat_replay.mission.world import LateTarget
-from sat_replay.types import DetectionSet, Plan, TruthSet, UavState
+from sat_replay.types import DetectionSet, Event, MavlinkRaw, Plan, TruthSet, UavState
 
 
 @dataclass(frozen=True)
@@ -30,7 +31,14 @@ class StepData:
     none), the truth (simulation only) and what happened.
 
     The truth is built on first use by ``truth_at`` (a mission reads it at its estimate times
-    and replans only, and building it is a tenth of a step's cost)."""
+    and replans only, and building it is a tenth of a step's cost).
+
+    A live link also hands over what only the log needs: ``telemetry``, every UAV state received
+    in the step (several per UAV; the sinks record these instead of ``uavs``, the latest state
+    of each UAV, which the observers and the planner see; None: record ``uavs``), the
+    autopilots' own geodetic ``fixes``, the raw ``link_messages``, and ``source_events``, what
+    the source observed (mode changes, autopilot texts, link loss, guidance), emitted as
+    mission events."""
 
     t_s: float
     uavs: tuple[UavState, ...]
@@ -38,6 +46,10 @@ class StepData:
     truth_at: Callable[[], TruthSet] | None = None
     events: list[AutopilotEvent] = field(default_factory=list)
     new_targets: tuple[LateTarget, ...] = ()
+    telemetry: tuple[UavState, ...] | None = None
+    fixes: tuple[GeoFix, ...] = ()
+    link_messages: tuple[MavlinkRaw, ...] = ()
+    source_events: tuple[Event, ...] = ()
     _truth: TruthSet | None = field(default=None, init=False, repr=False)
 
     @property

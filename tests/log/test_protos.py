@@ -15,8 +15,8 @@ from mcap.reader import make_reader
 
 from sat_replay.log.convert import MESSAGE_CLASSES
 from sat_replay.log.topics import TopicKind
-from tests.support.paths import REPO
 from sat_replay.types import MavlinkRaw
+from tests.support.paths import REPO
 from tests.support.sample_logs import sample_objects, write_sample
 
 

@@ -15,10 +15,15 @@ import pytest
 
 from sat_replay.errors import SatReplayError
 from sat_replay.log.errors import LogWriteError
+from sat_replay.log.geodesy import GeoFix
 from sat_replay.log.reader import MissionReader
-from sat_replay.mission.recorder_process import BackgroundMcapSink, can_fork_recorder
+from sat_replay.mission.recorder_process import (
+    BackgroundMcapSink,
+    can_fork_recorder,
+    open_recorder,
+)
 from sat_replay.mission.run import prepare, run_prepared
-from sat_replay.types import NvpSet, Plan, TrackSet, UavState
+from sat_replay.types import MavlinkRaw, NvpSet, Plan, TrackSet, UavState
 
 pytestmark = pytest.mark.skipif(not can_fork_recorder(), reason="no fork start method here")
 
@@ -130,3 +135,33 @@ def test_a_killed_simulation_leaves_a_finished_log(tmp_path: Path) -> None:
         time.sleep(0.1)
     # Sent every 10 s of mission: at most the last 10 s are lost.
     assert end_s is not None and 289.0 <= end_s <= 301.0
+
+
+def test_geo_fixes_and_raw_packets_cross_to_the_child_unchanged(tmp_path: Path) -> None:
+    """A live link's records: the autopilot's own fixes (no fix derived from the states) and
+    raw packets, bytes that could be anything, written as they are."""
+    config = prepare("sat", "random", 1, {}, {}, 10.0).config
+    records = []
+    for k in range(50):
+        t_s = 0.1 * k
+        records.append(UavState(1, t_s, 1.0 * k, 2.0, 0.5, 22.0, 0.01))
+        records.append(GeoFix(1, t_s, 78.9 + 1e-6 * k, 11.9, 50.0, 1.0, 3.0, -4.0))
+        records.append(MavlinkRaw(t_s, 1, 1, 33, bytes(range(k)) + b"\x80\x04cos\nsystem\n"))
+    records.append(MavlinkRaw(5.0, 0, 0, 0, b"\xfe\xff garbage", bad=True))
+    logs = {}
+    for background in (False, True):
+        path = tmp_path / f"{background}.mcap"
+        sink = open_recorder(path, config, background=background, write_fix=False)
+        assert isinstance(sink, BackgroundMcapSink) == background
+        for obj in records:
+            if isinstance(obj, UavState):
+                sink.uav_state(obj)
+            elif isinstance(obj, GeoFix):
+                sink.geo_fix(obj)
+            else:
+                sink.mavlink_raw(obj)
+        sink.close()
+        with MissionReader(path) as reader:
+            logs[background] = list(reader.messages(["/uav/1/state", "/uav/1/fix", "/mavlink/raw"]))
+    assert logs[True] == logs[False]
+    assert [obj for _, _, obj in logs[True]] == records
