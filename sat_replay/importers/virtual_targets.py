@@ -291,6 +291,66 @@ class SensorRun:
     entries: tuple[tuple[float, int], ...]
 
 
+class VirtualTargets:
+    """The targets of a :class:`TargetSetup` moving on the mission-time grid k * dt_s (5.1), and
+    the simulated sensor (5.2)-(5.3) that sees them from a UAV position, stepped one dt at a
+    time: over a recorded flight (:func:`simulate_sensor`) or over a live UAV. Each has its own
+    seeded stream; a scan draws the sensor noise, a skipped scan (a GPS gap) draws nothing."""
+
+    def __init__(self, setup: TargetSetup, seed: int = 0) -> None:
+        self.setup = setup
+        self.dt_s = setup.dt_s
+        self.scan_every = max(1, round(setup.sensor_period_s / setup.dt_s))
+        pending = sorted(setup.targets, key=lambda t: (t.appears_s, t.target_id))
+        active = [t for t in pending if t.appears_s <= 0.0]
+        self._pending = [t for t in pending if t.appears_s > 0.0]
+        self._truth = NcvTargets(
+            [t.target_id for t in active],
+            np.array([[t.x_m, t.y_m, t.vx_mps, t.vy_mps] for t in active]).reshape(-1, 4),
+            setup.q_truth,
+        )
+        self._sensor = FovSensor(setup.fov_radius_m, setup.r_m2, None)
+        self._target_rng = rng_stream(seed, "target_noise")
+        self._sensor_rng = rng_stream(seed, "sensor_noise")
+        self.steps = 0
+
+    @property
+    def t_s(self) -> float:
+        return self.steps * self.dt_s
+
+    @property
+    def scan_due(self) -> bool:
+        """The sensor scans at this step (every sensor_period_s)."""
+        return self.steps % self.scan_every == 0
+
+    def step(self) -> list[int]:
+        """Move the targets one dt; the ids of the targets that entered at the new time."""
+        self.steps += 1
+        t_s = self.t_s
+        self._truth.step(self.dt_s, self._target_rng, None)
+        entered = []
+        while self._pending and self._pending[0].appears_s <= t_s + 1e-9:
+            late = self._pending.pop(0)
+            self._truth.add(
+                late.target_id, np.array([late.x_m, late.y_m, late.vx_mps, late.vy_mps])
+            )
+            entered.append(late.target_id)
+        return entered
+
+    def scan(self, uav_xy: np.ndarray, uav_id: int) -> DetectionSet:
+        """The detections of a scan now from ``uav_xy`` (m)."""
+        truth = self._truth
+        detections = (
+            self._sensor.measure(uav_xy, truth.ids, truth.states[:, :2], self._sensor_rng)
+            if truth.ids
+            else ()
+        )
+        return DetectionSet(self.t_s, uav_id, detections)
+
+    def truth(self) -> TruthSet:
+        return TruthSet(self.t_s, self._truth.truth())
+
+
 def simulate_sensor(
     setup: TargetSetup,
     fix_t_s: np.ndarray,
@@ -301,40 +361,20 @@ def simulate_sensor(
 ) -> SensorRun:
     """Simulated scans from the recorded UAV positions (``fix_t_s`` increasing mission times,
     ``fix_xy_m`` (n, 2)), from t = 0 to the last fix, on the grid k * sensor_period_s."""
-    dt_s = setup.dt_s
-    every = max(1, round(setup.sensor_period_s / dt_s))
-    steps = math.floor(fix_t_s[-1] / dt_s + 1e-9)
-    pending = sorted(setup.targets, key=lambda t: (t.appears_s, t.target_id))
-    active = [t for t in pending if t.appears_s <= 0.0]
-    pending = [t for t in pending if t.appears_s > 0.0]
-    truth = NcvTargets(
-        [t.target_id for t in active],
-        np.array([[t.x_m, t.y_m, t.vx_mps, t.vy_mps] for t in active]).reshape(-1, 4),
-        setup.q_truth,
-    )
-    sensor = FovSensor(setup.fov_radius_m, setup.r_m2, None)
-    target_rng = rng_stream(seed, "target_noise")
-    sensor_rng = rng_stream(seed, "sensor_noise")
-    scans, truths, entries = [], [TruthSet(0.0, truth.truth())], []
+    targets = VirtualTargets(setup, seed)
+    steps = math.floor(fix_t_s[-1] / setup.dt_s + 1e-9)
+    scans, truths, entries = [], [targets.truth()], []
     gap_scans = 0
-    for step in range(1, steps + 1):
-        t_s = step * dt_s
-        truth.step(dt_s, target_rng, None)
-        while pending and pending[0].appears_s <= t_s + 1e-9:
-            late = pending.pop(0)
-            truth.add(late.target_id, np.array([late.x_m, late.y_m, late.vx_mps, late.vy_mps]))
-            entries.append((t_s, late.target_id))
-        if step % every:
+    for _ in range(steps):
+        entries += [(targets.t_s, tid) for tid in targets.step()]
+        if not targets.scan_due:
             continue
-        uav_xy = _position_at(fix_t_s, fix_xy_m, t_s)
+        uav_xy = _position_at(fix_t_s, fix_xy_m, targets.t_s)
         if uav_xy is None:
             gap_scans += 1
             continue
-        detections = (
-            sensor.measure(uav_xy, truth.ids, truth.states[:, :2], sensor_rng) if truth.ids else ()
-        )
-        scans.append(DetectionSet(t_s, uav_id, detections))
-        truths.append(TruthSet(t_s, truth.truth()))
+        scans.append(targets.scan(uav_xy, uav_id))
+        truths.append(targets.truth())
     return SensorRun(tuple(scans), tuple(truths), gap_scans, tuple(entries))
 
 
