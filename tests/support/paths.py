@@ -6,4 +6,6 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 LOGS = REPO / "logs"
-SHARED_DATA = REPO.parent / "shared" / "data"
+_BESIDE = [REPO.parent / "shared" / "data", REPO.parent.parent / "shared" / "data"]
+SHARED_DATA = next((p for p in _BESIDE if p.is_dir()), _BESIDE[0])
+"""../shared/data beside the clone, or beside the folder of the clone (a git worktree)."""
