@@ -26,6 +26,7 @@ def _register_commands() -> None:
         import_commands,
         log_commands,
         planner_commands,
+        record_commands,
         replay_commands,
         sim_commands,
         view_commands,

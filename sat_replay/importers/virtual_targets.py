@@ -109,13 +109,14 @@ class TargetSetup:
 
 def resolve_targets(
     spec: str,
-    track_xy_m: np.ndarray,
+    track_xy_m: np.ndarray | None,
     *,
     seed: int = 0,
     fov_radius_m: float | None = None,
 ) -> TargetSetup:
     """The target set of ``spec`` (a scenario name or a CSV/JSON file), placed for the flight
-    whose projected fixes are ``track_xy_m`` (n, 2). ``fov_radius_m`` overrides the sensor's.
+    whose projected fixes are ``track_xy_m`` (n, 2); None leaves a scenario's targets where the
+    scenario puts them (a live flight, not flown yet). ``fov_radius_m`` overrides the sensor's.
 
     Raises TargetSpecError for an unknown name or an unreadable file.
     """
@@ -161,7 +162,7 @@ def fit_to_flight(
     )
 
 
-def _scenario_targets(name: str, track_xy_m: np.ndarray, seed: int) -> TargetSetup:
+def _scenario_targets(name: str, track_xy_m: np.ndarray | None, seed: int) -> TargetSetup:
     from sat_replay.scenarios import SCENARIOS
 
     scenario = SCENARIOS[name]
@@ -178,7 +179,12 @@ def _scenario_targets(name: str, track_xy_m: np.ndarray, seed: int) -> TargetSet
     if not states:
         raise TargetSpecError(f"--targets {name!r}: the scenario has no targets")
     points = np.array([s[:2] for _, s, _ in states])
-    scale, offset, centre = fit_to_flight(points, track_xy_m)
+    if track_xy_m is None:
+        mid = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        centre = (float(mid[0]), float(mid[1]))
+        scale, offset = 1.0, centre
+    else:
+        scale, offset, centre = fit_to_flight(points, track_xy_m)
     targets = tuple(
         VirtualTarget(
             int(tid),

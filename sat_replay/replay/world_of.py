@@ -16,7 +16,11 @@ from sat_replay.types import MissionConfig, UavState
 def world_of(config: MissionConfig, flight: Sequence[UavState] = ()) -> World:
     """The world the mission flew in: the scenario's builder on the recorded parameters and the
     recorded seed's world stream; for an imported flight, built from its parameters and the
-    recorded ``flight``."""
+    recorded ``flight``; for a live recording, from its parameters."""
+    if config.source.startswith("live:"):
+        from sat_replay.live.world import live_world
+
+        return live_world(config)
     if config.source.startswith("import:") or config.scenario == "import":
         if not flight:
             raise ScenarioError("an imported flight's world needs its recorded UAV states")
