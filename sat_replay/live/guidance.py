@@ -27,6 +27,10 @@ Progress comes back as the autopilot events the planners replan on: a NAV_WAYPOI
 ``waypoint_reached`` (and ``loiter_started`` when it has a loiter, ``plan_exhausted`` when it is
 the last waypoint and has none), a NAV_LOITER_TIME reached is ``loiter_finished``.
 
+A vehicle's refusal (MISSION_ACK error, COMMAND_ACK not accepted) or silence (no answer after
+the retries) is an event; the vehicle keeps what it flies, and the plan is sent again
+``REDELIVER_AFTER_S`` later (``REDELIVERIES`` times at most) unless a newer one comes first.
+
 Safety: a plan is checked against the fence and the minimum altitude (:mod:`.fence`) before
 anything is sent; refused, it is an event and the vehicle keeps what it flies. Nothing is sent to
 a vehicle that is disarmed or whose link is lost (guidance pauses, and resumes with the latest
@@ -55,6 +59,10 @@ METHODS = ("mission", "reposition")
 TIMEOUT_S = 1.5
 """Wall seconds to wait for the vehicle's next request or acknowledgement (MAVLink's default)."""
 RETRIES = 5
+REDELIVER_AFTER_S = 5.0
+"""A plan the vehicle refused (or never answered for) is sent again after this much mission
+time, ``REDELIVERIES`` times at most, unless a newer plan comes first."""
+REDELIVERIES = 3
 MAX_WAYPOINTS = 100
 """Waypoints of one plan sent at most (the rest of a long path is left out, with an event)."""
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
@@ -199,6 +207,10 @@ class VehicleGuidance:
     index: int = 0
     loiter_until_s: float | None = None
     waiting_reported: str = ""
+    delivering: tuple[float, tuple[Waypoint, ...]] | None = None
+    """The plan being delivered (plan time, waypoints), kept to send it again after a refusal."""
+    redeliveries: int = 0
+    redeliver_at_s: float | None = None
 
 
 class Guidance:
@@ -318,6 +330,7 @@ class Guidance:
             if not vehicle.link_up:
                 continue
             self._retry(t_s, wall, vehicle)
+            self._redeliver(t_s, vehicle)
             if vehicle.loiter_until_s is not None and t_s >= vehicle.loiter_until_s:
                 self._loiter_done(t_s, vehicle)
             with self._lock:
@@ -349,9 +362,35 @@ class Guidance:
         x, y = self.projection.to_local(item.latitude_e7 * 1e-7, item.longitude_e7 * 1e-7)
         return float(x), float(y)
 
+    def _failed(self, t_s: float, vehicle: VehicleGuidance) -> None:
+        """The delivery failed: the vehicle keeps what it flies; the plan goes again later."""
+        vehicle.state = "failed"
+        if vehicle.delivering is not None and vehicle.redeliveries < REDELIVERIES:
+            vehicle.redeliver_at_s = t_s + REDELIVER_AFTER_S
+
+    def _redeliver(self, t_s: float, vehicle: VehicleGuidance) -> None:
+        if vehicle.redeliver_at_s is None or t_s < vehicle.redeliver_at_s:
+            return
+        vehicle.redeliver_at_s = None
+        with self._lock:
+            if vehicle.wanted is not None or vehicle.delivering is None:
+                return  # a newer plan came
+            vehicle.wanted = vehicle.delivering
+        vehicle.redeliveries += 1
+        self._event(
+            t_s,
+            vehicle,
+            "guidance_retry",
+            f"the plan of {vehicle.delivering[0]:.1f} s again (time {vehicle.redeliveries + 1})",
+        )
+
     def _deliver(
         self, t_s: float, vehicle: VehicleGuidance, plan_t_s: float, waypoints: tuple[Waypoint, ...]
     ) -> None:
+        if vehicle.delivering is None or vehicle.delivering[0] != plan_t_s:
+            vehicle.redeliveries = 0
+        vehicle.delivering = (plan_t_s, waypoints)
+        vehicle.redeliver_at_s = None
         alt = self._alt(vehicle)
         if self.method == "reposition":
             vehicle.waypoints, vehicle.index, vehicle.loiter_until_s = waypoints, 0, None
@@ -384,7 +423,7 @@ class Guidance:
                 continue
             if pending.tries > RETRIES:
                 setattr(vehicle, slot, None)
-                vehicle.state = "failed"
+                self._failed(t_s, vehicle)
                 self._event(
                     t_s,
                     vehicle,
@@ -427,7 +466,7 @@ class Guidance:
         vehicle.upload = None
         result = _enum_name("MAV_MISSION_RESULT", int(message.type))
         if message.type != MAV_MISSION_ACCEPTED:
-            vehicle.state = "failed"
+            self._failed(t_s, vehicle)
             self._event(
                 t_s,
                 vehicle,
@@ -483,7 +522,7 @@ class Guidance:
         result = _enum_name("MAV_RESULT", int(message.result))
         command = _enum_name("MAV_CMD", int(message.command)).removeprefix("MAV_CMD_")
         if message.result != MAV_RESULT_ACCEPTED:
-            vehicle.state = "failed"
+            self._failed(t_s, vehicle)
             self._event(t_s, vehicle, "guidance_error", f"COMMAND_ACK {command} {result}", "error")
             return
         self._event(t_s, vehicle, "guidance_ack", f"COMMAND_ACK {command} {result}")

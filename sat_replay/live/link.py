@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import socket
 import threading
 import time
 from collections import deque
@@ -48,6 +49,9 @@ HEARTBEAT_PERIOD_S = 1.0
 """GCS heartbeat period, wall seconds (MAVLink's 1 Hz)."""
 POLL_S = 0.005
 """Longest wait of the link thread for a packet before it runs the handlers' timers."""
+SOCKET_BUFFER_BYTES = 4 << 20
+"""A UDP link's receive buffer: the datagrams of ~1 s of a 50x-speed replay (~3000 a second),
+so none is lost while the recording sets up its world and planner."""
 GARBAGE_EVENT_EVERY_S = 5.0
 """At most one event about unparsable bytes per this much mission time (they are counted)."""
 
@@ -98,6 +102,20 @@ class VehicleLink:
         return len(times) / window_s if times else 0.0
 
 
+def is_good(message: Any) -> bool:
+    """A packet the dialect knows, with ids a MAVLink header can hold (pymavlink gives bytes it
+    cannot frame as BAD_DATA, and a packet of an unknown id, whose checksum it cannot check, as
+    UNKNOWN_<id>)."""
+    try:
+        return (
+            message.get_msgId() >= 0
+            and 0 <= message.get_srcSystem() <= 255
+            and 0 <= message.get_srcComponent() <= 255
+        )
+    except (AttributeError, TypeError):
+        return False
+
+
 def is_vehicle_heartbeat(message: Any) -> bool:
     return (
         message.get_type() == "HEARTBEAT"
@@ -117,7 +135,7 @@ def open_connection(url: str, baud: int) -> Any:
     from pymavlink import mavutil
 
     try:
-        return mavutil.mavlink_connection(
+        connection = mavutil.mavlink_connection(
             url,
             baud=baud,
             source_system=GCS_SYSTEM_ID,
@@ -128,6 +146,11 @@ def open_connection(url: str, baud: int) -> Any:
         )
     except Exception as exc:  # pymavlink raises whatever its transport raises
         raise LinkError(f"--mavlink {url}: cannot open the link ({exc})") from None
+    port = getattr(connection, "port", None)
+    if isinstance(port, socket.socket) and port.type == socket.SOCK_DGRAM:
+        with contextlib.suppress(OSError):  # the kernel caps it at net.core.rmem_max
+            port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, SOCKET_BUFFER_BYTES)
+    return connection
 
 
 class MavlinkLink:
@@ -199,7 +222,7 @@ class MavlinkLink:
             if not self._heard_vehicle and is_vehicle_heartbeat(message):
                 self._heard_vehicle = True
                 self._next_heartbeat_wall = 0.0  # answer at once: the vehicle end knows us now
-            found = message.get_type() != "BAD_DATA" and accept(message)
+            found = is_good(message) and accept(message)
             if found and start_clock and not self.clock.started:
                 self.clock.start()
                 self._receive(0.0, message)
@@ -301,9 +324,10 @@ class MavlinkLink:
         return message
 
     def _receive(self, t_s: float, message: Any) -> None:
-        if message.get_type() == "BAD_DATA":
+        if not is_good(message):  # garbage, a bad CRC, an id the dialect lacks (unchecked)
             self._bad += bytes(message.get_msgbuf())
-            self._bad_reason = self._bad_reason or str(getattr(message, "reason", ""))
+            reason = getattr(message, "reason", "") or f"unknown message {message.get_type()}"
+            self._bad_reason = self._bad_reason or str(reason)
             return
         self._flush_bad(t_s)
         self.received += 1

@@ -595,12 +595,12 @@ class _Inbox:
                     plane.handle(t_s, message)
 
     def wait_for_gcs(self, stop: threading.Event) -> None:
-        """Hold the clock at 0, sending only heartbeats (once a wall second, so the ground
-        station learns where the vehicle is), until a ground station sends its first packet."""
+        """Hold the clock at 0, sending only heartbeats (4 a wall second, so the ground station
+        learns where the vehicle is), until a ground station sends its first packet."""
         next_heartbeat = 0.0
         while not stop.is_set():
             if time.monotonic() >= next_heartbeat:
-                next_heartbeat = time.monotonic() + 1.0
+                next_heartbeat = time.monotonic() + 0.25
                 for plane in self.planes.values():
                     plane.heartbeat()
             message = self.conn.recv_msg()

@@ -1,0 +1,138 @@
+"""The closed loop over loopback MAVLink: ``record --planner visitation --targets ny-alesund
+--guide`` against the simulated ArduPlane (a separate process, 10x faster than real time,
+recorded with --time-scale 10). The vehicle flies the uploaded plans (its track passes by each
+plan's first waypoint before the next plan), and the mission scores as ``simulate`` of the same
+scenario does: H within 0.03, the mean position uncertainty within 10 %, the same number of
+replans give or take one. The live log replays open-loop with the same planner."""
+
+from __future__ import annotations
+
+import itertools
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sat_replay.log.reader import MissionReader
+from sat_replay.mission.run import prepare, run_prepared
+from sat_replay.replay.engine import replay
+from sat_replay.scenarios.ny_alesund import DEFAULTS
+from tests.support.live import (
+    events,
+    free_udp_port,
+    json_report,
+    parse_packets,
+    raw_packets,
+    record,
+    sim_vehicle,
+    started,
+    wait_until_bound,
+)
+
+pytestmark = pytest.mark.slow
+DURATION_S = 120.0
+SPEEDUP = 10
+ORIGIN = f"{DEFAULTS['latitude_deg']},{DEFAULTS['longitude_deg']}"
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    tmp = tmp_path_factory.mktemp("closed")
+    port = free_udp_port()
+    live = tmp / "live.mcap"
+    with started(
+        record(
+            port,
+            live,
+            "--planner",
+            "visitation",
+            "--targets",
+            "ny-alesund",
+            "--guide",
+            "--fence-radius",
+            "5000",
+            "--origin",
+            ORIGIN,
+            "--duration",
+            str(DURATION_S),
+            "--time-scale",
+            str(SPEEDUP),
+            "--heartbeat-timeout",
+            "30",
+        ),
+        "record",
+    ) as recorder:
+        wait_until_bound(port)
+        with started(
+            sim_vehicle(port, "--origin", ORIGIN, "--speedup", str(SPEEDUP), "--wait-for-gcs"),
+            "sim-vehicle",
+        ) as vehicle:
+            code, out, err = recorder.finish(timeout_s=90)
+            assert code == 0, err
+            summary = json_report(out)
+            vehicle.signal(signal.SIGTERM)
+            sim_code, sim_out, sim_err = vehicle.finish(timeout_s=30)
+            assert sim_code == 0, sim_err
+    simulated = tmp / "simulated.mcap"
+    result = run_prepared(prepare("ny-alesund", "visitation", 0, {}, {}, DURATION_S), simulated)
+    return {
+        "live": live,
+        "summary": summary,
+        "vehicle": json_report(sim_out),
+        "simulated": result,
+        "tmp": tmp,
+    }
+
+
+def test_the_mission_scores_as_in_simulation(flown: dict) -> None:
+    summary, simulated = flown["summary"], flown["simulated"]
+    assert summary["stopped_by"] == "duration"
+    assert abs(summary["score_H"] - simulated.score_h) <= 0.03
+    assert abs(summary["replans"] - simulated.replans) <= 1
+    with MissionReader(flown["live"]) as reader:
+        tracks = [obj for _, _, obj in reader.messages(["/estimate/tracks"])]
+    sigma = np.mean([np.mean([t.position_uncertainty_m2 for t in s.tracks]) for s in tracks])
+    assert sigma == pytest.approx(simulated.mean_position_uncertainty_m2, rel=0.10)
+
+
+def test_the_vehicle_flies_the_plans(flown: dict) -> None:
+    with MissionReader(flown["live"]) as reader:
+        plans = [obj for _, _, obj in reader.messages(["/plan"])]
+        track = np.array([(s.t_s, s.x_m, s.y_m) for _, _, s in reader.messages(["/uav/1/state"])])
+    assert len(plans) >= 3
+    for plan, following in itertools.pairwise(plans):
+        first = plan.uavs[0].waypoints[0]
+        during = track[(track[:, 0] >= plan.t_s) & (track[:, 0] <= following.t_s + 1.0)]
+        closest = np.hypot(during[:, 1] - first.x_m, during[:, 2] - first.y_m).min()
+        assert closest <= 60.0, f"plan of {plan.t_s:.1f} s: closest pass {closest:.0f} m"
+
+
+def test_every_command_and_ack_is_in_the_log(flown: dict) -> None:
+    names = [e.name for e in events(flown["live"])]
+    uploads = sum(1 for e in events(flown["live"]) if "MISSION_COUNT" in e.message)
+    accepted = sum(1 for e in events(flown["live"]) if "MAV_MISSION_ACCEPTED" in e.message)
+    assert uploads >= 3 and accepted == uploads
+    assert "guidance_engaged" in names and "loiter_started" in names
+    assert flown["vehicle"]["missions_accepted"] == uploads
+    sent = [m.get_type() for raw, m in parse_packets(raw_packets(flown["live"])) if raw.sent]
+    assert sent.count("MISSION_COUNT") == uploads
+    assert set(sent) <= {
+        "HEARTBEAT",
+        "MISSION_COUNT",
+        "MISSION_ITEM_INT",
+        "MISSION_SET_CURRENT",
+        "COMMAND_LONG",
+    }
+    received = flown["vehicle"]["received"]
+    assert received["MISSION_COUNT"] == uploads
+    assert received["MISSION_ITEM_INT"] == sent.count("MISSION_ITEM_INT")
+
+
+def test_the_live_log_replays_open_loop(flown: dict) -> None:
+    out = flown["tmp"] / "replayed.mcap"
+    result = replay(flown["live"], "visitation", out, mode="open")
+    assert result.mode == "open" and result.mission.replans == flown["summary"]["replans"]
+    assert result.diverged_at_s is None
+    assert result.mission.score_h == pytest.approx(flown["summary"]["score_H"], abs=0.03)
+    assert Path(out).is_file()
