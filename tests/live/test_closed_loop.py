@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import itertools
 import signal
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from sat_replay.errors import SatReplayError
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.run import prepare, run_prepared
 from sat_replay.replay.engine import replay
@@ -31,7 +33,7 @@ from tests.support.live import (
 )
 
 pytestmark = pytest.mark.slow
-DURATION_S = 120.0
+DURATION_S = 100.0
 SPEEDUP = 10
 ORIGIN = f"{DEFAULTS['latitude_deg']},{DEFAULTS['longitude_deg']}"
 
@@ -136,3 +138,46 @@ def test_the_live_log_replays_open_loop(flown: dict) -> None:
     assert result.diverged_at_s is None
     assert result.mission.score_h == pytest.approx(flown["summary"]["score_H"], abs=0.03)
     assert Path(out).is_file()
+
+
+def test_guided_repositioning_and_sigterm(tmp_path: Path) -> None:
+    """``--guide-by reposition``: a DO_REPOSITION per waypoint, the next one when the vehicle
+    reports the point reached; SIGTERM ends the recording with a finished log."""
+    port = free_udp_port()
+    live = tmp_path / "reposition.mcap"
+    args = ["--planner", "visitation", "--targets", "ny-alesund", "--guide", "--guide-by"]
+    args += ["reposition", "--fence-radius", "5000", "--origin", ORIGIN]
+    args += ["--time-scale", str(SPEEDUP), "--heartbeat-timeout", "30"]
+    with started(record(port, live, *args), "record") as recorder:
+        wait_until_bound(port)
+        with started(
+            sim_vehicle(port, "--origin", ORIGIN, "--speedup", str(SPEEDUP), "--wait-for-gcs"),
+            "sim-vehicle",
+        ) as vehicle:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and not _has_event(live, "loiter_started"):
+                time.sleep(0.3)
+            recorder.signal(signal.SIGTERM)
+            code, out, err = recorder.finish(timeout_s=30)
+            assert code == 0, err
+            vehicle.signal(signal.SIGTERM)
+            vehicle.finish(timeout_s=30)
+    assert json_report(out)["stopped_by"] == "stop"
+    with MissionReader(live) as reader:
+        assert reader.summary.complete
+    log = events(live)
+    names = [e.name for e in log]
+    assert "loiter_started" in names and "waypoint_reached" in names
+    assert any("DO_REPOSITION waypoint 0" in e.message for e in log)
+    assert any("COMMAND_ACK DO_REPOSITION MAV_RESULT_ACCEPTED" in e.message for e in log)
+    assert any(e.name == "flight_mode" and "GUIDED" in e.message for e in log)
+    sent = {m.get_type() for raw, m in parse_packets(raw_packets(live)) if raw.sent}
+    assert sent == {"HEARTBEAT", "COMMAND_INT"}
+
+
+def _has_event(path: Path, name: str) -> bool:
+    """Whether the log, being written, holds the event yet (its complete chunks are read)."""
+    try:
+        return any(e.name == name for e in events(path))
+    except SatReplayError:  # not there yet, or cut inside its first chunk
+        return False

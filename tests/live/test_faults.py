@@ -16,6 +16,7 @@ import pytest
 
 import sat_replay.cli.record_commands  # noqa: F401  (registers the command)
 from sat_replay.cli.app import main
+from sat_replay.errors import SatReplayError
 from sat_replay.log.reader import MissionReader
 from sat_replay.scenarios.ny_alesund import DEFAULTS
 from tests.support.live import (
@@ -171,8 +172,12 @@ def test_nothing_but_guidance_reaches_the_vehicle(faulty: dict) -> None:
 # --- short runs -----------------------------------------------------------------------------
 
 
-def test_a_plan_outside_the_fence_is_refused_and_nothing_is_sent(tmp_path: Path) -> None:
-    """Every target inside the fence, but loiter circles cross its south edge."""
+def test_a_plan_outside_the_fence_is_refused_and_a_killed_recorder_leaves_a_log(
+    tmp_path: Path,
+) -> None:
+    """Every target inside the fence, but loiter circles cross its south edge: refused, nothing
+    sent. Then the recorder is killed (SIGKILL): its recorder child finishes the log with what
+    it was sent (all but the last batch, 10 s of mission at most)."""
     lat, lon = DEFAULTS["latitude_deg"], DEFAULTS["longitude_deg"]
     fence = tmp_path / "fence.txt"
     south, north = lat - 100 / 111_000, lat + 400 / 111_000
@@ -181,22 +186,47 @@ def test_a_plan_outside_the_fence_is_refused_and_nothing_is_sent(tmp_path: Path)
     port = free_udp_port()
     live = tmp_path / "live.mcap"
     args = ["--planner", "visitation", "--targets", "ny-alesund", "--guide", "--fence"]
-    args += [str(fence), "--origin", ORIGIN, "--duration", "8", "--time-scale", str(SPEEDUP)]
+    args += [str(fence), "--origin", ORIGIN, "--time-scale", str(SPEEDUP)]
     with started(record(port, live, *args), "record") as recorder:
         wait_until_bound(port)
         with started(
             sim_vehicle(port, "--origin", ORIGIN, "--speedup", str(SPEEDUP), "--wait-for-gcs"),
             "sim-vehicle",
         ) as vehicle:
-            code, out, err = recorder.finish(timeout_s=60)
-            assert code == 0, err
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and _log_end_s(live) < 15.0:
+                time.sleep(0.2)
+            recorder.signal(signal.SIGKILL)
+            recorder.finish(timeout_s=30)
             vehicle.signal(signal.SIGTERM)
             _, sim_out, _ = vehicle.finish(timeout_s=30)
+    deadline = time.monotonic() + 30
+    while not _complete(live):  # the orphaned child closes the log once it sees the pipe end
+        assert time.monotonic() < deadline, "the recorder child did not finish the log"
+        time.sleep(0.1)
+    with MissionReader(live) as reader:
+        assert reader.summary.end_s is not None and reader.summary.end_s >= 15.0
     refused = [e for e in events(live) if e.name == "guidance_refused"]
     assert refused and "outside the fence" in refused[0].message
-    assert json_report(out)["plans_refused"] >= 1
     assert _guidance_sent_between(live, -1.0, 1e9) == []
     assert set(json_report(sim_out)["received"]) == {"HEARTBEAT"}
+
+
+def _log_end_s(path: Path) -> float:
+    """How far the log being written reaches (its complete chunks), -1 before it has one."""
+    try:
+        with MissionReader(path) as reader:
+            return reader.summary.end_s if reader.summary.end_s is not None else -1.0
+    except SatReplayError:
+        return -1.0
+
+
+def _complete(path: Path) -> bool:
+    try:
+        with MissionReader(path) as reader:
+            return reader.summary.complete
+    except SatReplayError:
+        return False
 
 
 @pytest.mark.parametrize(

@@ -19,7 +19,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sat_replay.importers import read_flight, write_mission
 from sat_replay.log.reader import MissionReader
+from sat_replay.replay.engine import replay
+from sat_replay.views.recording import write_recording
 from tests.support.live import (
     LOOPBACK,
     events,
@@ -28,7 +31,6 @@ from tests.support.live import (
     parse_packets,
     raw_packets,
     record,
-    sat_replay,
     started,
     wait_until_bound,
 )
@@ -71,17 +73,12 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         code, out, err = recorder.finish(timeout_s=60)
         assert code == 0, err
         assert json_report(out)["stopped_by"] == "stop"
-    with started(
-        sat_replay("import", "ardupilot", str(tlog), "--position", "nav", "--out", str(imported)),
-        "import",
-    ) as importer:
-        code, _, err = importer.finish(timeout_s=120)
-        assert code == 0, err
-    return {"live": live, "imported": imported, "tlog": tlog}
+    write_mission(read_flight("ardupilot", tlog, position_source="nav"), imported)
+    return {"live": live, "imported": imported, "tlog": tlog, "fixes": _recorded_fixes(live)}
 
 
-def _recorded_fixes(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(t_s, boot_s, lat, lon, alt) of each recorded fix, and the tlog-side raw receive times."""
+def _recorded_fixes(path: Path) -> np.ndarray:
+    """(t_s, boot_s, lat, lon, alt) of each recorded fix (its boot time from its raw packet)."""
     by_time = {}
     for raw, message in parse_packets(raw_packets(path)):
         if message.get_type() == "GLOBAL_POSITION_INT":
@@ -89,7 +86,7 @@ def _recorded_fixes(path: Path) -> tuple[np.ndarray, np.ndarray]:
     with MissionReader(path) as reader:
         fixes = [obj for _, _, obj in reader.messages(["/uav/1/fix"])]
     rows = [(f.t_s, by_time[f.t_s], f.latitude_deg, f.longitude_deg, f.altitude_m) for f in fixes]
-    return np.array(rows), np.array(sorted(by_time))
+    return np.array(rows)
 
 
 def _imported_fixes(path: Path) -> np.ndarray:
@@ -114,8 +111,8 @@ def _tlog_times(tlog: Path) -> np.ndarray:
         rows.append((message._timestamp, message.time_boot_ms * 1e-3))
 
 
-def test_recorded_fixes_are_the_imported_ones(recorded: dict[str, Path]) -> None:
-    live, _ = _recorded_fixes(recorded["live"])
+def test_recorded_fixes_are_the_imported_ones(recorded: dict) -> None:
+    live = recorded["fixes"]
     imported = _imported_fixes(recorded["imported"])
     by_boot = {round(b, 3): row for row, b in zip(imported, imported[:, 1], strict=True)}
     matched = [by_boot.get(round(b, 3)) for b in live[:, 1]]
@@ -127,8 +124,8 @@ def test_recorded_fixes_are_the_imported_ones(recorded: dict[str, Path]) -> None
     assert len(live) >= 0.99 * len(imported)
 
 
-def test_recorded_times_are_the_links(recorded: dict[str, Path]) -> None:
-    live, _ = _recorded_fixes(recorded["live"])
+def test_recorded_times_are_the_links(recorded: dict) -> None:
+    live = recorded["fixes"]
     tlog = _tlog_times(recorded["tlog"])
     arrival_of_boot = {round(b, 3): t for t, b in tlog}
     arrival = np.array([arrival_of_boot[round(b, 3)] for b in live[:, 1]])
@@ -145,7 +142,7 @@ def test_recorded_times_are_the_links(recorded: dict[str, Path]) -> None:
     assert np.median(np.abs(difference - (lag - lag[0]))) <= 0.25
 
 
-def test_modes_texts_and_raw_packets_are_all_there(recorded: dict[str, Path]) -> None:
+def test_modes_texts_and_raw_packets_are_all_there(recorded: dict) -> None:
     live_events = events(recorded["live"])
     imported_events = events(recorded["imported"])
     modes = [
@@ -162,19 +159,13 @@ def test_modes_texts_and_raw_packets_are_all_there(recorded: dict[str, Path]) ->
     assert not any(r.bad for r in raws)
 
 
-def test_the_live_log_replays_open_loop_and_views(
-    recorded: dict[str, Path], tmp_path: Path
-) -> None:
+def test_the_live_log_replays_open_loop_and_views(recorded: dict, tmp_path: Path) -> None:
     replayed, rrd = tmp_path / "replayed.mcap", tmp_path / "live.rrd"
-    replay_args = ["replay", str(recorded["live"]), "--planner", "lawnmower", "--mode", "open"]
-    for argv in (
-        [*replay_args, "--out", str(replayed), "--json"],
-        ["view", str(recorded["live"]), "--rrd", str(rrd), "--json"],
-    ):
-        with started(sat_replay(*argv), argv[0]) as command:
-            code, _, err = command.finish(timeout_s=120)
-            assert code == 0, err
+    result = replay(recorded["live"], "lawnmower", replayed, mode="open")
+    assert result.mode == "open" and result.mission.replans >= 1
     with MissionReader(replayed) as reader:
         assert reader.summary.topics["/plan"] >= 1
         assert reader.config.source == "replay-open"
+    written = write_recording([recorded["live"]], rrd)
+    assert written.missions[0].uav_states == {1: len(recorded["fixes"])}
     assert rrd.stat().st_size > 10_000
