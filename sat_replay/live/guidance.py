@@ -33,7 +33,8 @@ the retries) is an event; the vehicle keeps what it flies, and the plan is sent 
 
 Safety: a plan is checked against the fence and the minimum altitude (:mod:`.fence`) before
 anything is sent; refused, it is an event and the vehicle keeps what it flies. Nothing is sent to
-a vehicle that is disarmed or whose link is lost (guidance pauses, and resumes with the latest
+a vehicle that is disarmed, below the minimum altitude (taking off, landing), or whose link is
+lost (guidance pauses, and resumes with the latest
 plan when the link is back). Once guidance has put a vehicle in its mode, a mode it did not ask
 for (the pilot's switch, a failsafe) stops guidance of that vehicle at once, until the vehicle is
 put back in the guidance mode. Every command sent and every acknowledgement is an event, and
@@ -337,15 +338,25 @@ class Guidance:
                 wanted = vehicle.wanted
             if wanted is None or vehicle.state in ("uploading", "starting", "stopped"):
                 continue
-            if not vehicle.armed:
-                if vehicle.waiting_reported != "disarmed":
-                    vehicle.waiting_reported = "disarmed"
-                    self._event(t_s, vehicle, "guidance_waiting", "disarmed: nothing is sent")
+            why = self._waiting(vehicle)
+            if why:
+                if vehicle.waiting_reported != why:
+                    vehicle.waiting_reported = why
+                    self._event(t_s, vehicle, "guidance_waiting", f"{why}: nothing is sent")
                 continue
             vehicle.waiting_reported = ""
             with self._lock:
                 vehicle.wanted = None
             self._deliver(t_s, vehicle, wanted[0], wanted[1])
+
+    def _waiting(self, vehicle: VehicleGuidance) -> str:
+        """Why guidance may not take the vehicle now ("" when it may)."""
+        if not vehicle.armed:
+            return "disarmed"
+        minimum = self.fence.min_alt_m
+        if minimum > 0 and not vehicle.relative_alt_m >= minimum:  # NaN: no altitude yet
+            return f"below the minimum altitude {minimum:g} m (or no GLOBAL_POSITION_INT yet)"
+        return ""
 
     # --- delivery -------------------------------------------------------------------------
 

@@ -10,7 +10,8 @@ the checks below becomes a :class:`UavState` at the mission time it arrived, on
 * heading: ATTITUDE.yaw when an ATTITUDE packet arrived within ``MAX_ATTITUDE_AGE_S``, else the
   packet's own heading (GLOBAL_POSITION_INT.hdg, GPS_RAW_INT.cog), else the direction of its
   velocity, else the last heading; each a true bearing turned into a grid heading
-  (counter-clockwise from east), as the importer does;
+  (counter-clockwise from east) with the projection's meridian convergence, as the importer
+  does (here taken once per 1e-3 degree cell);
 * speed: the ground speed (GLOBAL_POSITION_INT vx, vy; GPS_RAW_INT.vel);
 * turn rate: minus ATTITUDE.yawspeed (a bearing rate is a clockwise heading rate), 0 without one.
 
@@ -243,6 +244,7 @@ class Telemetry:
         self.vehicles: dict[int, VehicleTelemetry] = {}
         self.latest: dict[int, UavState] = {}
         self._step = TelemetryStep()
+        self._gamma: dict[tuple[float, float], float] = {}
 
     def take(self) -> TelemetryStep:
         """What was gathered since the last call."""
@@ -263,6 +265,20 @@ class Telemetry:
             handler(self, t_s, vehicle, message)
         if kind == self.position_message:
             self._position(t_s, vehicle, message)
+
+    def _convergence(self, latitude_deg: float, longitude_deg: float) -> float:
+        """The projection's grid convergence (heading = pi/2 - (bearing + gamma)), computed once
+        per cell of 1e-3 degree: it changes by ~1e-5 rad across one, and computing it is two
+        thirds of a fix's cost."""
+        cell = (round(latitude_deg, 3), round(longitude_deg, 3))
+        gamma = self._gamma.get(cell)
+        if gamma is None:
+            if len(self._gamma) > 100_000:
+                self._gamma.clear()
+            gamma = self._gamma[cell] = float(
+                self.projection.grid_convergence_rad(np.array([cell[0]]), np.array([cell[1]]))[0]
+            )
+        return gamma
 
     def dropped(self) -> dict[str, int]:
         """Fixes dropped by reason, all vehicles."""
@@ -362,14 +378,11 @@ class Telemetry:
             vehicle.first_fix = GeoOrigin(fix.latitude_deg, fix.longitude_deg, fix.altitude_m)
         fresh = t_s - vehicle.attitude_t_s <= MAX_ATTITUDE_AGE_S
         bearing = vehicle.yaw_rad if fresh and math.isfinite(vehicle.yaw_rad) else fix.course_rad
-        projection = self.projection
-        x, y = projection.to_local(fix.latitude_deg, fix.longitude_deg)
+        x, y = self.projection.to_local(fix.latitude_deg, fix.longitude_deg)
         if math.isfinite(bearing):
-            heading = float(
-                projection.heading_from_bearing(
-                    np.array([bearing]), np.array([fix.latitude_deg]), np.array([fix.longitude_deg])
-                )[0]
-            )
+            gamma = self._convergence(fix.latitude_deg, fix.longitude_deg)
+            heading = math.remainder(0.5 * math.pi - (bearing + gamma), _TAU)
+            heading = math.pi if heading == -math.pi else heading  # (-pi, pi], as wrap_pi
             vehicle.heading_rad = heading
         else:
             heading = vehicle.heading_rad
