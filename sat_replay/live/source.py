@@ -66,6 +66,7 @@ class LiveSource:
         self.steps = 0
         self.scan_gaps = 0
         self.unplaced_detections = 0
+        self.unreadable_packets = 0
         self._late = {late.target_id: late for late in world.late_targets}
         self._pending_events: list[Event] = list(first_events or ())
         self._seen: set[int] = set()
@@ -105,7 +106,7 @@ class LiveSource:
             if item.raw is not None:
                 raws.append(item.raw)
             if item.message is not None:
-                self.telemetry.handle(item.t_s, item.message)
+                self._telemetry(item.t_s, item.message, events)
             if item.event is not None:
                 events.append(item.event)
             if item.autopilot_event is not None:
@@ -148,6 +149,24 @@ class LiveSource:
             link_messages=tuple(raws),
             source_events=tuple(sorted(events, key=lambda e: e.t_s)),
         )
+
+    def _telemetry(self, t_s: float, message: Any, events: list[Event]) -> None:
+        """One packet into the telemetry; a packet it cannot read is an event, never the end
+        of the recording (the packet is in the log raw all the same)."""
+        try:
+            self.telemetry.handle(t_s, message)
+        except Exception as exc:
+            self.unreadable_packets += 1
+            if self.unreadable_packets <= 20:
+                events.append(
+                    Event(
+                        t_s,
+                        "link_error",
+                        f"{message.get_type()} from system {message.get_srcSystem()} not "
+                        f"read: {type(exc).__name__}: {exc}",
+                        "error",
+                    )
+                )
 
     def _step_targets(self, t_s: float) -> tuple[list[LateTarget], list[Event]]:
         assert self.targets is not None
@@ -192,7 +211,7 @@ class LiveSource:
         detections = []
         for d in message.detections:
             xy = place(d, self.telemetry.projection, uav_xy)
-            if xy is None:
+            if xy is None or not (math.isfinite(xy[0]) and math.isfinite(xy[1])):
                 self.unplaced_detections += 1
                 continue
             detections.append(Detection(d.target_id, xy[0], xy[1]))
