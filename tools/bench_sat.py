@@ -2,11 +2,12 @@
 stage, and the score H against other planners flown with the same world seeds.
 
 Prints JSON, one object per line: one ``"kind": "mission"`` line per (planner, seed), then one
-``"kind": "summary"`` line per planner over all its missions. Times are seconds; ``p95`` is the
-95th percentile (nearest rank). CPU time is the planner process's own (time.process_time), which
-is what the planner costs when the machine is shared; wall time is what the mission loop waits.
+``"kind": "summary"`` line per planner over all its missions. Times are seconds; medians and
+``p95`` (the 95th percentile) are those of ``sat_replay.metrics.quantile``, as ``simulate``
+reports them. CPU time is the planner process's own (time.process_time), which is what the
+planner costs when the machine is shared; wall time is what the mission loop waits.
 
-    .venv/bin/python tools/bench_sat.py --seeds 0 1 2 --duration 1800 --area-x 2200 \\
+    .venv/bin/python -m tools.bench_sat --seeds 0 1 2 --duration 1800 --area-x 2200 \\
         --compare lawnmower oracle
 
 The planners are built directly (``sat``, ``oracle`` and the base cases), so the benchmark runs
@@ -30,7 +31,9 @@ from planners.baselines.loop import LoopPlanner
 from planners.baselines.oracle import OraclePlanner
 from planners.baselines.random_waypoints import RandomWaypointPlanner
 from planners.sat.planner import SatPlanner
+from sat_replay.metrics import quantile
 from sat_replay.mission.loop import MissionLoop
+from sat_replay.mission.run import resolve_planner_params
 from sat_replay.mission.world import rng_stream
 from sat_replay.scenarios import get_scenario
 from sat_replay.sim.simulator import SimulatedSource
@@ -42,14 +45,6 @@ PLANNERS: dict[str, Any] = {
     "loop": LoopPlanner,
     "random": RandomWaypointPlanner,
 }
-
-
-def quantile(values: list[float], q: float) -> float:
-    """Nearest-rank quantile (nan for no values)."""
-    if not values:
-        return math.nan
-    ordered = sorted(values)
-    return float(ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))])
 
 
 class TimedPlanner:
@@ -77,8 +72,7 @@ def run_mission(
     resolved = spec.resolve(dict(overrides))
     world = spec.build(resolved, rng_stream(seed, "world"))
     factory = PLANNERS[name]
-    pparams = {k: v for k, v in world.planner_params.items() if k in factory.defaults}
-    pparams.update({k: v for k, v in params.items() if k in factory.defaults})
+    pparams = resolve_planner_params(factory.Params, world.planner_params, params)
     t_build = time.perf_counter()
     planner = TimedPlanner(factory(pparams, rng_stream(seed, "planner")))
     build_s = time.perf_counter() - t_build
@@ -106,8 +100,8 @@ def run_mission(
         "kind": "mission",
         "planner": name,
         "seed": seed,
-        "area_x": float(resolved["area_x"]),
-        "objects": int(resolved["objects"]),
+        "area_x": resolved.area_x,
+        "objects": resolved.objects,
         "duration_s": result.duration_s,
         "score_H": result.score_h,
         "replans": result.replans,
@@ -170,13 +164,7 @@ def main() -> None:
         "--param", action="append", default=[], help="sat planner parameter key=value (repeatable)"
     )
     args = ap.parse_args()
-    params: dict[str, Any] = {}
-    for item in args.param:
-        key, _, value = item.partition("=")
-        try:
-            params[key] = json.loads(value)
-        except json.JSONDecodeError:
-            params[key] = value
+    params = {key: value for key, _, value in (item.partition("=") for item in args.param)}
     overrides = {"area_x": args.area_x, "objects": args.objects, "duration_s": args.duration}
     for name in ["sat", *[p for p in args.compare if p != "sat"]]:
         missions = []

@@ -28,6 +28,7 @@ def _register_commands() -> None:
         planner_commands,
         record_commands,
         replay_commands,
+        scenario_commands,
         sim_commands,
         view_commands,
     )

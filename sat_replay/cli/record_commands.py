@@ -133,7 +133,7 @@ def record_command(
     """Record a live flight over MAVLink into a mission log; with --planner run a planner in the
     loop, with --targets fly virtual targets under the real UAVs, with --guide send the plans
     to the autopilots (docs/field-trials.md)."""
-    from sat_replay.importers.projection import parse_origin
+    from sat_replay.importers.origin import parse_origin
     from sat_replay.live.record import RecordOptions, record
     from sat_replay.scenarios.base import parse_assignments
 
@@ -229,7 +229,7 @@ def sim_vehicle_command(
     """Fly simulated ArduPlanes (the project's Dubins UAV under its line-of-sight autopilot)
     behind a MAVLink endpoint, for dry runs of ``record`` without SITL. Prints a JSON report of
     what it received when it ends (Ctrl-C, SIGTERM, --duration)."""
-    from sat_replay.importers.projection import parse_origin
+    from sat_replay.importers.origin import parse_origin
     from sat_replay.live.sim_vehicle import SimOptions, parse_faults, run_sim_vehicle
 
     options = SimOptions(

@@ -38,7 +38,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from sat_replay.errors import SatReplayError
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.live.clock import MissionClock
 from sat_replay.types import Event
 

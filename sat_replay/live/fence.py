@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from sat_replay.errors import SatReplayError
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.types import UavPlan
 
 _CIRCLE_POINTS = 16

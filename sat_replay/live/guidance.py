@@ -49,10 +49,9 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection, local_radii_m
 from sat_replay.live.fence import Fence
 from sat_replay.live.link import GCS_SYSTEM_ID, MavlinkLink, is_vehicle_heartbeat
-from sat_replay.log.geodesy import local_radii_m
 from sat_replay.mission.source import AutopilotEvent
 from sat_replay.types import Event, Plan, UavPlan, Waypoint
 

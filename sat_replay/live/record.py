@@ -2,10 +2,12 @@
 origin, build the world, the planner and the guidance, and run the mission loop on the live
 source until stopped, recording through the crash-safe recorder.
 
-Order matters: nothing is written before a vehicle's heartbeat arrived (a link that is silent
-leaves ``--out`` untouched), and the recorder child is forked before any thread starts (a fork
-copies only the calling thread). Mission time 0 is the arrival of the first good fix of the
-chosen position source; the local frame is anchored at ``--origin`` or at that fix.
+Order matters: nothing is written before a vehicle's heartbeat and first fix arrived (a link
+that is silent leaves ``--out`` untouched; the log is written to ``LOG.partial`` and renamed to
+``--out`` when the recording ends, as :mod:`sat_replay.outputs` says), and the recorder child is
+forked before any thread starts (a fork copies only the calling thread). Mission time 0 is the
+arrival of the first good fix of the chosen position source; the local frame is anchored at
+``--origin`` or at that fix.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from sat_replay.errors import ParameterError, PlannerError, SatReplayError
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.importers.virtual_targets import TargetSetup, VirtualTargets, resolve_targets
 from sat_replay.live import world as live_world_module
 from sat_replay.live.clock import MissionClock
@@ -36,6 +38,7 @@ from sat_replay.mission.loop import MissionLoop
 from sat_replay.mission.recorder_process import open_recorder
 from sat_replay.mission.run import prepare_planner, software_versions
 from sat_replay.mission.world import World, rng_stream
+from sat_replay.outputs import atomic_output, check_output
 from sat_replay.planning import registry
 from sat_replay.scenarios import SCENARIOS
 from sat_replay.types import Area, Event, GeoOrigin, MissionConfig, ParamValue
@@ -156,8 +159,7 @@ def check_options(options: RecordOptions) -> None:
         )
     if options.detections is not None:
         parse_address(options.detections)
-    if options.out.is_dir():
-        raise ParameterError(f"--out {options.out}: a folder, not a log file")
+    check_output(options.out, what="--out")
     live_world_module.resolve(options.params)
 
 
@@ -212,11 +214,17 @@ def _record(
     feed: DetectionFeed | None,
 ) -> RecordResult:
     mission = _prepare(options, stop, clock, link)
-    recorder = open_recorder(options.out, mission.config, write_fix=False)  # forks: no thread yet
-    try:
-        return _run(options, stop, clock, link, feed, mission, recorder)
-    finally:
-        recorder.close()
+    # LOG.partial until the recording ends, then renamed (sat_replay.outputs); kept as it is
+    # should the recording fail
+    with atomic_output(options.out, what="--out", keep_on_error=True) as partial:
+        recorder = open_recorder(partial, mission.config, write_fix=False)  # forks: no thread yet
+        try:
+            return _run(options, stop, clock, link, feed, mission, recorder)
+        finally:
+            recorder.close()
+            join = getattr(recorder, "join", None)
+            if join is not None:
+                join(30.0)  # the child fsyncs the file before it is renamed
 
 
 def _prepare(

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from sat_replay.errors import ParameterError
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.mission.source import AutopilotEvent
 from sat_replay.models.uav import DubinsUav
 from sat_replay.sim.autopilot import LosAutopilot

@@ -6,12 +6,12 @@ the checks below becomes a :class:`UavState` at the mission time it arrived, on
 ``/uav/<system id>/state``, and a :class:`GeoFix` of its own latitude, longitude and altitude
 (metres above mean sea level) on ``/uav/<system id>/fix``:
 
-* x, y: the local transverse Mercator of the importer (:mod:`sat_replay.importers.projection`);
+* x, y: the local transverse Mercator of the importer (:mod:`sat_replay.geodesy`);
 * heading: ATTITUDE.yaw when an ATTITUDE packet arrived within ``MAX_ATTITUDE_AGE_S``, else the
   packet's own heading (GLOBAL_POSITION_INT.hdg, GPS_RAW_INT.cog), else the direction of its
   velocity, else the last heading; each a true bearing turned into a grid heading
   (counter-clockwise from east) with the projection's meridian convergence, as the importer
-  does (here taken once per 1e-3 degree cell);
+  does;
 * speed: the ground speed (GLOBAL_POSITION_INT vx, vy; GPS_RAW_INT.vel);
 * turn rate: minus ATTITUDE.yawspeed (a bearing rate is a clockwise heading rate), 0 without one.
 
@@ -34,16 +34,14 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-import numpy as np
-
+from sat_replay.geodesy import LocalProjection, local_radii_m
 from sat_replay.importers.base import (
     DEFAULT_MAX_SPEED_MPS,
     DROP_REASONS,
     JUMP_CONFIRM_FIXES,
 )
-from sat_replay.importers.projection import LocalProjection
 from sat_replay.live.link import is_vehicle_heartbeat
-from sat_replay.log.geodesy import GeoFix, local_radii_m
+from sat_replay.log.fix import GeoFix
 from sat_replay.types import Event, GeoOrigin, UavState
 
 POSITION_SOURCES = {"nav": "GLOBAL_POSITION_INT", "gps": "GPS_RAW_INT"}
@@ -244,7 +242,6 @@ class Telemetry:
         self.vehicles: dict[int, VehicleTelemetry] = {}
         self.latest: dict[int, UavState] = {}
         self._step = TelemetryStep()
-        self._gamma: dict[tuple[float, float], float] = {}
 
     def take(self) -> TelemetryStep:
         """What was gathered since the last call."""
@@ -267,18 +264,9 @@ class Telemetry:
             self._position(t_s, vehicle, message)
 
     def _convergence(self, latitude_deg: float, longitude_deg: float) -> float:
-        """The projection's grid convergence (heading = pi/2 - (bearing + gamma)), computed once
-        per cell of 1e-3 degree: it changes by ~1e-5 rad across one, and computing it is two
-        thirds of a fix's cost."""
-        cell = (round(latitude_deg, 3), round(longitude_deg, 3))
-        gamma = self._gamma.get(cell)
-        if gamma is None:
-            if len(self._gamma) > 100_000:
-                self._gamma.clear()
-            gamma = self._gamma[cell] = float(
-                self.projection.grid_convergence_rad(np.array([cell[0]]), np.array([cell[1]]))[0]
-            )
-        return gamma
+        """The projection's grid convergence gamma at a point (heading = pi/2 - (bearing +
+        gamma))."""
+        return float(self.projection.grid_convergence_rad(latitude_deg, longitude_deg))
 
     def dropped(self) -> dict[str, int]:
         """Fixes dropped by reason, all vehicles."""

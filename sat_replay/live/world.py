@@ -18,50 +18,69 @@ the square of half-width ``area_half_width_m`` about the origin.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from sat_replay.errors import ParameterError
 from sat_replay.mission.world import KnownTrack, LateTarget, UavStart, World, rng_stream
+from sat_replay.params import DIMENSIONLESS, Params, param
 from sat_replay.replay.flight_world import FlightExtent, imported_world
-from sat_replay.scenarios import SCENARIOS
-from sat_replay.scenarios.base import parse_value
+from sat_replay.scenarios import SCENARIOS, fields
 from sat_replay.types import Area, MissionConfig, ParamValue
 
 SCENARIO = "live"
 SOURCE = "live:mavlink"
-DEFAULTS: dict[str, ParamValue] = {
-    "speed_mps": 22.0,
-    "turn_radius_m": 105.0,
-    "dt_s": 0.04,
-    "fov_radius_m": 150.0,
-    "r_m2": 5.0,
-    "sensor_period_s": 0.5,
-    "objects": 0,
-    "area_half_width_m": 1000.0,
-    "estimate_rate_hz": 1.0,
-}
-"""The live world's parameters (``--set key=value``) where no target scenario gives them: the
-Ny-Ålesund trial's UAV (22 m/s, 105 m turn radius, 3.7.2), Table 3.2's sensor (FOV 150 m,
-R = 5 I m^2); ``dt_s`` 0.04 s, the loop's step, so a real detection waits at most 40 ms for the
-observers; ``objects`` the number of unknown objects the probability map expects (0: no map)."""
+
+
+@dataclass(frozen=True)
+class LiveParams(Params):
+    """The live world's parameters (``--set key=value``) where no target scenario gives them:
+    the Ny-Ålesund trial's UAV (3.7.2), Table 3.2's sensor."""
+
+    owner = "record"
+
+    speed_mps: float = fields.speed_mps(22.0)
+    turn_radius_m: float = fields.turn_radius_m(105.0)
+    dt_s: float = param(
+        0.04,
+        "the loop's step: a real detection waits at most this long for the observers",
+        "s",
+        min=0.0,
+        min_open=True,
+        max=1.0,
+    )
+    fov_radius_m: float = fields.fov_radius_m(150.0)
+    r_m2: float = param(
+        5.0,
+        "measurement noise variance of a detection on each axis, R = r I (5.3)",
+        "m^2",
+        min=0.0,
+        min_open=True,
+        max=1e6,
+    )
+    sensor_period_s: float = fields.sensor_period_s(0.5)
+    objects: int = param(
+        0,
+        "unknown objects the probability map (5.6) expects; 0: no map",
+        DIMENSIONLESS,
+        min=0,
+        max=10_000,
+    )
+    area_half_width_m: float = param(
+        1000.0,
+        "the operating area without a fence: a square of this half-width about the origin",
+        "m",
+        min=0.0,
+        min_open=True,
+        max=100_000.0,
+    )
+    estimate_rate_hz: float = fields.estimate_rate_hz(1.0)
 
 
 def resolve(overrides: Mapping[str, str | ParamValue]) -> tuple[dict[str, ParamValue], set[str]]:
-    """DEFAULTS with ``overrides`` parsed to their types, and the keys that were set."""
-    params = dict(DEFAULTS)
-    for key, raw in overrides.items():
-        if key not in DEFAULTS:
-            known = ", ".join(sorted(DEFAULTS))
-            raise ParameterError(f"record has no parameter {key!r} (known: {known})")
-        params[key] = parse_value(key, raw, DEFAULTS[key])
-    for key in ("speed_mps", "turn_radius_m", "dt_s", "fov_radius_m", "r_m2", "area_half_width_m"):
-        if not float(params[key]) > 0:
-            raise ParameterError(f"parameter {key!r} must be positive, got {params[key]}")
-    if int(params["objects"]) < 0:
-        raise ParameterError(f"parameter 'objects' must be >= 0, got {params['objects']}")
-    return params, set(overrides)
+    """The defaults with ``overrides`` parsed and checked, and the keys that were set."""
+    return LiveParams.parse(overrides).as_dict(), set(overrides)
 
 
 def area_params(area: Area) -> dict[str, ParamValue]:

@@ -4,6 +4,12 @@ A complete log is read through its summary (chunk indexes: only the chunks that 
 topics and times are decompressed). A log cut short (no summary) is read through a front-to-back
 scan: every complete chunk is read; the chunk the file ends in is not (``sat-replay recover``
 salvages its whole messages into a new, complete log).
+
+Both read chunks with :mod:`sat_replay.log.scan`. The mcap library's reader
+(``mcap.reader.make_reader(...).iter_messages``) would give the same objects in the same order
+from a complete log, but at 2.5 times the CPU time (``tools/bench_log.py --library``,
+docs/benchmarks.md): it builds a record object per message and merges them through a heap, where
+the scanner takes each chunk's records as tuples, in order.
 """
 
 from __future__ import annotations
@@ -23,16 +29,13 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 
 from sat_replay.log import scan as mscan
 from sat_replay.log import topics as mtopics
-from sat_replay.log.convert import (
+from sat_replay.log.config_json import (
     MISSION_METADATA_KEY,
     MISSION_METADATA_NAME,
-    NS_PER_S,
-    MessageDecodeError,
-    MissionConfigFormatError,
     config_from_json,
-    decoder_for,
-    time_ns,
 )
+from sat_replay.log.decode import MessageDecodeError, decoder_for
+from sat_replay.log.encode import NS_PER_S, time_ns
 from sat_replay.log.errors import (
     DamagedLogError,
     LogError,
@@ -345,10 +348,7 @@ class MissionReader:
             raise NotMissionLogError(
                 self.path, f"the {MISSION_METADATA_NAME!r} record has no {MISSION_METADATA_KEY!r}"
             )
-        try:
-            return config_from_json(text)
-        except MissionConfigFormatError as exc:
-            raise NotMissionLogError(self.path, str(exc)) from None
+        return config_from_json(text, self.path)
 
 
 def _sorted(messages: list[RawMessage]) -> bool:

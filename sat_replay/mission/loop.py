@@ -15,8 +15,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from sat_replay.log.geodesy import GeoFix
-from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, score_h
+from sat_replay.log.fix import GeoFix
+from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, quantile, score_h
 from sat_replay.mission.estimator import Estimator
 from sat_replay.mission.source import Source, StepData
 from sat_replay.mission.world import World
@@ -91,23 +91,18 @@ class MissionResult:
     plans: list[Plan] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
-        walls = sorted(self.planner_wall_s)
+        """The headline figures; the planner's wall times are those its plans record (what
+        ``compare`` reads back from the log)."""
+        walls = [p.stats.wall_s for p in self.plans]
         return {
             "score_H": self.score_h,
             "mean_position_uncertainty_m2": self.mean_position_uncertainty_m2,
             "duration_s": self.duration_s,
             "replans": self.replans,
             "fallbacks": self.fallbacks,
-            "planner_wall_s_median": _quantile(walls, 0.5),
-            "planner_wall_s_p95": _quantile(walls, 0.95),
+            "planner_wall_s_median": quantile(walls, 0.5),
+            "planner_wall_s_p95": quantile(walls, 0.95),
         }
-
-
-def _quantile(sorted_values: Sequence[float], q: float) -> float:
-    if not sorted_values:
-        return float("nan")
-    idx = min(len(sorted_values) - 1, max(0, math.ceil(q * len(sorted_values)) - 1))
-    return float(sorted_values[idx])
 
 
 class MissionLoop:
@@ -134,6 +129,9 @@ class MissionLoop:
         n_objects = len(world.target_ids) + len(world.late_targets)
         self.estimator = Estimator(world, n_objects)
         self.metrics = MetricsAccumulator(world.fov_radius_m, world.area)
+        self._platform = world.platform
+        self._sensor = world.sensor
+        self._observer = world.observer_model(self.estimator.n_objects)
         self._plan: Plan | None = None
         self._events: list[Event] = []
         self._walls: list[float] = []
@@ -177,13 +175,6 @@ class MissionLoop:
     # -- planning ------------------------------------------------------------------------------
     def _snapshot(self, data: StepData) -> WorldSnapshot:
         tracks = self.estimator.tracks(data.t_s)
-        params = dict(self.world.planner_params)
-        params.update(
-            speed_mps=self.world.speed_mps,
-            max_turn_rate_rps=self.world.max_turn_rate_rps,
-            fov_radius_m=self.world.fov_radius_m,
-            n_objects=self.estimator.n_objects,
-        )
         return WorldSnapshot(
             t_s=data.t_s,
             uavs=data.uavs,
@@ -191,7 +182,9 @@ class MissionLoop:
             nvp=self.estimator.nvp(data.t_s, tracks).windows,
             grid=self.estimator.grid(data.t_s),
             area=self.world.area,
-            params=params,
+            platform=self._platform,
+            sensor=self._sensor,
+            observer=self._observer,
             events=tuple(self._events),
             truth=data.truth.targets if (self.oracle and data.truth is not None) else None,
             previous_plan=self._plan,

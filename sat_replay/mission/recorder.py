@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sat_replay.log.geodesy import GeoFix
+from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.types import (
     DetectionSet,

@@ -23,6 +23,7 @@ back to the in-process sink.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import multiprocessing
 import multiprocessing.connection
@@ -35,7 +36,7 @@ from typing import Any
 
 from sat_replay.durable import fsync_file
 from sat_replay.log.errors import LogWriteError
-from sat_replay.log.geodesy import GeoFix
+from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.mission.recorder import McapSink
 from sat_replay.types import (
@@ -197,6 +198,11 @@ class BackgroundMcapSink(RecordBatcher):
         if error and not self._error_raised:
             raise LogWriteError(self.path, error)
 
+    def join(self, timeout_s: float | None = None) -> None:
+        """After :meth:`close`: wait until the child has also fsynced the log and exited (before
+        the file is renamed, say)."""
+        self._process.join(timeout_s)
+
     # --- internals ------------------------------------------------------------------------
 
     def _deliver(self, batch: list[tuple[Any, ...]]) -> None:
@@ -278,8 +284,9 @@ def _child_main(
             status.send(("closed", ""))
             fsync_file(writer.path)
         except (LogWriteError, OSError) as exc:
-            status.send(("error", f"closing the log: {exc}"))
-            status.send(("closed", ""))
+            with contextlib.suppress(OSError):  # a parent gone, or done waiting: nobody hears
+                status.send(("error", f"closing the log: {exc}"))
+                status.send(("closed", ""))
             failed = True
         status.close()
         os._exit(1 if failed else 0)  # skip atexit handlers and buffers inherited by the fork

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from sat_replay.log.geodesy import GeoFix
+from sat_replay.log.fix import GeoFix
 from sat_replay.mission.world import LateTarget
 from sat_replay.types import DetectionSet, Event, MavlinkRaw, Plan, TruthSet, UavState
 

@@ -15,6 +15,7 @@ import pytest
 from pymavlink import DFReader, mavutil
 from pyproj import Geod
 
+from sat_replay.angles import wrap_pi
 from sat_replay.importers import read_flight, write_mission
 from sat_replay.importers.errors import NoPositionError, UnreadableFlightLogError
 from sat_replay.log.reader import MissionReader
@@ -135,7 +136,7 @@ def test_heading_and_turn_rate(shared_data: Path) -> None:
         w = np.array([s.turn_rate_rps for s in states])
         assert np.all((h > -math.pi) & (h <= math.pi))
         hs, hd = np.diff(t)[:-1], np.diff(t)[1:]
-        step = np.angle(np.exp(1j * np.diff(h)))
+        step = wrap_pi(np.diff(h))
         expected = (hs**2 * step[1:] + hd**2 * step[:-1]) / (hs * hd * (hs + hd))
         assert np.allclose(w[1:-1], expected, atol=1e-9)
         speeds = np.array([s.speed_mps for s in states])
@@ -241,3 +242,45 @@ def test_files_that_are_not_ardupilot_logs(shared_data: Path, tmp_path: Path) ->
     )
     with pytest.raises(NoPositionError, match="--position nav"):
         read_flight("ardupilot", only_pos)
+
+
+@pytest.mark.parametrize(
+    ("source", "renamed", "needle"),
+    [
+        (
+            TLOG,
+            "vtol.bin",
+            r"MAVLink v\d start byte F[ED] after an 8-byte tlog timestamp.*vtol.tlog",
+        ),
+        (BIN, "copter.tlog", r"DataFlash FMT header bytes A3 95.*copter.bin"),
+        (BIN, "copter.csv", r"DataFlash FMT header bytes A3 95.*copter.bin"),
+        ("flights/sample.ulg", "px4.tlog", r"not an ArduPilot log: it looks like a PX4 ULog"),
+    ],
+    ids=["tlog-as-bin", "bin-as-tlog", "bin-as-csv", "ulog-as-tlog"],
+)
+def test_a_log_renamed_to_another_format_is_refused_in_one_line(
+    shared_data: Path, tmp_path: Path, source: str, renamed: str, needle: str
+) -> None:
+    """The format is told by the bytes; a name that says otherwise gives one line naming the
+    file and what it looks like (not a traceback from the wrong pymavlink reader)."""
+    path = tmp_path / renamed
+    path.write_bytes((shared_data / source).read_bytes())
+    with pytest.raises(UnreadableFlightLogError, match=needle) as info:
+        read_flight("ardupilot", path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ") and "\n" not in message
+
+
+def test_the_format_comes_from_the_bytes_not_the_path(shared_data: Path, tmp_path: Path) -> None:
+    """A .tlog under a directory named bin, and a DataFlash log without a suffix, import as
+    what they are (pymavlink's own chooser would take the path for a program to run)."""
+    folder = tmp_path / "bin"
+    folder.mkdir()
+    (folder / "vtol.tlog").write_bytes((shared_data / TLOG).read_bytes())
+    (folder / "copter").write_bytes((shared_data / BIN).read_bytes())
+    assert read_flight("ardupilot", folder / "vtol.tlog").log_format == "mavlink-tlog"
+    assert read_flight("ardupilot", folder / "copter").log_format == "dataflash-bin"
+    for name, content, needle in (("empty.bin", b"", "empty"), ("notes.tlog", b"a b\n", "text")):
+        (tmp_path / name).write_bytes(content)
+        with pytest.raises(UnreadableFlightLogError, match=f"not an ArduPilot log: .*{needle}"):
+            read_flight("ardupilot", tmp_path / name)

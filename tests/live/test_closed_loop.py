@@ -18,8 +18,9 @@ import pytest
 from sat_replay.errors import SatReplayError
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.run import prepare, run_prepared
+from sat_replay.outputs import partial_path
 from sat_replay.replay.engine import replay
-from sat_replay.scenarios.ny_alesund import DEFAULTS
+from sat_replay.scenarios.ny_alesund import NyAlesundScenarioParams
 from tests.support.live import (
     events,
     free_udp_port,
@@ -35,7 +36,8 @@ from tests.support.live import (
 pytestmark = pytest.mark.slow
 DURATION_S = 100.0
 SPEEDUP = 10
-ORIGIN = f"{DEFAULTS['latitude_deg']},{DEFAULTS['longitude_deg']}"
+DEFAULTS = NyAlesundScenarioParams()
+ORIGIN = f"{DEFAULTS.latitude_deg},{DEFAULTS.longitude_deg}"
 
 
 @pytest.fixture(scope="module")
@@ -155,7 +157,9 @@ def test_guided_repositioning_and_sigterm(tmp_path: Path) -> None:
             "sim-vehicle",
         ) as vehicle:
             deadline = time.monotonic() + 60
-            while time.monotonic() < deadline and not _has_event(live, "loiter_started"):
+            while time.monotonic() < deadline and not _has_event(
+                partial_path(live), "loiter_started"
+            ):
                 time.sleep(0.3)
             recorder.signal(signal.SIGTERM)
             code, out, err = recorder.finish(timeout_s=30)

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.live.detections_feed import (
     FeedError,
     MalformedDatagram,

@@ -18,7 +18,8 @@ import sat_replay.cli.record_commands  # noqa: F401  (registers the command)
 from sat_replay.cli.app import main
 from sat_replay.errors import SatReplayError
 from sat_replay.log.reader import MissionReader
-from sat_replay.scenarios.ny_alesund import DEFAULTS
+from sat_replay.outputs import partial_path
+from sat_replay.scenarios.ny_alesund import NyAlesundScenarioParams
 from tests.support.live import (
     LOOPBACK,
     events,
@@ -32,7 +33,8 @@ from tests.support.live import (
     wait_until_bound,
 )
 
-ORIGIN = f"{DEFAULTS['latitude_deg']},{DEFAULTS['longitude_deg']}"
+DEFAULTS = NyAlesundScenarioParams()
+ORIGIN = f"{DEFAULTS.latitude_deg},{DEFAULTS.longitude_deg}"
 SPEEDUP = 10
 GUIDANCE_TYPES = {
     "MISSION_COUNT",
@@ -177,17 +179,18 @@ def test_a_plan_outside_the_fence_is_refused_and_a_killed_recorder_leaves_a_log(
 ) -> None:
     """Every target inside the fence, but loiter circles cross its south edge: refused, nothing
     sent. Then the recorder is killed (SIGKILL): its recorder child finishes the log with what
-    it was sent (all but the last batch, 10 s of mission at most)."""
-    lat, lon = DEFAULTS["latitude_deg"], DEFAULTS["longitude_deg"]
+    it was sent (all but the last batch, 10 s of mission at most), left as LOG.partial."""
+    lat, lon = DEFAULTS.latitude_deg, DEFAULTS.longitude_deg
     fence = tmp_path / "fence.txt"
     south, north = lat - 100 / 111_000, lat + 400 / 111_000
     west, east = lon - 0.02, lon + 3300 / (111_000 * 0.1925)
     fence.write_text(f"{south},{west}\n{south},{east}\n{north},{east}\n{north},{west}\n")
     port = free_udp_port()
-    live = tmp_path / "live.mcap"
+    out = tmp_path / "live.mcap"
+    live = partial_path(out)  # where it is written until the recording ends
     args = ["--planner", "visitation", "--targets", "ny-alesund", "--guide", "--fence"]
     args += [str(fence), "--origin", ORIGIN, "--time-scale", str(SPEEDUP)]
-    with started(record(port, live, *args), "record") as recorder:
+    with started(record(port, out, *args), "record") as recorder:
         wait_until_bound(port)
         with started(
             sim_vehicle(port, "--origin", ORIGIN, "--speedup", str(SPEEDUP), "--wait-for-gcs"),
@@ -210,6 +213,7 @@ def test_a_plan_outside_the_fence_is_refused_and_a_killed_recorder_leaves_a_log(
     assert refused and "outside the fence" in refused[0].message
     assert _guidance_sent_between(live, -1.0, 1e9) == []
     assert set(json_report(sim_out)["received"]) == {"HEARTBEAT"}
+    assert not out.exists()  # not renamed: the recording did not end
 
 
 def _log_end_s(path: Path) -> float:

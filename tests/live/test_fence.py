@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.live.fence import Fence, FenceError, load_fence, read_fence_file
 from sat_replay.types import GeoOrigin, UavPlan, Waypoint
 

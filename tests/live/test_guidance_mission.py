@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.live.guidance import (
     ARDUPILOT,
     MAV_CMD_NAV_LOITER_TIME,

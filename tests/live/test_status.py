@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 from types import SimpleNamespace
 
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.live.link import VehicleLink
 from sat_replay.live.status import StatusBoard, StatusDisplay
 from sat_replay.live.telemetry import Telemetry

@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from sat_replay.importers.projection import LocalProjection
+from sat_replay.geodesy import LocalProjection
 from sat_replay.live.telemetry import FixFilter, PositionFix, Telemetry, good_first_fix
 from sat_replay.types import GeoOrigin
 

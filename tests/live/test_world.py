@@ -69,10 +69,10 @@ def test_real_detections_fly_over_the_operating_area() -> None:
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
-        ({"speed": "3"}, "no parameter 'speed'"),
-        ({"dt_s": "0"}, "'dt_s' must be positive"),
-        ({"objects": "-1"}, "'objects' must be >= 0"),
-        ({"speed_mps": "fast"}, "'speed_mps' must be float"),
+        ({"speed": "3"}, "record has no parameter 'speed'"),
+        ({"dt_s": "0"}, r"record: parameter 'dt_s' must be in \(0, 1\] s"),
+        ({"objects": "-1"}, r"record: parameter 'objects' must be in \[0, 10000\]"),
+        ({"speed_mps": "fast"}, "record: parameter 'speed_mps' must be a number"),
     ],
     ids=["unknown", "zero-dt", "negative-objects", "not-a-number"],
 )

@@ -16,20 +16,15 @@ from foxglove_schemas_protobuf.Log_pb2 import Log
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sat_replay.errors import SatReplayError
+from sat_replay.geodesy import LocalProjection
 from sat_replay.log import MissionReader, MissionWriter
-from sat_replay.log.convert import (
-    DOMAIN_TYPES,
-    MissionConfigFormatError,
-    config_from_json,
-    config_to_json,
-    decode_event,
-    decode_fix,
-    decode_grid_foxglove,
-    decoder_for,
-)
-from sat_replay.log.convert import Encoder as ConvertEncoder
-from sat_replay.log.errors import LogWriteError
-from sat_replay.log.geodesy import LocalTangentPlane, fix_from_state
+from sat_replay.log.config_json import config_from_json, config_to_json
+from sat_replay.log.decode import decode_event, decode_fix, decode_grid_foxglove, decoder_for
+from sat_replay.log.encode import DOMAIN_TYPES
+from sat_replay.log.encode import Encoder as ConvertEncoder
+from sat_replay.log.errors import LogError, LogWriteError, MissionConfigFormatError
+from sat_replay.log.fix import fix_from_state
 from sat_replay.log.pb import detections_pb2, truth_pb2, uav_pb2
 from sat_replay.log.topics import TopicKind
 from sat_replay.types import (
@@ -45,7 +40,7 @@ from sat_replay.types import (
     TruthSet,
     UavState,
 )
-from tests.support.sample_logs import assert_identical, sample_config
+from tests.support.sample_logs import assert_identical
 from tests.support.strategies import (
     detection_sets,
     domain_objects,
@@ -58,6 +53,7 @@ from tests.support.strategies import (
     truth_sets,
     uav_states,
 )
+from tests.support.synthetic_mission import SMALL
 
 KIND_OF_TYPE = {
     t: k for k, t in DOMAIN_TYPES.items() if k not in (TopicKind.UAV_FIX, TopicKind.GRID_FOXGLOVE)
@@ -115,7 +111,7 @@ def test_plan_with_stages_and_nan_objective_round_trips() -> None:
 def test_objects_written_to_a_log_read_back_identical(tmp_path: Path, objs: list[Any]) -> None:
     objs.sort(key=lambda o: o.t_s)
     path = tmp_path / "rt.mcap"
-    with MissionWriter(path, sample_config(), chunk_size_bytes=512) as writer:
+    with MissionWriter(path, SMALL.config(), chunk_size_bytes=512) as writer:
         writer.write_all(objs)
     with MissionReader(path) as reader:
         back = list(reader.messages())
@@ -174,10 +170,10 @@ local = st.floats(min_value=-1e7, max_value=1e7)
 )
 def test_fix_bytes_are_the_api_location_fix_of_the_state(state: UavState) -> None:
     """The fix written beside a state is foxglove.LocationFix as the API builds it from
-    geodesy.fix_from_state, and decodes back to exactly that GeoFix."""
-    plane = LocalTangentPlane(GeoOrigin(63.43, 10.39, 12.0))
-    data = ENCODER.fix_of_state(state, plane)
-    fix = fix_from_state(state, plane)
+    fix.fix_from_state, and decodes back to exactly that GeoFix."""
+    projection = LocalProjection(GeoOrigin(63.43, 10.39, 12.0))
+    data = ENCODER.fix_of_state(state, projection)
+    fix = fix_from_state(state, projection)
     t_ns = round(state.t_s * 1e9)
     api = LocationFix(
         frame_id="map",
@@ -262,7 +258,7 @@ def test_foxglove_messages_without_trailer_take_their_timestamp() -> None:
 
 
 def test_garbage_bytes_raise_a_decode_error_not_something_else() -> None:
-    from sat_replay.log.convert import MessageDecodeError
+    from sat_replay.log.decode import MessageDecodeError
 
     for kind in KIND_OF_TYPE.values():
         with pytest.raises(MessageDecodeError):
@@ -300,7 +296,7 @@ def test_mission_config_json_round_trips(
 
 
 def test_mission_json_is_plain_json_with_a_format_version() -> None:
-    doc = json.loads(config_to_json(sample_config()))
+    doc = json.loads(config_to_json(SMALL.config()))
     assert doc["format"] == "sat_replay.mission" and doc["format_version"] == 1
     assert doc["scenario"] == "sat" and doc["planner_version"] == "1.2.0"
 
@@ -323,6 +319,14 @@ def test_malformed_mission_json_gives_a_clear_error(text_: str, needle: str) -> 
         config_from_json(text_)
 
 
+def test_a_malformed_mission_json_is_a_one_line_log_error_naming_the_log() -> None:
+    with pytest.raises(MissionConfigFormatError) as info:
+        config_from_json('{"format": "sat_replay.mission"}', Path("f.mcap"))
+    assert isinstance(info.value, LogError) and isinstance(info.value, SatReplayError)
+    assert str(info.value).startswith("f.mcap: not a sat_replay mission log: mission metadata")
+    assert "format_version" in info.value.reason
+
+
 @pytest.mark.parametrize(
     ("key", "value", "needle"),
     [
@@ -334,7 +338,7 @@ def test_malformed_mission_json_gives_a_clear_error(text_: str, needle: str) -> 
     ],
 )
 def test_mission_json_fields_are_type_checked(key: str, value: Any, needle: str) -> None:
-    doc = json.loads(config_to_json(sample_config()))
+    doc = json.loads(config_to_json(SMALL.config()))
     doc[key] = value
     with pytest.raises(MissionConfigFormatError, match=needle):
         config_from_json(json.dumps(doc))
@@ -356,7 +360,7 @@ def test_mission_json_fields_are_type_checked(key: str, value: Any, needle: str)
     ids=["negative-time", "nan-time", "inf-time", "negative-uav", "surrogate", "huge-id"],
 )
 def test_writer_refuses_what_it_cannot_store(tmp_path: Path, obj: Any, needle: str) -> None:
-    with MissionWriter(tmp_path / "x.mcap", sample_config()) as writer:
+    with MissionWriter(tmp_path / "x.mcap", SMALL.config()) as writer:
         with pytest.raises(LogWriteError, match=needle):
             writer.write_all([obj])
         writer.write_uav_state(UavState(0, 1.0, 0.0, 0.0, 0.0, 0.0))  # the log goes on
@@ -366,7 +370,7 @@ def test_writer_refuses_what_it_cannot_store(tmp_path: Path, obj: Any, needle: s
 
 def test_generic_write_checks_topic_and_type(tmp_path: Path) -> None:
     state = UavState(3, 0.0, 0.0, 0.0, 0.0, 0.0)
-    with MissionWriter(tmp_path / "x.mcap", sample_config()) as writer:
+    with MissionWriter(tmp_path / "x.mcap", SMALL.config()) as writer:
         writer.write("/uav/3/state", 0.0, state)
         for topic, obj, needle in [
             ("/camera", state, "not a mission-log topic"),

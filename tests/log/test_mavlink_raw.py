@@ -10,11 +10,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sat_replay.log import MissionReader, MissionWriter, topics, wire
-from sat_replay.log.convert import decode_mavlink_raw
+from sat_replay.log.decode import decode_mavlink_raw
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.pb import mavlink_pb2
 from sat_replay.types import MavlinkRaw, UavState
-from tests.support.sample_logs import sample_config
+from tests.support.synthetic_mission import SMALL
 
 raw_messages = st.builds(
     MavlinkRaw,
@@ -50,7 +50,7 @@ def test_raw_messages_are_read_only_when_named(tmp_path: Path) -> None:
     path = tmp_path / "live.mcap"
     raws = [MavlinkRaw(0.1 * k, 1, 1, k, bytes([0xFD, k]) * 3) for k in range(30)]
     raws.append(MavlinkRaw(3.5, 0, 0, 0, b"\x00garbage", bad=True))
-    with MissionWriter(path, sample_config(), write_fix=False) as writer:
+    with MissionWriter(path, SMALL.config(), write_fix=False) as writer:
         writer.write_uav_state(UavState(1, 0.0, 1.0, 2.0, 0.0, 20.0))
         writer.write_all(raws)
     with MissionReader(path) as reader:
@@ -62,7 +62,7 @@ def test_raw_messages_are_read_only_when_named(tmp_path: Path) -> None:
 
 
 def test_raw_data_must_be_bytes(tmp_path: Path) -> None:
-    with MissionWriter(tmp_path / "m.mcap", sample_config()) as writer:
+    with MissionWriter(tmp_path / "m.mcap", SMALL.config()) as writer:
         with pytest.raises(LogWriteError, match="must be bytes"):
             writer.write_mavlink_raw(MavlinkRaw(0.0, 1, 1, 0, "text"))  # type: ignore[arg-type]
         with pytest.raises(LogWriteError, match="uint32"):

@@ -15,7 +15,7 @@ import pytest
 
 from sat_replay.errors import SatReplayError
 from sat_replay.log.errors import LogWriteError
-from sat_replay.log.geodesy import GeoFix
+from sat_replay.log.fix import GeoFix
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.recorder_process import (
     BackgroundMcapSink,
