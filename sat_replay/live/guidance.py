@@ -320,7 +320,7 @@ class Guidance:
             self._event(t_s, vehicle, "guidance_resumed", "link back: guidance resumes")
             return
         if vehicle.state in ("uploading", "starting") and vehicle.wanted is None:
-            vehicle.wanted = (t_s, self._delivering(vehicle))
+            vehicle.wanted = vehicle.delivering
         vehicle.upload = vehicle.command = None
         self._event(t_s, vehicle, "guidance_paused", "link lost: nothing is sent until it is back")
 
@@ -358,19 +358,6 @@ class Guidance:
         return ""
 
     # --- delivery -------------------------------------------------------------------------
-
-    def _delivering(self, vehicle: VehicleGuidance) -> tuple[Waypoint, ...]:
-        if self.method == "reposition":
-            return vehicle.waypoints
-        return tuple(
-            Waypoint(*self._local(i), i.loiter_s, i.target_id)
-            for i in vehicle.items
-            if i.kind == "waypoint"
-        )
-
-    def _local(self, item: MissionItem) -> tuple[float, float]:
-        x, y = self.projection.to_local(item.latitude_e7 * 1e-7, item.longitude_e7 * 1e-7)
-        return float(x), float(y)
 
     def _failed(self, t_s: float, vehicle: VehicleGuidance) -> None:
         """The delivery failed: the vehicle keeps what it flies; the plan goes again later."""
@@ -551,18 +538,25 @@ class Guidance:
         vehicle.armed = bool(message.base_mode & MAV_SAFETY_ARMED)
         if mode == previous:
             return
-        if vehicle.state == "starting" and mode == vehicle.expected_mode:
-            self._active(t_s, vehicle)
-        elif vehicle.state in ("active", "starting", "uploading") and mode != vehicle.expected_mode:
-            if vehicle.state == "uploading" and vehicle.expected_mode < 0:
-                return  # not engaged yet: the pilot's modes are the pilot's
+        if vehicle.state == "stopped":
+            if mode in self._guidance_modes(vehicle):  # handed back to guidance
+                vehicle.state = "idle"
+                with self._lock:
+                    if vehicle.wanted is None:
+                        vehicle.wanted = vehicle.delivering
+                self._event(
+                    t_s, vehicle, "guidance_resumed", f"back in mode {mode}: guidance resumes"
+                )
+            return
+        if mode == vehicle.expected_mode:
+            if vehicle.state == "starting":
+                self._active(t_s, vehicle)
+            return
+        # Not the mode guidance asked for: once guidance has flown the vehicle (or is switching
+        # it), whatever the state (an upload, a refusal waiting to be sent again), it stops.
+        # Before that, the modes are the pilot's.
+        if vehicle.engaged_once or vehicle.state == "starting":
             self._stop(t_s, vehicle, message)
-        elif vehicle.state == "stopped" and mode in self._guidance_modes(vehicle):
-            vehicle.state = "idle"
-            with self._lock:
-                if vehicle.wanted is None:
-                    vehicle.wanted = (t_s, self._delivering(vehicle))
-            self._event(t_s, vehicle, "guidance_resumed", f"back in mode {mode}: guidance resumes")
 
     def _guidance_modes(self, vehicle: VehicleGuidance) -> tuple[int, ...]:
         flavour = vehicle.flavour
@@ -573,7 +567,7 @@ class Guidance:
 
         vehicle.state = "stopped"
         vehicle.upload = vehicle.command = None
-        vehicle.loiter_until_s = None
+        vehicle.loiter_until_s = vehicle.redeliver_at_s = None
         self._event(
             t_s,
             vehicle,

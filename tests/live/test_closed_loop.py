@@ -105,11 +105,15 @@ def test_the_vehicle_flies_the_plans(flown: dict) -> None:
         plans = [obj for _, _, obj in reader.messages(["/plan"])]
         track = np.array([(s.t_s, s.x_m, s.y_m) for _, _, s in reader.messages(["/uav/1/state"])])
     assert len(plans) >= 3
+    passes = []
     for plan, following in itertools.pairwise(plans):
         first = plan.uavs[0].waypoints[0]
         during = track[(track[:, 0] >= plan.t_s) & (track[:, 0] <= following.t_s + 1.0)]
-        closest = np.hypot(during[:, 1] - first.x_m, during[:, 2] - first.y_m).min()
-        assert closest <= 60.0, f"plan of {plan.t_s:.1f} s: closest pass {closest:.0f} m"
+        passes.append(np.hypot(during[:, 1] - first.x_m, during[:, 2] - first.y_m).min())
+    # The autopilot takes a waypoint within its 52.5 m acceptance radius, or when it passes it
+    # abeam (Fossen 10.3.2), which behind a sharp turn can be up to a turn radius (105 m) off.
+    assert max(passes) <= 105.0, passes
+    assert sum(p > 60.0 for p in passes) <= 1, passes
 
 
 def test_every_command_and_ack_is_in_the_log(flown: dict) -> None:
