@@ -237,41 +237,47 @@ class Guidance:
         self.loiter_radius_m = loiter_radius_m
         self.vehicles: dict[int, VehicleGuidance] = {}
         self.refused = 0
+        self._submitted: dict[int, tuple[float, UavPlan]] = {}
+        """Plans from the loop not looked at yet, by UAV (the link thread checks them)."""
         self._lock = threading.Lock()
 
     # --- from the mission loop ------------------------------------------------------------
 
     def submit(self, plan: Plan) -> list[Event]:
-        """Check each UAV's plan against the fence and take it for delivery; the refusals."""
-        events = []
-        for uav_plan in plan.uavs:
-            why = self._refusal(uav_plan)
-            if why:
-                self.refused += 1
-                events.append(
-                    Event(
-                        plan.t_s,
-                        "guidance_refused",
-                        f"uav {uav_plan.uav_id}: plan of {plan.t_s:.1f} s not sent: {why}",
-                        "warning",
-                    )
-                )
-                continue
-            with self._lock:
-                vehicle = self.vehicles[uav_plan.uav_id]
-                vehicle.wanted = (plan.t_s, plan_waypoints(uav_plan))
-        return events
-
-    def _refusal(self, plan: UavPlan) -> str:
+        """Take each UAV's plan; the link thread checks it against the fence when it may go
+        (a newer plan replaces one not sent yet). Nothing to report here: an empty list."""
         with self._lock:
-            vehicle = self.vehicles.get(plan.uav_id)
-        if vehicle is None:
-            return "no such vehicle on the link"
+            for uav_plan in plan.uavs:
+                self._submitted[uav_plan.uav_id] = (plan.t_s, uav_plan)
+        return []
+
+    def _take_submitted(self, t_s: float, vehicle: VehicleGuidance) -> None:
+        """A plan from the loop becomes the one to deliver, or is refused with an event."""
+        with self._lock:
+            submitted = self._submitted.pop(vehicle.system_id, None)
+        if submitted is None:
+            return
+        plan_t_s, plan = submitted
+        why = self._refusal(vehicle, plan)
+        if why:
+            self.refused += 1
+            self._event(
+                t_s,
+                vehicle,
+                "guidance_refused",
+                f"plan of {plan_t_s:.1f} s not sent: {why}",
+                "warning",
+            )
+            return
+        with self._lock:
+            vehicle.wanted = (plan_t_s, plan_waypoints(plan))
+
+    def _refusal(self, vehicle: VehicleGuidance, plan: UavPlan) -> str:
         if not (plan.waypoints or plan.path):
             return "the plan is empty"
         alt = self._alt(vehicle)
         if not math.isfinite(alt):
-            return "no altitude to fly at yet (give --alt)"
+            return "no altitude to fly at (no GLOBAL_POSITION_INT yet: give --alt)"
         if len(plan.waypoints or plan.path) > MAX_WAYPOINTS:
             plan = UavPlan(plan.uav_id, plan_waypoints(plan), (), plan.order)
         return self.fence.check(plan, self.loiter_radius_m, alt)
@@ -333,9 +339,11 @@ class Guidance:
             self._redeliver(t_s, vehicle)
             if vehicle.loiter_until_s is not None and t_s >= vehicle.loiter_until_s:
                 self._loiter_done(t_s, vehicle)
+            if vehicle.state in ("uploading", "starting", "stopped"):
+                continue
             with self._lock:
-                wanted = vehicle.wanted
-            if wanted is None or vehicle.state in ("uploading", "starting", "stopped"):
+                pending = vehicle.wanted is not None or vehicle.system_id in self._submitted
+            if not pending:
                 continue
             why = self._waiting(vehicle)
             if why:
@@ -344,6 +352,11 @@ class Guidance:
                     self._event(t_s, vehicle, "guidance_waiting", f"{why}: nothing is sent")
                 continue
             vehicle.waiting_reported = ""
+            self._take_submitted(t_s, vehicle)
+            with self._lock:
+                wanted = vehicle.wanted
+            if wanted is None:
+                continue
             with self._lock:
                 vehicle.wanted = None
             self._deliver(t_s, vehicle, wanted[0], wanted[1])

@@ -2,7 +2,8 @@
 the health of each vehicle's link.
 
 The link thread does all the I/O: it stamps every packet with the mission time it arrived
-(:class:`~sat_replay.live.clock.MissionClock`), keeps it raw (:class:`MavlinkRaw`; bytes the
+(:class:`~sat_replay.live.clock.MissionClock`; on a UDP link from the kernel's timestamp of its
+datagram, so a thread held up still times it right), keeps it raw (:class:`MavlinkRaw`; bytes the
 parser cannot frame are merged into one ``bad`` record per burst), hands it to the handlers that
 must answer at once (guidance: a mission upload answers each MISSION_REQUEST within a
 millisecond, whatever the planner is doing), and queues everything for the mission loop, which
@@ -23,8 +24,11 @@ mission time, and back at its next packet; both are events, and handlers are tol
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import socket
+import struct
+import sys
 import threading
 import time
 from collections import deque
@@ -49,10 +53,15 @@ HEARTBEAT_PERIOD_S = 1.0
 """GCS heartbeat period, wall seconds (MAVLink's 1 Hz)."""
 POLL_S = 0.005
 """Longest wait of the link thread for a packet before it runs the handlers' timers."""
+_SO_TIMESTAMPNS = 35
+"""Linux's SO_TIMESTAMPNS (and SCM_TIMESTAMPNS), which Python's socket module does not name."""
+_TIMESPEC = struct.Struct("qq")
+_UDP_MAX_BYTES = 65535
 SOCKET_BUFFER_BYTES = 4 << 20
 """A UDP link's receive buffer: the datagrams of ~1 s of a 50x-speed replay (~3000 a second),
 so none is lost while the recording sets up its world and planner."""
 GARBAGE_EVENT_EVERY_S = 5.0
+_REMEMBERED = frozenset({"HEARTBEAT", "GLOBAL_POSITION_INT"})
 """At most one event about unparsable bytes per this much mission time (they are counted)."""
 
 
@@ -150,7 +159,44 @@ def open_connection(url: str, baud: int) -> Any:
     if isinstance(port, socket.socket) and port.type == socket.SOCK_DGRAM:
         with contextlib.suppress(OSError):  # the kernel caps it at net.core.rmem_max
             port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, SOCKET_BUFFER_BYTES)
+        _time_datagrams(connection, port)
     return connection
+
+
+def _time_datagrams(connection: Any, port: socket.socket) -> None:
+    """Give a pymavlink UDP connection the kernel's arrival time of each datagram
+    (``connection.arrival_monotonic``, on the monotonic clock): a reader held up (a busy
+    machine, the interpreter busy elsewhere) still times each packet when it arrived. Linux
+    only (SO_TIMESTAMPNS); elsewhere packets are timed when read. The replacement ``recv``
+    keeps pymavlink's own (mavutil.mavudp.recv): the same return values and client tracking."""
+    if sys.platform != "linux" or not hasattr(port, "recvmsg") or struct.calcsize("l") != 8:
+        return  # SO_TIMESTAMPNS hands a struct timespec of two 64-bit longs
+    try:
+        port.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+    except OSError:
+        return
+    space = socket.CMSG_SPACE(_TIMESPEC.size)
+
+    def recv(n: int | None = None) -> bytes | str:
+        try:
+            data, ancillary, _, address = port.recvmsg(_UDP_MAX_BYTES, space)
+        except OSError as exc:
+            if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED):
+                return ""
+            raise
+        for level, kind, payload in ancillary:
+            if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS:
+                seconds, nanoseconds = _TIMESPEC.unpack_from(payload)
+                wall = seconds + nanoseconds * 1e-9
+                connection.arrival_monotonic = wall - (time.time() - time.monotonic())
+        if connection.udp_server:
+            connection.clients.add(address)
+            connection.clients_last_alive[address] = time.time()
+        elif connection.broadcast:
+            connection.last_address = address
+        return data
+
+    connection.recv = recv
 
 
 class MavlinkLink:
@@ -178,6 +224,9 @@ class MavlinkLink:
         self.bad_bytes = 0
         self.handler_errors = 0
         self._handlers: list[LinkHandler] = []
+        self._new_handlers: list[LinkHandler] | None = None
+        self._latest: dict[tuple[int, str], tuple[float, Any]] = {}
+        """Each system's latest packet of the kinds a late handler needs."""
         self._queue: deque[Inbound] = deque()
         self._bad = bytearray()
         self._bad_reason = ""
@@ -224,10 +273,10 @@ class MavlinkLink:
                 self._next_heartbeat_wall = 0.0  # answer at once: the vehicle end knows us now
             found = is_good(message) and accept(message)
             if found and start_clock and not self.clock.started:
-                self.clock.start()
+                self.clock.start(getattr(self.connection, "arrival_monotonic", None))
                 self._receive(0.0, message)
             else:
-                self._receive(self.clock.now_s(), message)
+                self._receive(self._arrival_s(self.clock.now_s()), message)
             if self.gcs_heartbeat and time.monotonic() >= self._next_heartbeat_wall:
                 self._send_heartbeat(time.monotonic())
             if found:
@@ -242,12 +291,30 @@ class MavlinkLink:
         self._thread = threading.Thread(target=self._run, name="sat-replay link", daemon=True)
         self._thread.start()
 
-    def stop(self) -> None:
-        """End the thread (within ~0.1 s) and close the connection."""
+    def set_handlers(self, handlers: Sequence[LinkHandler]) -> None:
+        """Run ``handlers`` in the link thread from now on; they are first handed each vehicle's
+        latest HEARTBEAT and GLOBAL_POSITION_INT, so they know the vehicles at once."""
+        self._new_handlers = list(handlers)
+
+    def stop(self, drain_s: float = 2.0) -> None:
+        """End the thread (within ~0.1 s), queue what the link still holds (for at most
+        ``drain_s`` wall seconds: what arrived before the stop is recorded too, with no handler
+        run on it) and close the connection. Idempotent."""
+        if self._stop.is_set():
+            return
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+        self._handlers = []
+        deadline = time.monotonic() + drain_s
         with contextlib.suppress(Exception):  # a broken link must not hide the recording's end
+            while time.monotonic() < deadline:
+                message = self._read(0.0)
+                if message is None:
+                    break
+                self._receive(self._arrival_s(self.clock.now_s()), message)
+            self._flush_bad(self.clock.now_s())
+        with contextlib.suppress(Exception):
             self.connection.close()
 
     def drain(self, t_s: float) -> list[Inbound]:
@@ -293,11 +360,13 @@ class MavlinkLink:
     def _run(self) -> None:
         errors_reported = 0
         while not self._stop.is_set():
+            if self._new_handlers is not None:
+                self._attach(self._new_handlers)
             try:
                 message = self._read(POLL_S)
                 now = self.clock.now_s()
                 if message is not None:
-                    self._receive(now, message)
+                    self._receive(self._arrival_s(now), message)
                 else:
                     self._flush_bad(now)
                 self._poll(now)
@@ -315,6 +384,24 @@ class MavlinkLink:
                         ),
                     )
                 self._stop.wait(0.1)
+
+    def _arrival_s(self, now_s: float) -> float:
+        """Mission time the packet just parsed arrived: its datagram's kernel timestamp on a UDP
+        link (right however late the thread reads it), else now."""
+        arrival = getattr(self.connection, "arrival_monotonic", None)
+        if arrival is None:
+            return now_s
+        return min(now_s, self.clock.at(arrival))
+
+    def _attach(self, handlers: list[LinkHandler]) -> None:
+        self._new_handlers = None
+        for t_s, message in sorted(self._latest.values(), key=lambda item: item[0]):
+            for handler in handlers:
+                try:
+                    handler.on_message(t_s, message)
+                except Exception as exc:
+                    self._handler_failed(t_s, handler, exc)
+        self._handlers = handlers
 
     def _read(self, timeout_s: float) -> Any | None:
         message = self.connection.recv_msg()
@@ -340,6 +427,9 @@ class MavlinkLink:
             bytes(message.get_msgbuf()),
         )
         self._queue.append(Inbound(t_s, message=message, raw=raw))
+        kind = message.get_type()
+        if kind in _REMEMBERED:
+            self._latest[(system_id, kind)] = (t_s, message)
         self._track(t_s, system_id, message)
         for handler in self._handlers:
             try:

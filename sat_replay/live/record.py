@@ -4,10 +4,12 @@ source until stopped, recording through the crash-safe recorder.
 
 Order matters: nothing is written before a vehicle's heartbeat and first fix arrived (a link
 that is silent leaves ``--out`` untouched; the log is written to ``LOG.partial`` and renamed to
-``--out`` when the recording ends, as :mod:`sat_replay.outputs` says), and the recorder child is
-forked before any thread starts (a fork copies only the calling thread). Mission time 0 is the
+``--out`` when the recording ends, as :mod:`sat_replay.outputs` says). Mission time 0 is the
 arrival of the first good fix of the chosen position source; the local frame is anchored at
-``--origin`` or at that fix.
+``--origin`` or at that fix. From then on the link and feed threads read and time every packet
+as it arrives, while the world, the planner and the recorder are set up: the recorder child is
+forked while they run, which is safe because the child touches only its writer and pipes (a
+fork copies the calling thread alone, and no lock the readers may hold).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from sat_replay.importers.virtual_targets import TargetSetup, VirtualTargets, re
 from sat_replay.live import world as live_world_module
 from sat_replay.live.clock import MissionClock
 from sat_replay.live.detections_feed import DetectionFeed, parse_address
-from sat_replay.live.fence import Fence, load_fence
+from sat_replay.live.fence import Fence, load_fence, read_fence_file
 from sat_replay.live.guidance import METHODS, Guidance
 from sat_replay.live.link import LinkError, MavlinkLink, is_vehicle_heartbeat, open_connection
 from sat_replay.live.source import LiveSource
@@ -159,6 +161,8 @@ def check_options(options: RecordOptions) -> None:
         )
     if options.detections is not None:
         parse_address(options.detections)
+    if options.fence is not None:
+        read_fence_file(options.fence)  # a bad file is said before the link is opened
     check_output(options.out, what="--out")
     live_world_module.resolve(options.params)
 
@@ -213,11 +217,17 @@ def _record(
     link: MavlinkLink,
     feed: DetectionFeed | None,
 ) -> RecordResult:
-    mission = _prepare(options, stop, clock, link)
+    first_fix = _wait_for_vehicle(options, stop, link)
+    # From t = 0 on, packets and detections are read and timed as they arrive, also while the
+    # world, the planner and the recorder are set up.
+    link.start()
+    if feed is not None:
+        feed.start()
+    mission = _prepare(options, clock, link, first_fix)
     # LOG.partial until the recording ends, then renamed (sat_replay.outputs); kept as it is
     # should the recording fail
     with atomic_output(options.out, what="--out", keep_on_error=True) as partial:
-        recorder = open_recorder(partial, mission.config, write_fix=False)  # forks: no thread yet
+        recorder = open_recorder(partial, mission.config, write_fix=False)
         try:
             return _run(options, stop, clock, link, feed, mission, recorder)
         finally:
@@ -228,9 +238,8 @@ def _record(
 
 
 def _prepare(
-    options: RecordOptions, stop: threading.Event, clock: MissionClock, link: MavlinkLink
+    options: RecordOptions, clock: MissionClock, link: MavlinkLink, first_fix: GeoOrigin | None
 ) -> _Mission:
-    first_fix = _wait_for_vehicle(options, stop, link)
     origin = options.origin or first_fix
     assert origin is not None
     try:
@@ -440,9 +449,8 @@ def _run(
         on_step=display.tick,
         first_events=[_start_event(config, options, mission.fence)],
     )
-    link.start([guidance] if guidance is not None else [])
-    if feed is not None:
-        feed.start()
+    if guidance is not None:
+        link.set_handlers([guidance])
     loop = MissionLoop(
         world,
         source,

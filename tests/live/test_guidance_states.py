@@ -130,8 +130,28 @@ def test_nothing_goes_to_a_disarmed_or_low_vehicle(guided: tuple[Guidance, Stand
     guidance.submit(plan(1.0))
     guidance.poll(1.0)
     assert link.types() == [] and link.events[-1].name == "guidance_waiting"
-    low = Guidance(link, guidance.projection, Fence("f", guidance.fence.polygon_m, min_alt_m=150.0))  # type: ignore[arg-type]
+    low = Guidance(
+        link,  # type: ignore[arg-type]
+        guidance.projection,
+        Fence("f", guidance.fence.polygon_m, min_alt_m=150.0),
+    )
     low.on_message(0.0, heartbeat(mode=FBWA))
     low.on_message(0.0, position(0, 63.43, 10.39))  # 100 m up
-    assert "below the minimum 150 m" in low.submit(plan(1.0))[0].message  # --alt: vehicle's
+    low.submit(plan(1.0))
+    low.poll(1.0)
+    assert link.types() == [] and "below the minimum altitude 150 m" in link.events[-1].message
     assert math.isfinite(low.vehicles[1].relative_alt_m)
+
+
+def test_a_plan_outside_the_fence_is_refused_when_it_may_go(
+    guided: tuple[Guidance, StandInLink],
+) -> None:
+    guidance, link = guided
+    outside = UavPlan(1, (Waypoint(6000.0, 0.0),))
+    guidance.submit(Plan(1.0, "test", "1", (outside,), SolverStats("optimal")))
+    guidance.poll(1.0)
+    assert link.types() == [] and guidance.refused == 1
+    assert (
+        link.events[-1].name == "guidance_refused"
+        and "outside the square" in link.events[-1].message
+    )
