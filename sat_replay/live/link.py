@@ -296,23 +296,26 @@ class MavlinkLink:
         latest HEARTBEAT and GLOBAL_POSITION_INT, so they know the vehicles at once."""
         self._new_handlers = list(handlers)
 
-    def stop(self, drain_s: float = 2.0) -> None:
-        """End the thread (within ~0.1 s), queue what the link still holds (for at most
-        ``drain_s`` wall seconds: what arrived before the stop is recorded too, with no handler
-        run on it) and close the connection. Idempotent."""
+    def stop(self, drain_s: float = 10.0) -> None:
+        """End the thread (within ~0.1 s), queue what had arrived by now and is still in the
+        link's buffer (a thread that fell behind leaves it there; no handler runs on it), and
+        close the connection. The drain ends at the first packet that arrived after this call
+        (UDP: by its kernel timestamp), or after ``drain_s`` wall seconds. Idempotent."""
         if self._stop.is_set():
             return
+        stopped = time.monotonic()
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
         self._handlers = []
-        deadline = time.monotonic() + drain_s
         with contextlib.suppress(Exception):  # a broken link must not hide the recording's end
-            while time.monotonic() < deadline:
+            while time.monotonic() < stopped + drain_s:
                 message = self._read(0.0)
                 if message is None:
                     break
                 self._receive(self._arrival_s(self.clock.now_s()), message)
+                if getattr(self.connection, "arrival_monotonic", stopped) > stopped:
+                    break
             self._flush_bad(self.clock.now_s())
         with contextlib.suppress(Exception):
             self.connection.close()
