@@ -19,9 +19,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.loop import MissionLoop
 from sat_replay.mission.run import prepare, run_prepared
+from sat_replay.replay.contents import ContentFilter
 from sat_replay.replay.engine import RecordedTimesPolicy
 from sat_replay.replay.log_source import LogSource, RecordedMission
-from sat_replay.replay.world_of import world_of
+from sat_replay.replay.world_of import log_bounds, world_of
 from sat_replay.types import Plan, SolverStats, WorldSnapshot
 
 
@@ -48,7 +49,8 @@ def main() -> None:
             t0 = time.perf_counter()
             with MissionReader(log) as reader:
                 config = reader.config
-                recorded = RecordedMission.read(reader)
+                contents = ContentFilter(log_bounds(log, config))
+                recorded = RecordedMission.read(reader, contents)
             t_read = time.perf_counter() - t0
             world = world_of(config)
             steps = frozenset(round(p.t_s / world.dt_s) for p in recorded.plans)

@@ -14,6 +14,7 @@ from rich.table import Table
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
+from sat_replay.cli.sim_commands import mission_progress
 from sat_replay.replay.check import check_baseline
 from sat_replay.replay.compare import compare_missions, per_replan_differences
 from sat_replay.replay.engine import replay
@@ -64,7 +65,19 @@ def replay_command(
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
     """Replay a recorded mission with another planner (open or closed loop)."""
-    result = replay(log, planner, out, mode, parse_assignments(set_), replan, horizon)
+    with mission_progress(quiet=as_json) as progress:
+        task = progress.add_task(f"replay {log.name} / {planner}", total=0.0)
+        result = replay(
+            log,
+            planner,
+            out,
+            mode,
+            parse_assignments(set_),
+            replan,
+            horizon,
+            on_progress=lambda t: progress.update(task, completed=t),
+            on_start=lambda total: progress.update(task, total=total),
+        )
     summary = result.summary()
     summary["out"] = str(out)
     if rrd is not None:
@@ -95,15 +108,20 @@ def compare_command(
 ) -> None:
     """A side-by-side table of the missions' metrics, and per-replan differences when the logs
     fly the same mission."""
-    missions = compare_missions(logs)
+    notes: list[str] = []
+    missions = compare_missions(logs, notes)
     replans = per_replan_differences(logs)
     if as_json:
         out = {
             "missions": missions.to_dicts(),
             "replans": replans.to_dicts() if replans is not None else None,
+            "notes": notes,
         }
         typer.echo(json_text(out, default=lambda v: None))
-    elif as_csv:
+        return
+    for note in notes:
+        print(f"sat-replay: note: {note}", file=sys.stderr)
+    if as_csv:
         typer.echo(missions.write_csv(), nl=False)
     else:
         console = Console()

@@ -20,9 +20,10 @@ from sat_replay.scenarios.base import parse_assignments
 err_console = Console(stderr=True)
 
 
-def run_with_progress(mission: PreparedMission, out: Path | None, quiet: bool) -> dict[str, Any]:
-    duration = mission.world.duration_s
-    with Progress(
+def mission_progress(quiet: bool) -> Progress:
+    """A progress bar in mission seconds on stderr, shown only in a terminal and not when
+    ``quiet`` (``--json``)."""
+    return Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
@@ -30,7 +31,12 @@ def run_with_progress(mission: PreparedMission, out: Path | None, quiet: bool) -
         console=err_console,
         disable=quiet or not sys.stderr.isatty(),
         transient=True,
-    ) as progress:
+    )
+
+
+def run_with_progress(mission: PreparedMission, out: Path | None, quiet: bool) -> dict[str, Any]:
+    duration = mission.world.duration_s
+    with mission_progress(quiet) as progress:
         task = progress.add_task(
             f"{mission.config.scenario} / {mission.config.planner}", total=duration
         )

@@ -1,14 +1,24 @@
 """MissionConfig <-> the JSON of the mission metadata record, which makes a log enough to
-replay its mission (scenario, parameters, seed, planner name and version, origin)."""
+replay its mission (scenario, parameters, seed, planner name and version, origin).
+
+Reading checks the JSON's shape (:func:`config_from_json`); what uses the values checks their
+ranges (:func:`check_config_fields` for the configuration's own fields; the scenario's
+parameters go through the scenario's ``Params``), so that ``info`` still shows a log that a
+replay refuses.
+"""
 
 from __future__ import annotations
 
 import json
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sat_replay.log.errors import MissionConfigFormatError
+from sat_replay.errors import ParameterError
+from sat_replay.log.errors import LogContentError, MissionConfigFormatError
+from sat_replay.params import Params, param
+from sat_replay.scenarios import fields
 from sat_replay.types import GeoOrigin, MissionConfig
 
 MISSION_METADATA_NAME = "sat_replay.mission"
@@ -93,6 +103,48 @@ def _config_from(text: str) -> MissionConfig:
         source=_field(doc, "source", str),
         provenance=_str_map_field(doc, "provenance"),
     )
+
+
+@dataclass(frozen=True)
+class MissionFields(Params):
+    """The ranges of a configuration's own numbers (its scenario's parameters have theirs)."""
+
+    owner = "mission configuration"
+
+    seed: int = fields.seed()
+    duration_s: float = param(
+        0.0,
+        "mission length (0: an imported flight of one fix)",
+        "s",
+        min=0.0,
+        max=fields.MAX_DURATION_S,
+    )
+    latitude_deg: float = fields.latitude_deg(0.0)
+    longitude_deg: float = fields.longitude_deg(0.0)
+    altitude_m: float = fields.altitude_m(0.0)
+
+    def fail(self, key: str, why: str) -> None:
+        name = f"origin.{key}" if key in _ORIGIN_FIELDS else key
+        raise self.error(f"{self.owner} field {name!r} {why}")
+
+
+_ORIGIN_FIELDS = ("latitude_deg", "longitude_deg", "altitude_m")
+
+
+def check_config_fields(config: MissionConfig, source: str | Path) -> None:
+    """Raise LogContentError naming ``source`` and the field when the seed, the duration or
+    the origin of ``config`` is out of its range (NaN, infinite, negative, past a day...)."""
+    o = config.origin
+    try:
+        MissionFields(
+            seed=config.seed,
+            duration_s=config.duration_s,
+            latitude_deg=o.latitude_deg,
+            longitude_deg=o.longitude_deg,
+            altitude_m=o.altitude_m,
+        )
+    except ParameterError as exc:
+        raise LogContentError(source, str(exc)) from None
 
 
 _JSON_NAMES: dict[type, str] = {dict: "object", str: "string"}

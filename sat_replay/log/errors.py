@@ -47,6 +47,11 @@ class MissionConfigFormatError(NotMissionLogError):
         super().__init__(path, reason)
 
 
+class LogContentError(LogError):
+    """A well-formed mission log whose configuration holds a value no mission can have (a NaN
+    duration, a time step of a nanosecond); the message names the field."""
+
+
 class DamagedLogError(LogError):
     """A mission log whose data cannot be read as stored; `sat-replay recover` may save it."""
 

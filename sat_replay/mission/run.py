@@ -16,7 +16,7 @@ from sat_replay.planning import registry
 from sat_replay.provenance import software_versions
 from sat_replay.scenarios import get_scenario
 from sat_replay.sim.simulator import SimulatedSource
-from sat_replay.types import MissionConfig, ParamValue
+from sat_replay.types import Event, MissionConfig, ParamValue
 
 
 @dataclass(frozen=True)
@@ -112,8 +112,10 @@ def run_prepared(
     out_path: Path | None,
     on_progress: Callable[[float], None] | None = None,
     extra_sinks: tuple[Sink, ...] = (),
+    events: tuple[Event, ...] = (),
 ) -> MissionResult:
-    """Fly ``mission`` in simulation, recording to ``out_path`` when given."""
+    """Fly ``mission`` in simulation, recording to ``out_path`` when given; ``events`` go to
+    the sinks first (what a replay says about its input), not to the planner."""
     config, world = mission.config, mission.world
     source = SimulatedSource(world, config.seed)
     sinks: list[Sink] = list(extra_sinks)
@@ -121,6 +123,9 @@ def run_prepared(
     if recorder is not None:
         sinks.append(recorder)
     try:
+        for sink in sinks:
+            for event in events:
+                sink.event(event)
         loop = MissionLoop(
             world,
             source,

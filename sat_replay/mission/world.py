@@ -6,12 +6,25 @@ rebuilds it from a log's configuration, an imported flight derives it from the f
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from sat_replay.errors import SatReplayError
 from sat_replay.types import Area, GeoOrigin, ObserverModel, ParamValue, Platform, SensorModel
+
+MAX_STEPS = 1_000_000
+"""Steps of dt in a mission at most (a day at dt = 0.1 s is 864 000): the loop's work and its
+log grow with the steps, so a configuration asking for more is refused, not run for days."""
+MAX_MAP_CELLS = 1_000_000
+"""Cells of the probability map at most (the area over FOV-sized cells): a map is a few arrays
+of this many floats, stepped every ``map_step_s``."""
+
+
+class WorldError(SatReplayError):
+    """A world that no mission can fly: a value no scenario's parameters allow."""
 
 
 @dataclass(frozen=True)
@@ -75,6 +88,15 @@ class World:
     """The scenario's suggestions for planner parameters (e.g. Table 5.1's eta_m, t_end_s),
     applied to the keys a planner's ``Params`` has; the user's ``--planner-param`` wins."""
 
+    def __post_init__(self) -> None:
+        """The last guard before a loop runs: every source builds its loop from a World, so a
+        world that passes here is one whose work is bounded (steps, map cells) and whose
+        numbers the observers accept. Scenarios check their parameters with messages of
+        their own first; this catches what a caller builds by hand."""
+        why = _world_problem(self)
+        if why:
+            raise WorldError(f"world: {why}")
+
     @property
     def platform(self) -> Platform:
         return Platform(self.speed_mps, self.max_turn_rate_rps)
@@ -94,6 +116,42 @@ class World:
             map_q_per_s=self.map_q,
             n_objects=n_objects,
         )
+
+
+def _world_problem(w: World) -> str:
+    if not (_positive(w.dt_s) and math.isfinite(w.duration_s) and w.duration_s >= 0):
+        return f"dt_s must be > 0 and duration_s >= 0, got {w.dt_s!r} and {w.duration_s!r}"
+    if w.duration_s / w.dt_s > MAX_STEPS:
+        return (
+            f"duration_s / dt_s must be at most {MAX_STEPS} steps, got "
+            f"{w.duration_s:g} / {w.dt_s:g}"
+        )
+    for name in ("speed_mps", "max_turn_rate_rps", "fov_radius_m", "sensor_period_s"):
+        if not _positive(getattr(w, name)):
+            return f"{name} must be a positive number, got {getattr(w, name)!r}"
+    if not (_positive(w.estimate_rate_hz) and _positive(w.map_step_s)):
+        return "estimate_rate_hz and map_step_s must be positive numbers"
+    a = w.area
+    if not all(map(math.isfinite, (a.x_min_m, a.y_min_m, a.x_max_m, a.y_max_m))) or not (
+        a.width_m > 0 and a.height_m > 0
+    ):
+        return f"the area must be a finite rectangle of positive size, got {a}"
+    cells = (a.width_m / w.fov_radius_m) * (a.height_m / w.fov_radius_m)  # float: no overflow
+    if w.use_probability_map and cells > MAX_MAP_CELLS:
+        return (
+            f"the probability map of {a.width_m:.0f} x {a.height_m:.0f} m in cells of "
+            f"{w.fov_radius_m:g} m would have {cells:.3g} cells (at most {MAX_MAP_CELLS})"
+        )
+    noise = (w.r, w.q_truth, w.q_filter, w.target_states)
+    if not all(np.all(np.isfinite(np.asarray(m, dtype=float))) for m in noise):
+        return "R, Q and the targets' states must be finite"
+    if np.linalg.eigvalsh(np.asarray(w.r, dtype=float)).min() <= 0:
+        return "the measurement noise R must be positive definite (5.3)"
+    return ""
+
+
+def _positive(x: float) -> bool:
+    return math.isfinite(x) and x > 0
 
 
 def rng_stream(seed: int, stream: str) -> np.random.Generator:

@@ -33,8 +33,8 @@ def check_baseline(
     logs = sorted(baseline.glob("*.mcap"))
     with tempfile.TemporaryDirectory(prefix="sat-replay-check-") as tmp:
         for log in logs:
-            config, _, samples = read_mission(log)
-            recorded_h = score_h(samples)
+            run = read_mission(log)
+            config, recorded_h = run.config, score_h(run.samples)
             if math.isnan(recorded_h) or config.source != "simulation":
                 rows.append(
                     CheckRow(
@@ -51,7 +51,10 @@ def check_baseline(
             result = replay(log, candidate, Path(tmp) / log.name, mode=mode)
             candidate_h = result.mission.score_h
             passed = candidate_h >= recorded_h - tolerance
+            note = "; ".join(result.notes)
             rows.append(
-                CheckRow(log.name, config.planner, recorded_h, candidate_h, result.mode, passed)
+                CheckRow(
+                    log.name, config.planner, recorded_h, candidate_h, result.mode, passed, note
+                )
             )
     return rows

@@ -4,30 +4,51 @@ mission (a replay and its original, or two replays of one log)."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import polars as pl
 
-from sat_replay.errors import ScenarioError
+from sat_replay.errors import ParameterError
 from sat_replay.log import topics
+from sat_replay.log.errors import LogContentError
 from sat_replay.log.reader import MissionReader
 from sat_replay.metrics import mean_uncertainty, metrics_from_pairs, quantile, score_h
+from sat_replay.replay.contents import ContentFilter
 from sat_replay.replay.divergence import first_point, order_agreement
-from sat_replay.replay.world_of import world_of
+from sat_replay.replay.flight_world import flight_params
+from sat_replay.replay.world_of import is_imported, log_bounds, log_world
 from sat_replay.types import MissionConfig, Plan, TrackSet, TruthSet
 
 
-def read_mission(path: Path) -> tuple[MissionConfig, list[Plan], pl.DataFrame]:
-    """The log's configuration, its plans, and its per-sample metrics (5.35) from the truth and
-    tracks it holds (empty when it has no truth)."""
+@dataclass(frozen=True)
+class RecordedRun:
+    """What ``compare`` and ``check`` read of a log: its configuration, its plans, its
+    per-sample metrics (5.35), and the messages skipped as not physical."""
+
+    config: MissionConfig
+    plans: list[Plan]
+    samples: pl.DataFrame
+    skipped: int = 0
+    note: str = ""
+    """The one-line note on what was skipped ("" when nothing was)."""
+
+
+def read_mission(path: Path) -> RecordedRun:
+    """The log's configuration, its plans, and its per-sample metrics from the truth and
+    tracks it holds (empty when it has no truth); a configuration out of its ranges raises
+    LogContentError, a message that is not physical is skipped."""
     truth: dict[int, TruthSet] = {}
     tracks: list[TrackSet] = []
     plans: list[Plan] = []
     with MissionReader(path) as reader:
         config = reader.config
-        for topic, _, obj in reader.messages([topics.TRUTH, topics.TRACKS, topics.PLAN]):
+        contents = ContentFilter(log_bounds(path, config))
+        for topic, t_s, obj in reader.messages([topics.TRUTH, topics.TRACKS, topics.PLAN]):
+            if not contents.keep(topic, t_s, obj):
+                continue
             if topic == topics.TRUTH:
                 truth[round(obj.t_s * 1e6)] = obj
             elif topic == topics.TRACKS:
@@ -35,20 +56,28 @@ def read_mission(path: Path) -> tuple[MissionConfig, list[Plan], pl.DataFrame]:
             else:
                 plans.append(obj)
     pairs = [(truth[k], t) for t in tracks if (k := round(t.t_s * 1e6)) in truth]
-    fov, area = _fov_and_area(config)
-    return config, plans, metrics_from_pairs(pairs, fov, area)
+    fov, area = _fov_and_area(path, config)
+    samples = metrics_from_pairs(pairs, fov, area)
+    note = f"{path.name}: {contents.note()}" if contents.skipped else ""
+    return RecordedRun(config, plans, samples, contents.skipped_count, note)
 
 
-def _fov_and_area(config: MissionConfig) -> tuple[float, Any]:
-    try:
-        world = world_of(config)
+def _fov_and_area(path: Path, config: MissionConfig) -> tuple[float, Any]:
+    if not is_imported(config):
+        world = log_world(path, config)
         return world.fov_radius_m, world.area
-    except ScenarioError:  # an imported flight: its parameters say the FOV, the area is open
-        return float(config.params.get("fov_radius_m", 200.0)), None
+    try:  # an imported flight: its parameters say the FOV, the area is open
+        return flight_params(config)[0].fov_radius_m, None
+    except ParameterError as exc:
+        raise LogContentError(path, f"mission configuration: {exc}") from None
 
 
-def mission_row(path: Path) -> dict[str, Any]:
-    config, plans, samples = read_mission(path)
+def mission_row(path: Path, notes: list[str] | None = None) -> dict[str, Any]:
+    """The log's row of ``compare``; the note on skipped messages goes to ``notes``."""
+    run = read_mission(path)
+    config, plans, samples = run.config, run.plans, run.samples
+    if run.note and notes is not None:
+        notes.append(run.note)
     walls = [p.stats.wall_s for p in plans]
     deviations = [v for p in plans for k, v in p.terms if k.endswith(".path_distance_m")]
     return {
@@ -64,11 +93,13 @@ def mission_row(path: Path) -> dict[str, Any]:
         "planner_wall_s_median": quantile(walls, 0.5),
         "planner_wall_s_p95": quantile(walls, 0.95),
         "plan_divergence_m_mean": float(np.nanmean(deviations)) if deviations else math.nan,
+        "skipped_messages": run.skipped,
     }
 
 
-def compare_missions(paths: list[Path]) -> pl.DataFrame:
-    return pl.DataFrame([mission_row(p) for p in paths])
+def compare_missions(paths: list[Path], notes: list[str] | None = None) -> pl.DataFrame:
+    """One row per log (:func:`mission_row`); notes on skipped messages go to ``notes``."""
+    return pl.DataFrame([mission_row(p, notes) for p in paths])
 
 
 def same_mission(a: MissionConfig, b: MissionConfig) -> bool:
@@ -78,7 +109,7 @@ def same_mission(a: MissionConfig, b: MissionConfig) -> bool:
 def per_replan_differences(paths: list[Path]) -> pl.DataFrame | None:
     """For logs of one mission: at every replanning time of the first log, each other log's
     plan in force then, its first-waypoint distance and order agreement to the first log's."""
-    missions = [read_mission(p)[:2] for p in paths]
+    missions = [(run.config, run.plans) for run in map(read_mission, paths)]
     base_config, base_plans = missions[0]
     if len(missions) < 2 or not all(same_mission(base_config, c) for c, _ in missions[1:]):
         return None

@@ -28,9 +28,10 @@ from sat_replay.mission.loop import MissionLoop, MissionResult, PlannerPolicy
 from sat_replay.mission.recorder import McapSink
 from sat_replay.mission.run import prepare, prepare_planner, run_prepared
 from sat_replay.provenance import file_sha256, software_versions
+from sat_replay.replay.contents import ContentFilter
 from sat_replay.replay.divergence import PlanDivergence, compare_plans, departs
 from sat_replay.replay.log_source import LogSource, RecordedMission
-from sat_replay.replay.world_of import world_of
+from sat_replay.replay.world_of import log_bounds, log_world
 from sat_replay.types import Event, MissionConfig, ParamValue, Plan
 
 MODES = ("open", "closed")
@@ -162,6 +163,7 @@ def replay(
     replan: str = "auto",
     horizon_s: float = 100.0,
     on_progress: Callable[[float], None] | None = None,
+    on_start: Callable[[float], None] | None = None,
 ) -> ReplayResult:
     """Replay ``in_path`` with ``planner_ref`` and write the new mission to ``out_path``.
 
@@ -169,59 +171,72 @@ def replay(
     seeds) and open otherwise. ``replan`` (open loop): "recorded" (at the recorded planner's
     times), "planner" (the candidate's own period and events), or "auto": recorded when the log
     has plans (a real flight imported from an autopilot has none), else planner.
+    ``on_start`` gets the replay's mission length (s) once the log is read and checked,
+    ``on_progress`` the mission time every 100 steps.
     """
     if out_path.resolve() == in_path.resolve():
         raise ReplayError(f"{out_path}: the output must not overwrite the input log")
+    _check_options(mode, replan, horizon_s)
     with MissionReader(in_path) as reader:
         config = reader.config
-        recorded = RecordedMission.read(reader)
-    chosen = mode or ("closed" if config.source == "simulation" and recorded.truth else "open")
-    if chosen not in MODES:
-        raise ParameterError(f"--mode must be open or closed, got {chosen!r}")
-    if replan not in ("auto", "recorded", "planner"):
-        raise ParameterError(f"--replan must be auto, recorded or planner, got {replan!r}")
-    if replan == "auto":
-        replan = "recorded" if recorded.plans else "planner"
-    notes = []
+        contents = ContentFilter(log_bounds(in_path, config))
+        recorded = RecordedMission.read(reader, contents)
+    log = _Input(in_path, config, recorded)
     if not recorded.complete:
-        notes.append(
+        log.notes.append(
             f"{in_path.name} is incomplete; replayed up to its last complete message at "
             f"{recorded.end_s:.1f} s"
         )
+    if contents.skipped:
+        note = f"{in_path.name}: {contents.note()}"
+        log.notes.append(note)
+        log.events.append(Event(0.0, "input_skipped", note, "warning"))
+    chosen = mode or ("closed" if config.source == "simulation" and recorded.truth else "open")
+    if on_start is not None:
+        on_start(config.duration_s if chosen == "closed" and recorded.complete else recorded.end_s)
     if chosen == "closed":
-        return _closed(
-            in_path, config, recorded, planner_ref, out_path, planner_params, notes, on_progress
-        )
-    return _open(
-        in_path,
-        config,
-        recorded,
-        planner_ref,
-        out_path,
-        planner_params,
-        replan,
-        horizon_s,
-        notes,
-        on_progress,
-    )
+        return _closed(log, planner_ref, out_path, planner_params, on_progress)
+    if replan == "auto":
+        replan = "recorded" if recorded.plans else "planner"
+    return _open(log, planner_ref, out_path, planner_params, replan, horizon_s, on_progress)
+
+
+@dataclass
+class _Input:
+    """The recorded mission, and what the replay says about it: notes for the user, events
+    for the output log (written at its start)."""
+
+    path: Path
+    config: MissionConfig
+    recorded: RecordedMission
+    notes: list[str] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+
+
+def _check_options(mode: str | None, replan: str, horizon_s: float) -> None:
+    if mode is not None and mode not in MODES:
+        raise ParameterError(f"--mode must be open or closed, got {mode!r}")
+    if replan not in ("auto", "recorded", "planner"):
+        raise ParameterError(f"--replan must be auto, recorded or planner, got {replan!r}")
+    if not (math.isfinite(horizon_s) and horizon_s > 0):
+        raise ParameterError(f"--horizon must be a positive number of seconds, got {horizon_s}")
 
 
 def _closed(
-    in_path: Path,
-    config: MissionConfig,
-    recorded: RecordedMission,
+    log: _Input,
     planner_ref: str,
     out_path: Path,
     planner_params: Mapping[str, str | ParamValue] | None,
-    notes: list[str],
     on_progress: Callable[[float], None] | None,
 ) -> ReplayResult:
+    config, recorded = log.config, log.recorded
     if config.source not in ("simulation", "replay-closed") or not recorded.truth:
         raise ReplayError(
-            f"{in_path}: closed-loop replay needs a simulated log (truth and seeds); "
+            f"{log.path}: closed-loop replay needs a simulated log (truth and seeds); "
             f"this one is {config.source!r}; use --mode open"
         )
     duration = config.duration_s if recorded.complete else recorded.end_s
+    log_world(log.path, replace(config, duration_s=duration))  # the shortened run, checked
     mission = prepare(
         config.scenario,
         planner_ref,
@@ -230,31 +245,29 @@ def _closed(
         planner_params,
         duration,
         source="replay-closed",
-        provenance=_provenance(in_path, config),
+        provenance=_provenance(log.path, config),
     )
-    result = run_prepared(mission, out_path, on_progress)
-    return ReplayResult("closed", mission.config, result, notes=notes)
+    result = run_prepared(mission, out_path, on_progress, events=tuple(log.events))
+    return ReplayResult("closed", mission.config, result, notes=log.notes)
 
 
 def _open(
-    in_path: Path,
-    config: MissionConfig,
-    recorded: RecordedMission,
+    log: _Input,
     planner_ref: str,
     out_path: Path,
     planner_params: Mapping[str, str | ParamValue] | None,
     replan: str,
     horizon_s: float,
-    notes: list[str],
     on_progress: Callable[[float], None] | None,
 ) -> ReplayResult:
-    world = replace(world_of(config, recorded.uav_states), duration_s=recorded.end_s)
+    config, recorded = log.config, log.recorded
+    world = replace(log_world(log.path, config, recorded.uav_states), duration_s=recorded.end_s)
     mission = prepare_planner(
-        config, world, planner_ref, planner_params, "replay-open", _provenance(in_path, config)
+        config, world, planner_ref, planner_params, "replay-open", _provenance(log.path, config)
     )
     if mission.oracle and not recorded.truth:
         raise PlannerError(
-            f"planner {mission.config.planner!r} needs the truth, which {in_path} lacks"
+            f"planner {mission.config.planner!r} needs the truth, which {log.path} lacks"
         )
     out_config = replace(mission.config, duration_s=recorded.end_s, software=software_versions())
     source = LogSource(world, recorded)
@@ -266,6 +279,8 @@ def _open(
         policy = PlannerPolicy.of(mission.planner, world.dt_s)
     sink = ReplaySink(out_path, out_config, recorded, horizon_s, world.fov_radius_m)
     try:
+        for event in log.events:
+            sink.event(event)
         loop = MissionLoop(
             world,
             source,
@@ -280,7 +295,7 @@ def _open(
     finally:
         sink.close()
     return ReplayResult(
-        "open", out_config, result, sink.divergences, sink.diverged_at_s, notes=notes
+        "open", out_config, result, sink.divergences, sink.diverged_at_s, notes=log.notes
     )
 
 

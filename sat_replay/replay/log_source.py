@@ -2,9 +2,13 @@
 
 The log's UAV telemetry and detections are put on a virtual clock of the mission's step dt:
 step k carries, for each UAV, its latest state recorded in (t_{k-1}, t_k] (or the one before,
-when telemetry is sparser than dt), and every detection scan recorded in that window. Truth,
+when telemetry is sparser than dt; its start in the world before its first state), and every
+detection scan recorded in that window. Truth,
 when the log has it, rides along for the metrics. The recorded plans and their times are kept
 for the replay to compare against. Nothing is actuated: the flight is what was flown.
+
+Only physical messages are read (:class:`~sat_replay.replay.contents.ContentFilter`): the
+others are skipped and counted, so the replay's work is bounded by the configured duration.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
 from sat_replay.mission.source import AutopilotEvent, StepData
 from sat_replay.mission.world import LateTarget, World
+from sat_replay.replay.contents import ContentFilter
 from sat_replay.types import DetectionSet, Event, Plan, TruthSet, UavState
 
 _REPLAYED_KINDS = frozenset(
@@ -46,13 +51,16 @@ class RecordedMission:
     complete: bool = True
 
     @classmethod
-    def read(cls, reader: MissionReader) -> RecordedMission:
+    def read(cls, reader: MissionReader, contents: ContentFilter) -> RecordedMission:
+        """The log's messages that ``contents`` keeps (it counts the others)."""
         out = cls()
         summary = reader.summary
         out.complete, out.problems = summary.complete, summary.problems
         # Only what the replay feeds or compares: the recorded estimates are not decoded.
         wanted = [t for t in summary.topics if topics.kind_of(t) in _REPLAYED_KINDS]
-        for topic, _, obj in reader.messages(wanted):
+        for topic, log_t_s, obj in reader.messages(wanted):
+            if not contents.keep(topic, log_t_s, obj):
+                continue
             if topic == topics.DETECTIONS:
                 out.scans.append(obj)
             elif topic == topics.TRUTH:
@@ -104,12 +112,21 @@ class LogSource:
         new = []
         while self._pending and self._pending[0].t_s <= upto:
             new.append(self._pending.pop(0))
-        if states or self._uavs is None:
-            self._uavs = tuple(self._latest[k] for k in sorted(self._latest))
+        missing = [i for i in range(len(self.world.uavs)) if i not in self._latest]
+        if states or self._uavs is None or missing:
+            held = dict(self._latest)
+            held.update((i, self._at_start(i, t_s)) for i in missing)
+            self._uavs = tuple(held[k] for k in sorted(held))
         uavs = self._uavs
         truth = self._last_truth
         truth_at = None if truth is None else lambda: truth
         return StepData(t_s, uavs, scans, truth_at, events, tuple(new))
+
+    def _at_start(self, uav: int, t_s: float) -> UavState:
+        """A UAV before its first recorded state (a log that lost its first chunk, or whose
+        first states were skipped): where the world starts it."""
+        start = self.world.uavs[uav]
+        return UavState(uav, t_s, start.x_m, start.y_m, start.heading_rad, self.world.speed_mps)
 
     def initial(self) -> StepData:
         return self._advance(0.0)

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from sat_replay.params import Params, param
+from sat_replay.mission.world import MAX_STEPS
+from sat_replay.params import DIMENSIONLESS, Params, param
 
 MAX_DURATION_S = 86400.0
 """A day of mission: the loop keeps per-step data, so the length is bounded."""
+MAX_SEED = 2**63 - 1
+"""Seeds are non-negative (numpy's seed sequences take no sign) and fit 64 bits."""
 
 
 def speed_mps(default: float) -> Any:
@@ -71,17 +74,38 @@ def longitude_deg(default: float) -> Any:
     )
 
 
+def seed(default: int = 0) -> Any:
+    return param(default, "world seed (same seed, same log)", DIMENSIONLESS, min=0, max=MAX_SEED)
+
+
+def altitude_m(default: float) -> Any:
+    return param(
+        default,
+        "altitude of the local frame's origin (WGS-84), from below the lowest to above the "
+        "highest ground",
+        "m",
+        min=-1000.0,
+        max=10000.0,
+    )
+
+
 def check_time_steps(
     params: Params, dt_s: float, sensor_period_s: float, duration_s: float, estimate_rate_hz: float
 ) -> None:
     """The sensor scans, the estimates and the mission end fall on whole steps: none of them
-    can be shorter than one step."""
+    can be shorter than one step, and a mission has at most ``MAX_STEPS`` of them."""
     if sensor_period_s < dt_s:
         params.fail(
             "sensor_period_s", f"must be at least dt_s ({dt_s:g} s), got {sensor_period_s:g}"
         )
     if duration_s < dt_s:
         params.fail("duration_s", f"must be at least dt_s ({dt_s:g} s), got {duration_s:g}")
+    if duration_s / dt_s > MAX_STEPS:
+        params.fail(
+            "dt_s",
+            f"must be at least duration_s / {MAX_STEPS} ({duration_s / MAX_STEPS:g} s for "
+            f"duration_s {duration_s:g} s: at most {MAX_STEPS} steps), got {dt_s:g}",
+        )
     if estimate_rate_hz * dt_s > 1.0 + 1e-9:
         params.fail(
             "estimate_rate_hz",

@@ -2,6 +2,11 @@
 
 UAV states become numpy columns per UAV (they are the bulk of a log); the sparser messages stay
 domain objects. Also what the log does not state directly: the area shown and the FOV radius.
+
+Only physical messages are read (:class:`~sat_replay.replay.contents.ContentFilter`: finite,
+inside the mission's bounds), so no NaN or 1e300 reaches Rerun; the configuration's values are
+used only when it passes its checks (a log whose configuration does not is still shown, its
+area from its data and without FOV circles).
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ import numpy as np
 from sat_replay.geodesy import LocalProjection
 from sat_replay.log import topics as mtopics
 from sat_replay.log.reader import LogSummary, MissionReader
+from sat_replay.replay.contents import ContentFilter
+from sat_replay.replay.world_of import view_bounds
 from sat_replay.types import (
     Area,
     DetectionSet,
@@ -68,10 +75,14 @@ class MissionData:
     nvp: list[NvpSet] = field(default_factory=list)
     plans: list[Plan] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
+    config_checked: bool = True
+    """Whether the configuration passed its checks (its values are used only then)."""
+    notes: list[str] = field(default_factory=list)
+    """What was not shown, and why (a configuration out of its ranges, skipped messages)."""
 
     @property
     def params(self) -> Mapping[str, ParamValue]:
-        return self.config.params
+        return self.config.params if self.config_checked else {}
 
 
 def load_mission(path: str | Path) -> MissionData:
@@ -79,6 +90,10 @@ def load_mission(path: str | Path) -> MissionData:
     columns: dict[int, list[tuple[float, float, float, float, float]]] = defaultdict(list)
     with MissionReader(path) as reader:
         data = MissionData(Path(path), reader.config, reader.summary)
+        bounds, why = view_bounds(Path(path), reader.config)
+        contents = ContentFilter(bounds)
+        data.config_checked = not why
+        data.notes += [why] if why else []
         lists: dict[str, list] = {
             mtopics.TRUTH: data.truth,
             mtopics.DETECTIONS: data.detections,
@@ -88,7 +103,9 @@ def load_mission(path: str | Path) -> MissionData:
             mtopics.PLAN: data.plans,
             mtopics.EVENTS: data.events,
         }
-        for topic, _, obj in reader.messages():
+        for topic, t_s, obj in reader.messages():
+            if not contents.keep(topic, t_s, obj):
+                continue
             if isinstance(obj, UavState):
                 columns[obj.uav_id].append(
                     (obj.t_s, obj.x_m, obj.y_m, obj.heading_rad, obj.speed_mps)
@@ -97,6 +114,8 @@ def load_mission(path: str | Path) -> MissionData:
             target = lists.get(topic)
             if target is not None:
                 target.append(obj)
+    if contents.skipped:
+        data.notes.append(f"{Path(path).name}: {contents.note()}")
     for uav_id, rows in sorted(columns.items()):
         a = np.asarray(rows, dtype=float)
         data.uavs[uav_id] = UavSeries(uav_id, a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4])
@@ -123,9 +142,8 @@ def _param(params: Mapping[str, ParamValue], *names: str) -> float | None:
 
 def fov_radius_m(data: MissionData) -> float | None:
     """The sensor's FOV radius (params ``fov_radius_m``, else the planner's), None if unknown."""
-    radius = _param(data.params, "fov_radius_m") or _param(
-        data.config.planner_params, "fov_radius_m"
-    )
+    planner_params = data.config.planner_params if data.config_checked else {}
+    radius = _param(data.params, "fov_radius_m") or _param(planner_params, "fov_radius_m")
     return radius if radius is not None and radius > 0 else None
 
 

@@ -107,7 +107,8 @@ class RecordingResult:
     read_s: float
     log_s: float
     notes: tuple[str, ...] = ()
-    """What differs between compared missions (:func:`compare.comparison_notes`)."""
+    """What was not shown of each log (:attr:`MissionData.notes`), and what differs between
+    compared missions (:func:`compare.comparison_notes`)."""
 
     @property
     def seconds(self) -> float:
@@ -168,7 +169,8 @@ def write_recording(
     if spawn:
         spawn_viewer(rrd)
     counts = tuple(MissionCounts.of(c.paths.root, c.data) for c in contexts)
-    notes = tuple(comparison_notes([m.config for m in missions]))
+    notes = tuple(n for m in missions for n in m.notes)
+    notes += tuple(comparison_notes([m.config for m in missions]))
     return RecordingResult(rrd, counts, read_s, log_s, notes)
 
 

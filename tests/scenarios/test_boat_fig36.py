@@ -14,7 +14,7 @@ def uncertainty(name: str) -> tuple[np.ndarray, np.ndarray]:
     path = LOGS / name
     if not path.exists():
         pytest.fail(f"{path} is missing: run tools/make_sample_logs.py")
-    _, _, samples = read_mission(path)
+    samples = read_mission(path).samples
     return samples["t_s"].to_numpy(), samples["mean_position_uncertainty_m2"].to_numpy()
 
 

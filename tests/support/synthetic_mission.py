@@ -83,7 +83,6 @@ class SyntheticMission:
 
     def config(self, **changes: Any) -> MissionConfig:
         """The mission's configuration, with ``changes`` to its fields."""
-        ny, nx = self.grid_shape
         values: dict[str, Any] = {
             "scenario": "sat",
             "seed": self.seed,
@@ -98,7 +97,7 @@ class SyntheticMission:
                 "speed_mps": self.speed_mps,
                 "dt_s": self.dt_s,
                 "wrap": True,
-                "cells": nx * ny,
+                "objects": self.targets,
             },
             "planner_params": {"horizon_s": 100.0, "solver": "ipopt"},
             "software": {"sat_replay": "0.1.0"},
