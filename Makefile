@@ -37,5 +37,10 @@ lint: $(STAMP)
 
 check: lint test
 
+# The fuzz tests with a large budget: SAT_REPLAY_FUZZ_EXAMPLES examples each, at random.
+fuzz: export SAT_REPLAY_FUZZ_EXAMPLES ?= 200
+fuzz: $(STAMP)
+	$(BIN)/python -m pytest -q -m fuzz
+
 clean:
 	rm -rf $(VENV) build *.egg-info

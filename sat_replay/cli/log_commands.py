@@ -16,6 +16,8 @@ from rich.table import Table
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
 from sat_replay.log import recovery
+from sat_replay.log.digest import content_digest
+from sat_replay.log.errors import LogError
 
 LogArg = Annotated[Path, typer.Argument(help="An MCAP mission log.", show_default=False)]
 
@@ -25,10 +27,11 @@ def info_command(
     log: LogArg,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """What a mission log holds: topics and counts, duration, scenario, planner."""
+    """What a mission log holds: topics and counts, duration, scenario, planner; with --json
+    also the digest of its deterministic content (docs/log-format.md, Determinism)."""
     info = recovery.inspect(log)
     if as_json:
-        typer.echo(json_text(info.to_json()))
+        typer.echo(json_text({**info.to_json(), **_digest(log)}))
         return
     console = Console()
     state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"
@@ -43,6 +46,15 @@ def info_command(
     console.print(table)
     for problem in info.problems:
         console.print(f"[yellow]problem[/]: {problem}", highlight=False)
+
+
+def _digest(log: Path) -> dict[str, str | None]:
+    """``digest``: the SHA-256 of the log's deterministic content, or None (and why, in
+    ``digest_error``) when a message cannot be read."""
+    try:
+        return {"digest": content_digest(log)}
+    except LogError as exc:
+        return {"digest": None, "digest_error": exc.detail}
 
 
 @app.command("doctor")
