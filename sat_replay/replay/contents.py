@@ -103,6 +103,8 @@ class ContentFilter:
 
     def __init__(self, bounds: Bounds) -> None:
         self.bounds = bounds
+        a = bounds.area
+        self._box = (a.x_min_m, a.x_max_m, a.y_min_m, a.y_max_m)
         self.skipped: Counter[tuple[str, str]] = Counter()
         self._targets_seen: set[int] = set()
         self._checks: dict[type, Callable[[Any], str]] = {
@@ -147,8 +149,8 @@ class ContentFilter:
         return ""
 
     def _inside(self, points: Iterable[Vec2]) -> bool:
-        a = self.bounds.area
-        return all(a.x_min_m <= x <= a.x_max_m and a.y_min_m <= y <= a.y_max_m for x, y in points)
+        x0, x1, y0, y1 = self._box  # comparisons with NaN are false: NaN is outside
+        return all(x0 <= x <= x1 and y0 <= y <= y1 for x, y in points)
 
     def _uav(self, uav_id: int) -> bool:
         ids = self.bounds.uav_ids
@@ -166,18 +168,25 @@ class ContentFilter:
         self._targets_seen |= new
         return ""
 
-    def _state(self, s: UavState) -> str:
+    def _state(self, s: UavState) -> str:  # the bulk of a log: written out flat
         if not self._uav(s.uav_id):
             return "a UAV the mission does not have"
-        if not self._inside([(s.x_m, s.y_m)]):
+        x0, x1, y0, y1 = self._box
+        if not (x0 <= s.x_m <= x1 and y0 <= s.y_m <= y1):
             return "position not finite or out of the mission's bounds"
-        if not (_finite(s.heading_rad, s.turn_rate_rps) and _speed(s.speed_mps)):
+        if not (
+            math.isfinite(s.heading_rad)
+            and math.isfinite(s.turn_rate_rps)
+            and 0.0 <= s.speed_mps <= MAX_SPEED_MPS
+        ):
             return "heading, speed or turn rate not finite or not physical"
         return ""
 
     def _scan(self, d: DetectionSet) -> str:
         if not self._uav(d.uav_id):
             return "a UAV the mission does not have"
+        if not d.detections:
+            return ""
         if len(d.detections) > max(self.bounds.max_targets, 1):
             return "more detections than targets"
         if not self._inside((z.x_m, z.y_m) for z in d.detections):

@@ -3,9 +3,9 @@
 The log's UAV telemetry and detections are put on a virtual clock of the mission's step dt:
 step k carries, for each UAV, its latest state recorded in (t_{k-1}, t_k] (or the one before,
 when telemetry is sparser than dt; its start in the world before its first state), and every
-detection scan recorded in that window. Truth,
-when the log has it, rides along for the metrics. The recorded plans and their times are kept
-for the replay to compare against. Nothing is actuated: the flight is what was flown.
+detection scan recorded in that window. Truth, when the log has it, rides along for the
+metrics. The recorded plans and their times are kept for the replay to compare against.
+Nothing is actuated: the flight is what was flown.
 
 Only physical messages are read (:class:`~sat_replay.replay.contents.ContentFilter`): the
 others are skipped and counted, so the replay's work is bounded by the configured duration.

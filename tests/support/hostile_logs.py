@@ -54,12 +54,18 @@ _TOKEN = re.compile(r"([A-Za-z_][A-Za-z_0-9]*)|\[(\d+)\]")
 Message = tuple[str, float, Any]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Recorded:
-    """A log's configuration and messages, in log order."""
+    """A log's configuration and messages, in log order, and the changes made to them (its
+    ``repr``, which is what a failing fuzz example prints)."""
 
     config: MissionConfig
     messages: tuple[Message, ...]
+    changes: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        base = f"{self.config.scenario} log of {len(self.messages)} messages"
+        return f"Recorded({base}, changes={list(self.changes)})"
 
     @classmethod
     def read(cls, path: Path, until_s: float = math.inf) -> Recorded:
@@ -84,20 +90,18 @@ class Recorded:
         ``params.<key>``."""
         head, _, key = field.partition(".")
         if head == "params":
-            return replace(
-                self, config=replace(self.config, params={**self.config.params, key: value})
-            )
-        if head == "origin":
-            return replace(
-                self,
-                config=replace(self.config, origin=replace(self.config.origin, **{key: value})),
-            )
-        return replace(self, config=replace(self.config, **{field: value}))
+            config = replace(self.config, params={**self.config.params, key: value})
+        elif head == "origin":
+            config = replace(self.config, origin=replace(self.config.origin, **{key: value}))
+        else:
+            config = replace(self.config, **{field: value})
+        return replace(self, config=config, changes=(*self.changes, f"{field}={value!r}"))
 
     def with_value(self, index: int, path: str, value: Any) -> Recorded:
         """Message ``index`` with the field at ``path`` set to ``value``."""
         topic, t_s, obj = self.messages[index]
-        return self._with(index, (topic, t_s, set_path(obj, _tokens(path), value)))
+        new = (topic, t_s, set_path(obj, _tokens(path), value))
+        return self._with(index, new, f"{topic}@{t_s}.{path}={value!r}")
 
     def with_length(self, index: int, path: str, n: int) -> Recorded:
         """Message ``index`` with the tuple at ``path`` made ``n`` copies of its first item
@@ -105,23 +109,25 @@ class Recorded:
         topic, t_s, obj = self.messages[index]
         items = get_path(obj, _tokens(path))
         new = tuple(items[:1]) * n if items else ()
-        return self._with(index, (topic, t_s, set_path(obj, _tokens(path), new)))
+        message = (topic, t_s, set_path(obj, _tokens(path), new))
+        return self._with(index, message, f"{topic}@{t_s}.{path}: {n} items")
 
     def with_log_time(self, index: int, t_s: float) -> Recorded:
         """Message ``index`` logged at ``t_s`` (its own ``t_s`` unchanged): its time is not its
         log time, or the log's times go backwards."""
-        topic, _, obj = self.messages[index]
-        return self._with(index, (topic, t_s, obj))
+        topic, old_t_s, obj = self.messages[index]
+        return self._with(index, (topic, t_s, obj), f"{topic}@{old_t_s} logged at {t_s!r}")
 
     def without(self, kind: type, before_s: float = math.inf) -> Recorded:
         """The messages of ``kind`` before ``before_s`` left out."""
         kept = tuple(m for m in self.messages if not (type(m[2]) is kind and m[1] < before_s))
-        return replace(self, messages=kept)
+        change = f"no {kind.__name__} before {before_s}"
+        return replace(self, messages=kept, changes=(*self.changes, change))
 
-    def _with(self, index: int, message: Message) -> Recorded:
+    def _with(self, index: int, message: Message, change: str) -> Recorded:
         msgs = list(self.messages)
         msgs[index] = message
-        return replace(self, messages=tuple(msgs))
+        return replace(self, messages=tuple(msgs), changes=(*self.changes, change))
 
 
 def with_config_json(src: Path, dst: Path, changes: dict[str, Any]) -> Path:
