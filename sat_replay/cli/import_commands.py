@@ -13,7 +13,9 @@ from sat_replay.cli.json_output import json_text
 from sat_replay.importers import KINDS, POSITION_SOURCES, read_flight, write_mission
 from sat_replay.importers.base import DEFAULT_MAX_SPEED_MPS, crop
 from sat_replay.importers.errors import ImportOptionError, UnknownKindError
+from sat_replay.importers.options import check_import_options, target_inputs
 from sat_replay.importers.origin import parse_origin
+from sat_replay.outputs import check_output
 
 
 @app.command("import")
@@ -78,8 +80,8 @@ def import_command(
     if position not in POSITION_SOURCES:
         raise ImportOptionError("--position", f"must be one of {', '.join(POSITION_SOURCES)}")
     geo_origin = parse_origin(origin) if origin is not None else None
-    if out.exists() and file.exists() and out.resolve() == file.resolve():
-        raise ImportOptionError("--out", f"{out} is the input log; choose another file")
+    check_import_options(start_s=start, end_s=end, targets=targets, fov_radius_m=fov, seed=seed)
+    check_output(out, [file, *target_inputs(targets)], what="--out")
     flight = read_flight(kind, file, position_source=position, max_speed_mps=max_speed)
     if start != 0.0 or end is not None:
         try:
@@ -99,6 +101,8 @@ def import_command(
         typer.echo(json_text(summary))
     else:
         typer.echo("\n".join(summary_lines(summary)))
+        for line in summary["warnings"]:
+            typer.echo(f"warning: {line}", err=True)
 
 
 def summary_lines(s: dict[str, Any]) -> list[str]:

@@ -1,16 +1,12 @@
 """What the ArduPilot readers (:mod:`~sat_replay.importers.dataflash`,
 :mod:`~sat_replay.importers.tlog`, :mod:`~sat_replay.importers.csv_dump`) share: the import
-kind, pymavlink's printing silenced, the bytes of a damaged file that no record covers, the
-vehicle named in the log's texts and the times of flight-mode changes."""
+kind, the bytes of a damaged file that no record covers, the vehicle named in the log's texts
+and the times of flight-mode changes (pymavlink's printing is silenced by
+:func:`~sat_replay.importers.library_output.quiet`)."""
 
 from __future__ import annotations
 
-import contextlib
-import io
-import os
 import re
-import sys
-from collections.abc import Iterator
 
 import numpy as np
 
@@ -21,35 +17,6 @@ _VEHICLE_TEXT = re.compile(
     r"(ArduPlane|ArduCopter|APM:Copter|APM:Plane|ArduRover|APM:Rover|"
     r"ArduSub|Rover|Blimp|AntennaTracker)\S*\s+V?\S+"
 )
-
-
-@contextlib.contextmanager
-def quiet() -> Iterator[None]:
-    """Silence what pymavlink prints: it reports corrupt bytes one line per byte, from Python
-    and from its C indexer (hence the file-descriptor redirection). What was skipped is
-    reported from the record coverage instead (:func:`byte_gaps`)."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    try:
-        saved = (os.dup(1), os.dup(2))
-    except OSError:  # no standard streams to silence
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            yield
-        return
-    try:
-        with open(os.devnull, "wb") as sink:
-            os.dup2(sink.fileno(), 1)
-            os.dup2(sink.fileno(), 2)
-            with (
-                contextlib.redirect_stdout(io.StringIO()),
-                contextlib.redirect_stderr(io.StringIO()),
-            ):
-                yield
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        os.close(saved[0])
-        os.close(saved[1])
 
 
 def byte_gaps(starts: np.ndarray, lengths: np.ndarray, size: int) -> tuple[int, int, int, int]:

@@ -11,20 +11,29 @@ Fix checks (:func:`clean_fixes`), in this order, each record counted once under 
 reason that drops it:
 
 ``not_finite``       latitude, longitude, altitude or time is NaN or infinite
+``bad_time``         a negative time, or one outside the span one flight can have around the
+                     median time of the records (:func:`~.plausible.flight_window_s`)
 ``no_3d_fix``        the receiver reported less than a 3D fix (fix type < 3)
 ``zero_position``    latitude and longitude are both 0 (a receiver with no solution yet)
-``out_of_range``     |latitude| > 90 or |longitude| > 180
+``out_of_range``     latitude, longitude or altitude outside its physical range
+                     (:mod:`~sat_replay.importers.plausible`)
 ``duplicate_time``   the same time as the previous kept fix (a telemetry stream resending it)
 ``time_backwards``   earlier than the previous kept fix (a reboot, or a corrupt record)
-``jump``             reaching it from the previous kept fix needs more than ``max_speed_mps``
+``jump``             reaching it from the previous kept fix needs more than ``max_speed_mps``,
+                     or it comes more than ``MAX_UNCONFIRMED_GAP_S`` after it
 
-A jump is a glitch only if the track comes back: fixes that fail the speed test are held back,
+A jump is a glitch only if the track comes back: fixes that fail the step test are held back,
 and if ``JUMP_CONFIRM_FIXES`` of them in a row agree with one another (each reachable from the
-one before within the speed limit), the receiver really is there (a reacquisition) and they are
-all kept; if fewer than that were kept before the step, those were the glitch (a bad first fix)
-and are dropped as ``jump`` instead. Held-back fixes that are not confirmed are dropped as
-``jump``. So a bad first fix can neither stay in the track nor make the importer drop the whole
-flight.
+one before within the speed limit and the gap), the receiver really is there (a reacquisition
+after a glitch or an outage) and they are all kept; if fewer than that were kept before the
+step, those were the glitch (a bad first fix) and are dropped as ``jump`` instead. Held-back
+fixes that are not confirmed are dropped as ``jump``. So a bad first fix can neither stay in the
+track nor make the importer drop the whole flight, and one record whose time is corrupt (hours
+ahead) can neither end the track there nor stretch it over those hours.
+
+Of the kept fixes, a ground speed outside [0, ``max_speed_mps``] and a GPS time outside the
+receivers' range are unknown (NaN) and counted in the notes; records of other kinds (modes,
+mission, texts) timed outside the flight's span are left out and counted in the notes.
 """
 
 from __future__ import annotations
@@ -34,14 +43,17 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
 from sat_replay.angles import wrap_pi
 from sat_replay.geodesy import local_radii_m
+from sat_replay.importers.plausible import flight_window_s, geodetic_ok, in_window, utc_ok
 
 DROP_REASONS = (
     "not_finite",
+    "bad_time",
     "no_3d_fix",
     "zero_position",
     "out_of_range",
@@ -54,6 +66,9 @@ DEFAULT_MAX_SPEED_MPS = 120.0
 below a GNSS jump of hundreds of metres between 5 Hz fixes."""
 JUMP_CONFIRM_FIXES = 5
 """Consecutive self-consistent fixes that confirm a step in the track as real."""
+MAX_UNCONFIRMED_GAP_S = 60.0
+"""A fix further than this after the previous kept one needs confirming like a jump (s): over
+a long gap any position passes the speed test, and a corrupt time can make any gap."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,7 +232,8 @@ class ImportedFlight:
 
     ``records_read`` counts the position records of the chosen source that were read;
     ``records_read == len(fixes) + sum(dropped.values())``. ``skipped`` says what of the file
-    could not be read (corrupt bytes, a truncated end), one line each.
+    could not be read (corrupt bytes, a truncated end), one line each; ``warnings`` what the
+    library that read it printed (pyulog on a damaged file), one line each.
     """
 
     kind: str
@@ -236,11 +252,23 @@ class ImportedFlight:
     input_files: tuple[Path, ...] = ()
     notes: tuple[str, ...] = field(default=())
     """What the importer chose (e.g. GPS instance 0 of 2), one line each."""
+    warnings: tuple[str, ...] = ()
 
     @property
     def boot_t0_s(self) -> float:
         """Boot time of the first kept fix: mission time 0."""
         return float(self.fixes.boot_s[0])
+
+    @property
+    def gps_unix_at_t0_s(self) -> float:
+        """UTC (Unix s) of mission time 0, NaN if no kept fix has a GPS time: from the first
+        fix that has one, back along the boot time (a receiver gives the fix before the GPS
+        week, so the first fix may lack it while the next ones carry it)."""
+        known = np.flatnonzero(np.isfinite(self.fixes.gps_unix_s))
+        if len(known) == 0:
+            return math.nan
+        k = int(known[0])
+        return float(self.fixes.gps_unix_s[k] - (self.fixes.boot_s[k] - self.fixes.boot_s[0]))
 
     def mission_time(self, boot_s: float | np.ndarray) -> np.ndarray:
         """Mission time (s) of boot time(s) ``boot_s``: 0 at the first kept fix."""
@@ -275,9 +303,10 @@ def clean_fixes(
     reason[~finite] = "not_finite"
     with np.errstate(invalid="ignore"):
         checks = (
+            ("bad_time", ~in_window(t, flight_window_s(t))),
             ("no_3d_fix", ~records.fix_ok),
             ("zero_position", (lat == 0.0) & (lon == 0.0)),
-            ("out_of_range", (np.abs(lat) > 90.0) | (np.abs(lon) > 180.0)),
+            ("out_of_range", ~geodetic_ok(lat, lon, alt)),
         )
     for name, bad in checks:
         reason[(reason == "") & bad] = name
@@ -305,12 +334,14 @@ def _sequential_checks(
     lon = np.radians(records.longitude_deg)
     t = records.boot_s
 
-    def speed_mps(i: int, j: int) -> float:
-        """Speed needed from record i to record j (equirectangular distance: exact to 1e-6
-        over the metres between consecutive fixes)."""
+    def step_ok(i: int, j: int) -> bool:
+        """Whether record j can follow record i: within the speed limit (equirectangular
+        distance: exact to 1e-6 over the metres between consecutive fixes) and the gap."""
+        if t[j] - t[i] > MAX_UNCONFIRMED_GAP_S:
+            return False
         dlon = wrap_pi(lon[j] - lon[i])
         d = math.hypot(dlon * east_m_per_rad, (lat[j] - lat[i]) * north_m_per_rad)
-        return d / (t[j] - t[i])
+        return d / (t[j] - t[i]) <= max_speed_mps
 
     kept: list[int] = []
     pending: list[int] = []
@@ -324,13 +355,13 @@ def _sequential_checks(
             if t[i] < t[last]:
                 reason[i] = "time_backwards"
                 continue
-        if last is None or speed_mps(last, i) <= max_speed_mps:
+        if last is None or step_ok(last, i):
             for j in pending:  # a glitch the track came back from
                 reason[j] = "jump"
             pending.clear()
             kept.append(i)
             continue
-        if pending and (t[i] <= t[pending[-1]] or speed_mps(pending[-1], i) > max_speed_mps):
+        if pending and (t[i] <= t[pending[-1]] or not step_ok(pending[-1], i)):
             for j in pending:
                 reason[j] = "jump"
             pending.clear()
@@ -478,9 +509,12 @@ def build_flight(
     records: PositionRecords,
     max_speed_mps: float,
     what: str,
+    notes: tuple[str, ...] = (),
     **extra: object,
 ) -> ImportedFlight:
-    """Check the records (:func:`clean_fixes`) and assemble the flight.
+    """Check the records (:func:`clean_fixes`), the kept fixes' motion and the times of the
+    modes, mission records and texts in ``extra`` (see the module docstring), and assemble the
+    flight.
 
     Raises NoPositionError when there is no record, or no record survives the checks; ``what``
     names the records in that message (e.g. "GPS fixes (DataFlash GPS)").
@@ -497,6 +531,8 @@ def build_flight(
             f"{len(kept)} of its {len(records)} {what} passed the checks "
             f"(dropped: {reasons or 'none'}); a track needs at least 2",
         )
+    kept, motion_notes = _unknown_bad_motion(kept, max_speed_mps)
+    events, event_notes = _records_inside(flight_window_s(records.boot_s), extra)
     return ImportedFlight(
         kind=kind,
         log_format=log_format,
@@ -504,7 +540,66 @@ def build_flight(
         fixes=kept,
         records_read=len(records),
         dropped=dropped,
-        **extra,  # type: ignore[arg-type]
+        notes=(*notes, *motion_notes, *event_notes),
+        **{**extra, **events},  # type: ignore[arg-type]
+    )
+
+
+TimedRecord = ModeChange | MissionItem | MissionProgress | LogText
+_TIMED_RECORDS = {
+    "modes": "flight mode",
+    "mission_items": "mission item",
+    "mission_progress": "mission progress",
+    "texts": "text",
+}
+"""The records of an ImportedFlight, other than fixes, that carry a boot time."""
+
+
+def _records_inside(
+    window: tuple[float, float], extra: Mapping[str, object]
+) -> tuple[dict[str, tuple[object, ...]], list[str]]:
+    """The modes, mission records and texts of ``extra`` whose time lies in the flight's
+    ``window``, and a note for each kind of which some were left out."""
+    kept: dict[str, tuple[object, ...]] = {}
+    notes = []
+    for name, what in _TIMED_RECORDS.items():
+        records = cast("tuple[TimedRecord, ...]", extra.get(name, ()))
+        if not records:
+            continue
+        inside = in_window(np.array([r.boot_s for r in records], dtype=float), window)
+        kept[name] = tuple(r for r, ok in zip(records, inside.tolist(), strict=True) if ok)
+        left_out = len(records) - len(kept[name])
+        if left_out:
+            notes.append(
+                f"{left_out} {what} record(s) timed outside the flight left out (bad_time)"
+            )
+    return kept, notes
+
+
+def _unknown_bad_motion(
+    fixes: PositionRecords, max_speed_mps: float
+) -> tuple[PositionRecords, list[str]]:
+    """The fixes with a ground speed outside [0, ``max_speed_mps``] or a GPS time outside the
+    receivers' range taken as unknown (NaN), and a note for each kind of which some were."""
+    speed, utc = fixes.ground_speed_mps, fixes.gps_unix_s
+    with np.errstate(invalid="ignore"):
+        bad_speed = np.isfinite(speed) & ~((speed >= 0.0) & (speed <= max_speed_mps))
+    bad_utc = np.isfinite(utc) & ~utc_ok(utc)
+    notes = []
+    if bad_speed.any():
+        notes.append(
+            f"{int(bad_speed.sum())} ground speed(s) outside [0, {max_speed_mps:g}] m/s taken "
+            "as unknown (the track's speed used)"
+        )
+    if bad_utc.any():
+        notes.append(f"{int(bad_utc.sum())} GPS time(s) outside 1980..2100 taken as unknown")
+    return (
+        replace(
+            fixes,
+            ground_speed_mps=np.where(bad_speed, math.nan, speed),
+            gps_unix_s=np.where(bad_utc, math.nan, utc),
+        ),
+        notes,
     )
 
 

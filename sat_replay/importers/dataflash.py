@@ -25,7 +25,6 @@ from sat_replay.importers.ardupilot_common import (
     byte_gaps,
     fill_mode_times,
     gap_notes,
-    quiet,
     vehicle_from,
 )
 from sat_replay.importers.base import (
@@ -44,6 +43,7 @@ from sat_replay.importers.base import (
     position_records,
 )
 from sat_replay.importers.errors import UnreadableFlightLogError
+from sat_replay.importers.library_output import quiet
 
 MAGIC = b"\xa3\x95"
 """A DataFlash log starts with a FMT record: its header bytes 0xA3 0x95."""

@@ -5,11 +5,14 @@ from __future__ import annotations
 import math
 
 from sat_replay.importers.errors import ImportOptionError
+from sat_replay.importers.plausible import ALTITUDE_RANGE_M
 from sat_replay.types import GeoOrigin
 
 
 def parse_origin(text: str) -> GeoOrigin:
-    """``LAT,LON`` or ``LAT,LON,ALT`` (degrees, degrees, metres) -> GeoOrigin.
+    """``LAT,LON`` or ``LAT,LON,ALT`` (degrees, degrees, metres above mean sea level) ->
+    GeoOrigin. The latitude stops 1° short of the poles (where the local projection does), the
+    altitude is within :data:`~sat_replay.importers.plausible.ALTITUDE_RANGE_M`.
 
     Raises ImportOptionError naming ``--origin``.
     """
@@ -28,4 +31,9 @@ def parse_origin(text: str) -> GeoOrigin:
         raise ImportOptionError("--origin", f"latitude must be within [-89, 89], got {lat}")
     if not -180.0 <= lon <= 180.0:
         raise ImportOptionError("--origin", f"longitude must be within [-180, 180], got {lon}")
+    low_m, high_m = ALTITUDE_RANGE_M
+    if not low_m <= alt <= high_m:
+        raise ImportOptionError(
+            "--origin", f"altitude must be within [{low_m:g}, {high_m:g}] m, got {alt:g}"
+        )
     return GeoOrigin(lat, lon, alt)

@@ -6,6 +6,9 @@ heading from ``vehicle_attitude`` (quaternion, NED: yaw is a true bearing); flig
 ``vehicle_status.nav_state``; mission progress from ``mission_result`` and mission items from
 ``navigator_mission_item`` where logged; texts from the ULog logging messages.
 
+What pyulog prints about a damaged file is kept as the import's warnings
+(:mod:`~sat_replay.importers.library_output`), never shown on the command's own output.
+
 Boot time is ULog's ``timestamp`` (µs; in SITL this can be Unix time, which changes nothing:
 only differences are used). GPS UTC is ``time_utc_usec`` of the fix (0 while unknown).
 Field names changed across PX4 releases (``lat`` in 1e-7 degrees until 1.14, ``latitude_deg``
@@ -40,6 +43,7 @@ from sat_replay.importers.errors import (
     NoPositionError,
     UnreadableFlightLogError,
 )
+from sat_replay.importers.library_output import captured_output
 
 KIND = "px4"
 POSITION_SOURCES = ("gps", "nav")
@@ -91,12 +95,13 @@ def read_px4(
     with open(path, "rb") as f:
         if f.read(7) != ULOG_MAGIC:
             raise UnreadableFlightLogError(path, "not a ULog file (bad magic bytes)")
-    try:
-        from pyulog import ULog
+    with captured_output() as printed:
+        try:
+            from pyulog import ULog
 
-        ulog = ULog(str(path), TOPICS, disable_str_exceptions=True)
-    except Exception as exc:  # pyulog raises bare exceptions on damaged headers
-        raise UnreadableFlightLogError(path, f"not a readable ULog file ({exc})") from None
+            ulog = ULog(str(path), TOPICS, disable_str_exceptions=True)
+        except Exception as exc:  # pyulog raises bare exceptions on damaged headers
+            raise UnreadableFlightLogError(path, f"not a readable ULog file ({exc})") from None
     data = {(d.name, d.multi_id): d.data for d in ulog.data_list}
     gps_data = data.get(("vehicle_gps_position", 0), data.get(("sensor_gps", 0)))
     gps = _gps_records(gps_data) if gps_data is not None else None
@@ -141,6 +146,7 @@ def read_px4(
         skipped=tuple(skipped),
         input_files=(path,),
         notes=tuple(notes),
+        warnings=tuple(f"pyulog: {line}" for line in printed.lines()),
     )
 
 

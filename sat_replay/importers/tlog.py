@@ -30,7 +30,6 @@ from sat_replay.importers.ardupilot_common import (
     byte_gaps,
     fill_mode_times,
     gap_notes,
-    quiet,
     vehicle_from,
 )
 from sat_replay.importers.base import (
@@ -49,6 +48,7 @@ from sat_replay.importers.base import (
     position_records,
 )
 from sat_replay.importers.errors import NoPositionError, UnreadableFlightLogError
+from sat_replay.importers.library_output import quiet
 
 TIMESTAMP_BYTES = 8
 """Each packet of a .tlog follows the ground station's 8-byte timestamp."""

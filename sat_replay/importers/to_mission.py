@@ -17,7 +17,13 @@ What the log holds:
 The MissionConfig has scenario ``import``, source ``import:<kind>``, the origin (the first kept
 fix unless given), the parameters known (projection, FOV and sensor, target placement, counts)
 and the provenance (input files' names and SHA-256, importer version, GPS time of t = 0).
-Records timed before the first fix (a mode set at boot) are written at t = 0 and say so.
+Records timed before the first fix (a mode set at boot) are written at t = 0 and those after the
+last fix at its time, and say so, so that every message lies in the mission's duration.
+
+The log is written to ``OUT.partial`` and renamed to ``OUT`` only when complete
+(:func:`sat_replay.outputs.atomic_output`): a failed import leaves no partial log under the
+final name and an existing ``OUT`` as it was, and an ``OUT`` that is one of the input files
+under another name (a hard or symbolic link) is refused before anything is written.
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ from sat_replay.importers.virtual_targets import TargetSetup, resolve_targets, s
 from sat_replay.log import topics
 from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
+from sat_replay.outputs import atomic_output
 from sat_replay.provenance import IMPORT_DISTRIBUTIONS, file_sha256, software_versions
 from sat_replay.types import Event, GeoOrigin, MissionConfig, ParamValue, UavState
 
@@ -202,6 +209,7 @@ class ImportSummary:
     skipped: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     targets: dict[str, Any] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -223,6 +231,7 @@ class ImportSummary:
             "messages": self.messages,
             "skipped": list(self.skipped),
             "notes": list(self.notes),
+            "warnings": list(self.warnings),
             "targets": self.targets,
         }
 
@@ -239,17 +248,23 @@ def write_mission(
 ) -> ImportSummary:
     """Write ``flight`` (and, with ``targets``, its virtual targets) to the mission log ``out``.
 
-    Raises ImportOptionError / TargetSpecError for bad options and LogWriteError (all
-    SatReplayError) when the log cannot be written.
+    Raises ImportOptionError / TargetSpecError for bad options, OutputError for an ``out``
+    that cannot be written (or is an input) and LogWriteError when a value cannot be stored
+    (all SatReplayError); then no log is left under ``out``, and an existing one is kept.
     """
     out = Path(out)
     if fov_radius_m is not None and targets is None:
         raise ImportOptionError("--fov", "needs --targets (the FOV is the simulated sensor's)")
+    given = origin is not None
     origin = origin or default_origin(flight)
     try:
         projection = LocalProjection(origin)
     except ValueError as exc:
-        raise ImportOptionError("--origin", str(exc)) from None
+        if given:
+            raise ImportOptionError("--origin", str(exc)) from None
+        raise ImportOptionError(
+            "--origin", f"needed: the first fix of {flight.path.name} cannot be it ({exc})"
+        ) from None
     track = build_track(flight, projection)
     setup = (
         resolve_targets(targets, track.xy_m, seed=seed, fov_radius_m=fov_radius_m)
@@ -271,7 +286,11 @@ def write_mission(
     writes += [(g.t_s, 1, "fix", g) for g in fixes]
     writes.sort(key=lambda w: (w[0], w[1]))
     config = _config(flight, origin, track, setup, seed, max_speed_mps)
-    with MissionWriter(out, config, write_fix=False) as writer:
+    inputs = [flight.path, *flight.input_files] + ([Path(targets)] if targets else [])
+    with (
+        atomic_output(out, inputs, what="mission log") as partial,
+        MissionWriter(partial, config, write_fix=False) as writer,
+    ):
         fix_topic = topics.uav_fix_topic(UAV_ID)
         for t_s, _, what, obj in writes:
             if what == "state":
@@ -304,6 +323,7 @@ def write_mission(
         skipped=flight.skipped,
         notes=flight.notes,
         targets=sensor_info,
+        warnings=flight.warnings,
     )
 
 
@@ -328,10 +348,16 @@ def _geo_fixes(flight: ImportedFlight, track: UavTrack) -> list[GeoFix]:
 
 
 def _at(flight: ImportedFlight, boot_s: float) -> tuple[float, str]:
-    """Mission time of a record (>= 0) and, for one before the first fix, a note saying so."""
+    """Mission time of a record, within [0, duration], and for one logged before the first fix
+    or after the last, a note saying so."""
     t_s = float(flight.mission_time(boot_s))
     if t_s < 0.0:
         return 0.0, f" (logged {-t_s:.3f} s before the first fix, at boot time {boot_s:.3f} s)"
+    end_s = flight.duration_s
+    if t_s > end_s:
+        return end_s, (
+            f" (logged {t_s - end_s:.3f} s after the last fix, at boot time {boot_s:.3f} s)"
+        )
     return t_s, ""
 
 
@@ -347,8 +373,9 @@ def _events(flight: ImportedFlight, projection: LocalProjection, track: UavTrack
         )
     ]
     events += [Event(0.0, "import_skipped", line, "warning") for line in flight.skipped]
+    events += [Event(0.0, "import_warning", line, "warning") for line in flight.warnings]
     events += [Event(0.0, "import_note", line) for line in flight.notes]
-    utc0 = flight.fixes.gps_unix_s[0]
+    utc0 = flight.gps_unix_at_t0_s
     events.append(
         Event(
             0.0,
@@ -459,7 +486,7 @@ def _config(
     for i, extra in enumerate(f for f in flight.input_files if f != flight.path):
         provenance[f"input_file_{i + 2}"] = extra.name
         provenance[f"input_sha256_{i + 2}"] = file_sha256(extra)
-    utc0 = flight.fixes.gps_unix_s[0]
+    utc0 = flight.gps_unix_at_t0_s
     if math.isfinite(utc0):
         provenance["gps_utc_at_t0"] = utc_text(float(utc0))
     return MissionConfig(

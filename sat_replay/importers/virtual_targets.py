@@ -17,7 +17,8 @@ UAV's recorded position.
   ``target_id, x_m, y_m, vx_mps, vy_mps``), and optionally ``t`` / ``appears_s`` (when the target
   enters). JSON: a list of objects, or an object with a ``targets`` list. Positions are used as
   given; the sensor is Table 3.2's (FOV 150 m, R = 5 I m^2, 2 Hz), the filter step 0.1 s, and the
-  targets move at constant velocity (no process noise).
+  targets move at constant velocity (no process noise). A file holds at most
+  ``MAX_FILE_TARGETS`` targets, each value within ``FILE_LIMITS``.
 
 The sensor runs on the mission-time grid k * sensor_period_s (a multiple of the filter step, as
 the simulator does, so a Kalman bank stepped at dt_s can fuse every scan) at the UAV position
@@ -39,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from sat_replay.importers.errors import TargetSpecError
+from sat_replay.importers.plausible import MAX_FLIGHT_S
 from sat_replay.mission.world import rng_stream
 from sat_replay.models.sensor import FovSensor
 from sat_replay.models.target import NcvTargets
@@ -50,6 +52,11 @@ MAX_FIX_GAP_S = 2.0
 """No scan between two fixes further apart than this (s)."""
 FILE_DEFAULTS = {"fov_radius_m": 150.0, "r_m2": 5.0, "sensor_period_s": 0.5, "dt_s": 0.1}
 """Sensor of a target file: Table 3.2 (FOV 150 m, R = 5 I m^2, 2 Hz), filter step 0.1 s."""
+MAX_FILE_TARGETS = 1000
+"""Targets a target file may hold: the sensor is simulated for each at every step."""
+FILE_LIMITS = {"id": 2.0**32 - 1, "x": 1e6, "y": 1e6, "vx": 1e3, "vy": 1e3, "t": MAX_FLIGHT_S}
+"""Largest magnitude of each value of a target file: ids are unsigned 32-bit in the log,
+positions within 1000 km of the origin, speeds under 1000 m/s, entry within one flight."""
 
 
 @dataclass(frozen=True)
@@ -119,23 +126,28 @@ def resolve_targets(
 
     Raises TargetSpecError for an unknown name or an unreadable file.
     """
-    from sat_replay.scenarios import SCENARIOS
-
     if fov_radius_m is not None and not (math.isfinite(fov_radius_m) and fov_radius_m > 0):
         raise TargetSpecError(f"--fov must be a positive number of metres, got {fov_radius_m}")
-    if spec in SCENARIOS:
+    setup = check_targets_spec(spec)
+    if setup is None:
         setup = _scenario_targets(spec, track_xy_m, seed)
-    else:
-        path = Path(spec)
-        if not path.is_file():
-            known = ", ".join(sorted(SCENARIOS))
-            raise TargetSpecError(
-                f"--targets {spec!r}: neither a scenario ({known}) nor a target file"
-            )
-        setup = _file_targets(path)
     if fov_radius_m is not None:
         setup = replace(setup, fov_radius_m=float(fov_radius_m))
     return setup
+
+
+def check_targets_spec(spec: str) -> TargetSetup | None:
+    """The targets of a target file ``spec``, None for a scenario name (placed under a flight
+    by :func:`resolve_targets`). Raises TargetSpecError for an unknown name or a bad file."""
+    from sat_replay.scenarios import SCENARIOS
+
+    if spec in SCENARIOS:
+        return None
+    path = Path(spec)
+    if not path.is_file():
+        known = ", ".join(sorted(SCENARIOS))
+        raise TargetSpecError(f"--targets {spec!r}: neither a scenario ({known}) nor a target file")
+    return _file_targets(path)
 
 
 def fit_to_flight(
@@ -232,6 +244,10 @@ def _file_targets(path: Path) -> TargetSetup:
         raise TargetSpecError(f"{path}: not a readable target file ({exc})") from None
     if not rows:
         raise TargetSpecError(f"{path}: no targets in the file")
+    if len(rows) > MAX_FILE_TARGETS:
+        raise TargetSpecError(
+            f"{path}: {len(rows)} targets, more than the {MAX_FILE_TARGETS} a file may hold"
+        )
     targets = tuple(_target_row(path, i, row) for i, row in enumerate(rows, start=1))
     ids = [t.target_id for t in targets]
     if len(set(ids)) != len(ids):
@@ -260,8 +276,11 @@ def _target_row(path: Path, line: int, row: Mapping[str, object]) -> VirtualTarg
             raise TargetSpecError(
                 f"{path}: target {line}: {key} is not a number: {raw!r}"
             ) from None
-        if not math.isfinite(number):
-            raise TargetSpecError(f"{path}: target {line}: {key} must be finite")
+        if not abs(number) <= FILE_LIMITS[key]:
+            raise TargetSpecError(
+                f"{path}: target {line}: {key} must be finite and within "
+                f"±{FILE_LIMITS[key]:g}, got {raw!r}"
+            )
         return number
 
     target_id = value("id", None)

@@ -51,12 +51,13 @@ def test_every_fault_is_dropped_once_under_its_reason() -> None:
     rows[15, 0] = rows[13, 0] - 0.05  # time_backwards
     lons, lats, _ = GEOD.fwd(rows[20, 2], rows[20, 1], 90.0, 800.0)
     rows[20, 1:] = (lats, lons)  # jump: a one-fix spike 800 m east
+    rows[25, 0] = float(2**63 - 1) * 1e-6  # bad_time: a TimeUS of 2^63 - 1
     kept, dropped = clean_fixes(_records(rows, fix_ok), max_speed_mps=120.0)
     assert set(dropped) == set(DROP_REASONS)
     expected = {r: 1 for r in DROP_REASONS}
     assert dropped == expected
-    assert len(kept) == 40 - 7
-    bad = {3, 5, 7, 9, 12, 15, 20}
+    assert len(kept) == 40 - 8
+    bad = {3, 5, 7, 9, 12, 15, 20, 25}
     assert np.array_equal(kept.boot_s, np.delete(rows[:, 0], sorted(bad)))
     assert np.all(np.diff(kept.boot_s) > 0)
 
