@@ -37,5 +37,10 @@ lint: $(STAMP)
 
 check: lint test
 
+# The fuzz tests with a larger budget: SAT_REPLAY_FUZZ_EXAMPLES examples of each.
+SAT_REPLAY_FUZZ_EXAMPLES ?= 300
+fuzz: $(STAMP)
+	SAT_REPLAY_FUZZ_EXAMPLES=$(SAT_REPLAY_FUZZ_EXAMPLES) $(BIN)/python -m pytest -q -m fuzz
+
 clean:
 	rm -rf $(VENV) build *.egg-info

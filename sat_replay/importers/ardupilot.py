@@ -19,7 +19,9 @@ CSV dump        <name>GPS<...>.csv / sibling POS    (none: GPS course)       (no
 The format is told by the file's first bytes, not its name: a DataFlash log starts with the FMT
 header bytes 0xA3 0x95, a .tlog with an 8-byte timestamp and then a MAVLink v1 (0xFE) or v2
 (0xFD) start byte; a ``.csv`` is a dump. A ``.bin``, ``.tlog`` or ``.csv`` whose bytes are of
-another format is refused with a message saying what the file looks like.
+another format is refused with a message saying what the file looks like; a ``.bin`` or
+``.tlog`` whose first bytes are of no known format is read as its name says (a log damaged at
+its start).
 
 A corrupt or truncated file is read as far as it goes: the bytes no record covers (corrupt
 data, a record cut off at the end) and the messages with a bad checksum are reported in
@@ -59,8 +61,8 @@ def detect_format(path: Path) -> str:
     promised = FORMAT_OF_SUFFIX.get(path.suffix.lower())
     if found is None and promised == "dataflash-csv":
         return promised
-    if found is None and promised == "mavlink-tlog" and _other_format(head) is None:
-        return promised  # a .tlog damaged at its start: its reader says what it skips
+    if found is None and promised in ("mavlink-tlog", "dataflash-bin") and not _other_format(head):
+        return promised  # a log damaged at its start: its reader says what it skips
     if found is None:
         raise UnreadableFlightLogError(
             path,

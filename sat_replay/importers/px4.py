@@ -7,7 +7,9 @@ heading from ``vehicle_attitude`` (quaternion, NED: yaw is a true bearing); flig
 ``navigator_mission_item`` where logged; texts from the ULog logging messages.
 
 What pyulog prints about a damaged file is kept as the import's warnings
-(:mod:`~sat_replay.importers.library_output`), never shown on the command's own output.
+(:mod:`~sat_replay.importers.library_output`), never shown on the command's own output; where
+pyulog would read a damaged file for ever, it is stopped and the file refused
+(:mod:`~sat_replay.importers.guarded_file`).
 
 Boot time is ULog's ``timestamp`` (µs; in SITL this can be Unix time, which changes nothing:
 only differences are used). GPS UTC is ``time_utc_usec`` of the fix (0 while unknown).
@@ -43,6 +45,7 @@ from sat_replay.importers.errors import (
     NoPositionError,
     UnreadableFlightLogError,
 )
+from sat_replay.importers.guarded_file import GuardedFile, StalledReadError
 from sat_replay.importers.library_output import captured_output
 
 KIND = "px4"
@@ -95,11 +98,13 @@ def read_px4(
     with open(path, "rb") as f:
         if f.read(7) != ULOG_MAGIC:
             raise UnreadableFlightLogError(path, "not a ULog file (bad magic bytes)")
-    with captured_output() as printed:
+    with captured_output() as printed, GuardedFile(path) as file:
         try:
             from pyulog import ULog
 
-            ulog = ULog(str(path), TOPICS, disable_str_exceptions=True)
+            ulog = ULog(file, TOPICS, disable_str_exceptions=True)
+        except StalledReadError as exc:
+            raise UnreadableFlightLogError(path, f"not a readable ULog file: {exc}") from None
         except Exception as exc:  # pyulog raises bare exceptions on damaged headers
             raise UnreadableFlightLogError(path, f"not a readable ULog file ({exc})") from None
     data = {(d.name, d.multi_id): d.data for d in ulog.data_list}
