@@ -14,8 +14,8 @@ size that get no further than the furthest byte read before is a loop, and
 from __future__ import annotations
 
 import io
-from pathlib import Path
-from types import TracebackType
+import os
+from typing import BinaryIO
 
 STALL_READS = 200_000
 """Reads in a row that reach no byte further than read before, on top of the file's size in
@@ -34,13 +34,14 @@ class StalledReadError(Exception):
 
 
 class GuardedFile(io.RawIOBase):
-    """``path`` opened for reading; ``read`` raises :class:`StalledReadError` (see the module
-    docstring). ``seek``, ``tell`` and ``close`` are the file's own."""
+    """A binary ``file`` opened for reading, whose ``read`` raises :class:`StalledReadError`
+    (see the module docstring); ``seek`` and ``tell`` are the file's own. Closing it leaves
+    ``file`` open: its opener closes it."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, file: BinaryIO) -> None:
         super().__init__()
-        self._file = open(path, "rb")  # noqa: SIM115 -- closed in close()
-        self._limit = STALL_READS + Path(path).stat().st_size
+        self._file = file
+        self._limit = STALL_READS + os.fstat(file.fileno()).st_size
         self._furthest = 0
         self._stalled = 0
 
@@ -67,15 +68,3 @@ class GuardedFile(io.RawIOBase):
 
     def tell(self) -> int:
         return self._file.tell()
-
-    def close(self) -> None:
-        self._file.close()
-        super().close()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()

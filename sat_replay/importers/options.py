@@ -1,12 +1,50 @@
-"""The import options that do not depend on the log, checked before it is read."""
+"""The import options that do not depend on the log, with their ranges, checked before the log
+is read."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 from sat_replay.importers.errors import ImportOptionError
 from sat_replay.importers.virtual_targets import check_targets_spec
+from sat_replay.params import DIMENSIONLESS, Params, param
+from sat_replay.scenarios import fields
+
+MAX_SEED = 2**63 - 1
+"""Seeds are non-negative (numpy's seed sequences take no sign) and fit 64 bits."""
+OPTION_OF = {
+    "seed": "--seed",
+    "fov_radius_m": "--fov",
+    "start_s": "--start",
+    "end_s": "--end",
+}
+
+
+@dataclass(frozen=True)
+class ImportOptions(Params):
+    """The numbers of ``sat-replay import`` that are the user's, not the log's."""
+
+    owner = "import"
+
+    seed: int = param(
+        0, "seed of the virtual targets and the sensor noise", DIMENSIONLESS, min=0, max=MAX_SEED
+    )
+    fov_radius_m: float = fields.fov_radius_m(150.0)
+    start_s: float = param(
+        0.0, "start of the window imported, after the first valid fix", "s", min=0.0
+    )
+    end_s: float = param(
+        math.inf, "end of the window imported, after the first valid fix", "s", allow_inf=True
+    )
+
+    def validate(self) -> None:
+        if not self.end_s >= self.start_s:
+            self.fail("end_s", f"must be at or after --start ({self.start_s:g} s)")
+
+    def fail(self, key: str, why: str) -> None:
+        raise ImportOptionError(OPTION_OF[key], why)
 
 
 def check_import_options(
@@ -21,17 +59,14 @@ def check_import_options(
 
     Raises ImportOptionError or TargetSpecError naming the option.
     """
-    if not (math.isfinite(start_s) and start_s >= 0.0):
-        raise ImportOptionError("--start", f"must be a finite number of s >= 0, got {start_s}")
-    if end_s is not None and not end_s >= start_s:  # NaN is neither
-        raise ImportOptionError("--end", f"must be at or after --start ({start_s:g} s): {end_s}")
-    if seed < 0:
-        raise ImportOptionError("--seed", f"must be >= 0, got {seed}")
-    if fov_radius_m is not None:
-        if targets is None:
-            raise ImportOptionError("--fov", "needs --targets (the FOV is the simulated sensor's)")
-        if not (math.isfinite(fov_radius_m) and fov_radius_m > 0):
-            raise ImportOptionError("--fov", f"must be a positive number of m, got {fov_radius_m}")
+    if fov_radius_m is not None and targets is None:
+        raise ImportOptionError("--fov", "needs --targets (the FOV is the simulated sensor's)")
+    ImportOptions(
+        seed=seed,
+        fov_radius_m=ImportOptions.fov_radius_m if fov_radius_m is None else fov_radius_m,
+        start_s=start_s,
+        end_s=math.inf if end_s is None else end_s,
+    )
     if targets is not None:
         check_targets_spec(targets)
 

@@ -21,12 +21,14 @@ import math
 
 import numpy as np
 
+from sat_replay.scenarios.fields import MAX_DURATION_S
+
 LATITUDE_RANGE_DEG = (-90.0, 90.0)
 LONGITUDE_RANGE_DEG = (-180.0, 180.0)
 ALTITUDE_RANGE_M = (-500.0, 10_000.0)
 """Altitude above mean sea level, m: the Dead Sea shore is at -430 m, Everest at 8849 m."""
-MAX_FLIGHT_S = 48.0 * 3600.0
-"""The longest flight one log is taken to hold, s."""
+MAX_FLIGHT_S = MAX_DURATION_S
+"""The longest flight one log is taken to hold, s: a day, the longest mission there is."""
 UTC_RANGE_S = (315964800.0, 4102444800.0)
 """1980-01-06 (the GPS epoch) to 2100-01-01, as Unix seconds."""
 

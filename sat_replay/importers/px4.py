@@ -98,11 +98,11 @@ def read_px4(
     with open(path, "rb") as f:
         if f.read(7) != ULOG_MAGIC:
             raise UnreadableFlightLogError(path, "not a ULog file (bad magic bytes)")
-    with captured_output() as printed, GuardedFile(path) as file:
+    with captured_output() as printed, open(path, "rb") as file:
         try:
             from pyulog import ULog
 
-            ulog = ULog(file, TOPICS, disable_str_exceptions=True)
+            ulog = ULog(GuardedFile(file), TOPICS, disable_str_exceptions=True)
         except StalledReadError as exc:
             raise UnreadableFlightLogError(path, f"not a readable ULog file: {exc}") from None
         except Exception as exc:  # pyulog raises bare exceptions on damaged headers

@@ -237,9 +237,11 @@ def test_import_refuses_an_output_that_is_the_dump_read_beside_the_input(
 @pytest.mark.parametrize(
     ("options", "needle"),
     [
-        (["--seed", "-1", "--targets", "ny-alesund"], "--seed: must be >= 0"),
+        (["--seed", "-1", "--targets", "ny-alesund"], "--seed: must be in [0, "),
+        (["--seed", str(2**63)], "--seed: must be in [0, "),
         (["--fov", "30"], "--fov: needs --targets"),
-        (["--fov", "nan", "--targets", "ny-alesund"], "--fov: must be a positive"),
+        (["--fov", "nan", "--targets", "ny-alesund"], "--fov: must be a finite number"),
+        (["--fov", "6000", "--targets", "ny-alesund"], "--fov: must be in (0, 5000] m"),
         (["--targets", "no-such-scenario"], "--targets 'no-such-scenario'"),
         (["--start", "nan"], "--start: must be a finite"),
         (["--start", "10", "--end", "5"], "--end: must be at or after --start"),
@@ -247,7 +249,19 @@ def test_import_refuses_an_output_that_is_the_dump_read_beside_the_input(
         (["--max-speed", "0"], "--max-speed"),
         (["--position", "ekf"], "--position"),
     ],
-    ids=["seed", "fov-alone", "fov-nan", "targets", "start", "end", "origin", "speed", "source"],
+    ids=[
+        "seed-negative",
+        "seed-huge",
+        "fov-alone",
+        "fov-nan",
+        "fov-huge",
+        "targets",
+        "start",
+        "end",
+        "origin",
+        "speed",
+        "source",
+    ],
 )
 def test_options_are_refused_before_the_log_is_read(
     tmp_path: Path,
@@ -441,7 +455,7 @@ print(json.dumps(peaks))
 @pytest.mark.slow
 def test_the_memory_of_the_largest_imports_stays_bounded(shared_data: Path, tmp_path: Path) -> None:
     """Peak RSS of one process importing the largest inputs in turn (the whole .bin, .tlog and
-    ULogs, the 17 000-row POS dump, and the 2^63 - 1 mutant with targets): about 200 MB here,
+    ULogs, the 17 000-row POS dump, and the 2^63 - 1 mutant with targets): about 150 MB here,
     most of it the libraries; 1 GB is only a safety net."""
     mutant = _csv_flight(tmp_path, shared_data, 300, TimeUS=str(2**63 - 1))
     csv = shared_data / "flights/arduplane_p23_csv/bin_parser_GPS.csv"
