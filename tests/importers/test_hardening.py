@@ -32,7 +32,10 @@ from sat_replay.importers.errors import ImportOptionError, UnreadableFlightLogEr
 from sat_replay.importers.origin import parse_origin
 from sat_replay.importers.plausible import ALTITUDE_RANGE_M
 from sat_replay.log import mcapfile
+from sat_replay.log.errors import LogWriteError
 from sat_replay.log.reader import MissionReader
+from sat_replay.log.writer import MissionWriter
+from sat_replay.types import UavState
 from tests.importers.mutations import csv_seeds
 from tests.importers.outcomes import (
     SENTINEL,
@@ -125,6 +128,37 @@ def test_records_timed_outside_the_flight_are_left_out_and_those_after_it_end_at
 
 
 # --- outputs ----------------------------------------------------------------------------------
+
+
+def test_an_import_failing_while_it_writes_leaves_no_partial_log_under_the_output_name(
+    shared_data: Path,
+    tmp_path: Path,
+    capfd: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Without --targets, an import refused while writing (a value the log cannot store) exited
+    2 but left the log written so far under the output's name."""
+    source = _csv_flight(tmp_path, shared_data)
+    real = MissionWriter.write_uav_state
+    written = {"n": 0}
+
+    def refuse_the_500th(self: MissionWriter, state: UavState) -> None:
+        written["n"] += 1
+        if written["n"] == 500:
+            raise LogWriteError(self.path, "/uav/0/state: a value the log cannot store")
+        real(self, state)
+
+    monkeypatch.setattr(MissionWriter, "write_uav_state", refuse_the_500th)
+    for existing in (False, True):
+        out = tmp_path / "out.mcap"
+        if existing:
+            with_sentinel(out)
+        written["n"] = 0
+        outcome = run_import(import_argv("ardupilot", source, out), capfd)
+        assert outcome.code == 2 and "cannot store" in outcome.err
+        assert out.exists() == existing and not (tmp_path / "out.mcap.partial").exists()
+        if existing:
+            assert out.read_bytes() == SENTINEL
 
 
 def _fail_after(calls: int):
