@@ -53,7 +53,8 @@ class ParamSpec:
     choices: tuple[ParamValue, ...] = ()
     """The only valid values (strings, or integers such as the boat's 1 or 3 UAVs)."""
     allow_inf: bool = False
-    """+inf is a meaningful value (e.g. 'never'); NaN is never one."""
+    """+inf is a meaningful value (e.g. 'never', 'open-ended'), valid whatever ``max`` is; NaN
+    is never one."""
 
     def rule(self) -> str:
         """The valid values in words, e.g. ``> 0 s`` or ``in [1000, 2200] m``."""
@@ -160,6 +161,8 @@ def _number_check(spec: ParamSpec, value: Any) -> str:
 
 
 def _in_range(spec: ParamSpec, v: float) -> bool:
+    if spec.allow_inf and v == math.inf:
+        return True
     if spec.min is not None and (v < spec.min or (spec.min_open and v == spec.min)):
         return False
     return not (spec.max is not None and (v > spec.max or (spec.max_open and v == spec.max)))

@@ -10,6 +10,7 @@ replay refuses.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,12 +134,16 @@ _ORIGIN_FIELDS = ("latitude_deg", "longitude_deg", "altitude_m")
 
 def check_config_fields(config: MissionConfig, source: str | Path) -> None:
     """Raise LogContentError naming ``source`` and the field when the seed, the duration or
-    the origin of ``config`` is out of its range (NaN, infinite, negative, past a day...)."""
+    the origin of ``config`` is out of its range (NaN, infinite but for a live recording,
+    negative, past a day...)."""
     o = config.origin
+    duration_s = config.duration_s
+    if config.source.startswith("live:") and duration_s == math.inf:
+        duration_s = 0.0  # a live flight recorded until stopped: its end is its last message
     try:
         MissionFields(
             seed=config.seed,
-            duration_s=config.duration_s,
+            duration_s=duration_s,
             latitude_deg=o.latitude_deg,
             longitude_deg=o.longitude_deg,
             altitude_m=o.altitude_m,

@@ -119,9 +119,10 @@ class World:
 
 
 def _world_problem(w: World) -> str:
-    if not (_positive(w.dt_s) and math.isfinite(w.duration_s) and w.duration_s >= 0):
+    # duration_s = +inf is a live mission recorded until stopped: it keeps no per-step arrays
+    if not (_positive(w.dt_s) and w.duration_s >= 0):  # also refuses NaN
         return f"dt_s must be > 0 and duration_s >= 0, got {w.dt_s!r} and {w.duration_s!r}"
-    if w.duration_s / w.dt_s > MAX_STEPS:
+    if math.isfinite(w.duration_s) and w.duration_s / w.dt_s > MAX_STEPS:
         return (
             f"duration_s / dt_s must be at most {MAX_STEPS} steps, got "
             f"{w.duration_s:g} / {w.dt_s:g}"

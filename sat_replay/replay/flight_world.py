@@ -64,10 +64,12 @@ class FlightParams(Params):
     dt_s: float = fields.dt_s(0.1)
     duration_s: float = param(
         0.0,
-        "the flight's length (the configuration's duration_s)",
+        "the flight's length (the configuration's duration_s; +inf: a live flight recorded "
+        "without --duration)",
         "s",
         min=0.0,
         max=fields.MAX_DURATION_S,
+        allow_inf=True,
     )
     targets_count: int = param(0, "virtual targets", DIMENSIONLESS, min=0, max=MAX_TARGETS)
     targets_scenario: str = param(

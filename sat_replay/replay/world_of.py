@@ -28,11 +28,15 @@ def is_imported(config: MissionConfig) -> bool:
     return config.source.startswith("import:") or config.scenario == "import"
 
 
+def is_live(config: MissionConfig) -> bool:
+    return config.source.startswith("live:")
+
+
 def world_of(config: MissionConfig, flight: Sequence[UavState] = ()) -> World:
     """The world the mission flew in: the scenario's builder on the recorded parameters and the
     recorded seed's world stream; for an imported flight, built from its parameters and the
     recorded ``flight``; for a live recording, from its parameters."""
-    if config.source.startswith("live:"):
+    if is_live(config):
         from sat_replay.live.world import live_world
 
         return live_world(config)
@@ -71,6 +75,14 @@ def log_bounds(path: Path, config: MissionConfig) -> Bounds:
     """Where and when the messages of the log at ``path`` may lie, from its configuration
     alone (checked as :func:`log_world` does): an imported flight's area is its flight's, so
     its bounds are around the origin."""
+    if is_live(config):  # real vehicles, by system id; recorded until stopped when +inf
+        log_world(path, config)
+        end_s = (
+            config.duration_s
+            if config.duration_s <= fields.MAX_DURATION_S
+            else fields.MAX_DURATION_S
+        )
+        return Bounds.of_flight(end_s, MAX_TARGETS)
     if not is_imported(config):
         return Bounds.of_world(log_world(path, config), config.duration_s)
     check_config_fields(config, path)

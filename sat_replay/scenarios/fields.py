@@ -3,6 +3,7 @@ range written once, and the checks that join them."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from sat_replay.mission.world import MAX_STEPS
@@ -100,7 +101,7 @@ def check_time_steps(
         )
     if duration_s < dt_s:
         params.fail("duration_s", f"must be at least dt_s ({dt_s:g} s), got {duration_s:g}")
-    if duration_s / dt_s > MAX_STEPS:
+    if math.isfinite(duration_s) and duration_s / dt_s > MAX_STEPS:  # +inf: a live flight
         params.fail(
             "dt_s",
             f"must be at least duration_s / {MAX_STEPS} ({duration_s / MAX_STEPS:g} s for "
