@@ -3,6 +3,7 @@
 
 from sat_replay.params import DIMENSIONLESS, param
 from sat_replay.planning.contract import (
+    LazyFactory,
     Planner,
     PlannerFactory,
     PlannerParameterError,
@@ -11,6 +12,7 @@ from sat_replay.planning.contract import (
 
 __all__ = [
     "DIMENSIONLESS",
+    "LazyFactory",
     "Planner",
     "PlannerFactory",
     "PlannerParameterError",

@@ -12,6 +12,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from planners.baselines.factories import LAWNMOWER
 from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
 from planners.baselines.params import LawnmowerParams
 from sat_replay.types import Area, Plan, Waypoint, WorldSnapshot
@@ -33,10 +34,10 @@ def lawnmower_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Wayp
 
 
 class LawnmowerPlanner:
-    name = "lawnmower"
-    version = "1.0.0"
-    description = "Straight-line patrol along parallel lanes (base case 1, Fig. 5.8)"
-    oracle = False
+    name = LAWNMOWER.name
+    version = LAWNMOWER.version
+    description = LAWNMOWER.description
+    oracle = LAWNMOWER.oracle
     Params: ClassVar[type[LawnmowerParams]] = LawnmowerParams
 
     def __init__(self, params: LawnmowerParams, rng: np.random.Generator) -> None:

@@ -14,6 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from planners.baselines.factories import LOOP
 from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
 from planners.baselines.params import LoopParams
 from sat_replay.types import Area, Plan, Waypoint, WorldSnapshot
@@ -32,12 +33,10 @@ def loop_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]
 
 
 class LoopPlanner:
-    name = "loop"
-    version = "1.0.0"
-    description = (
-        "Looping patrol of paired lanes, racetrack after racetrack (base case 2, Fig. 5.9)"
-    )
-    oracle = False
+    name = LOOP.name
+    version = LOOP.version
+    description = LOOP.description
+    oracle = LOOP.oracle
     Params: ClassVar[type[LoopParams]] = LoopParams
 
     def __init__(self, params: LoopParams, rng: np.random.Generator) -> None:

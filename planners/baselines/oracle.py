@@ -31,6 +31,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from planners.baselines.factories import ORACLE
 from planners.baselines.params import OracleParams
 from planners.sat.intercept import intercept_batch
 from sat_replay.observers.wrap import periodic_delta
@@ -145,10 +146,10 @@ def best_sequence(
 
 
 class OraclePlanner:
-    name = "oracle"
-    version = "1.0.0"
-    description = "Perfect-information case (5.7.3): all visiting orders by (5.36), sees the truth"
-    oracle = True
+    name = ORACLE.name
+    version = ORACLE.version
+    description = ORACLE.description
+    oracle = ORACLE.oracle
     Params: ClassVar[type[OracleParams]] = OracleParams
 
     def __init__(self, params: OracleParams, rng: np.random.Generator) -> None:

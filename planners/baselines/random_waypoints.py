@@ -11,15 +11,16 @@ from typing import ClassVar
 
 import numpy as np
 
+from planners.baselines.factories import RANDOM
 from planners.baselines.params import RandomParams
 from sat_replay.types import Plan, SolverStats, UavPlan, Waypoint, WorldSnapshot
 
 
 class RandomWaypointPlanner:
-    name = "random"
-    version = "1.0.0"
-    description = "Random waypoints in the area, renewed on arrival or after 50 s (base case 3)"
-    oracle = False
+    name = RANDOM.name
+    version = RANDOM.version
+    description = RANDOM.description
+    oracle = RANDOM.oracle
     Params: ClassVar[type[RandomParams]] = RandomParams
 
     def __init__(self, params: RandomParams, rng: np.random.Generator) -> None:

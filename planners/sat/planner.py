@@ -71,6 +71,7 @@ from planners.routing.pctsp.problem import (
     path_problem,
 )
 from planners.sat.budget import Budget, distance_limit, moving_nodes
+from planners.sat.factory import SAT
 from planners.sat.nodes import (
     CellNodes,
     ObjectNode,
@@ -128,10 +129,10 @@ def _xy(points: np.ndarray) -> tuple[Vec, ...]:
 
 
 class SatPlanner:
-    name = "sat"
-    version = "1.0.0"
-    description = "Ch. 5 search and track: mPCTSP + cycle traversal + trail + OCP (Fig. 5.4)"
-    oracle = False
+    name = SAT.name
+    version = SAT.version
+    description = SAT.description
+    oracle = SAT.oracle
     Params: ClassVar[type[SatParams]] = SatParams
 
     def __init__(self, params: SatParams, rng: np.random.Generator) -> None:

@@ -32,6 +32,7 @@ from planners.ocp.horizon import estimated_horizon_s
 from planners.ocp.problem import OcpInstance, TrackingParams, intervals_for, tracking_instance
 from planners.ocp.result import OcpSolution
 from planners.ocp.solve import STRATEGIES, solve
+from planners.tracking.factory import TRACKING_OCP
 from planners.tracking.params import TrackingOcpParams
 from sat_replay.angles import wrap_pi
 from sat_replay.types import (
@@ -58,13 +59,10 @@ class _Previous:
 class TrackingOcpPlanner:
     """Receding-horizon tracking OCP of Chapter 4 for one UAV (see the module docstring)."""
 
-    name: ClassVar[str] = "tracking-ocp"
-    version: ClassVar[str] = "1.0.0"
-    description: ClassVar[str] = (
-        "Chapter 4 tracking OCP (4.4)-(4.7) in a receding horizon: one UAV reduces the "
-        "position uncertainty of every track; CasADi/IPOPT, warm-started"
-    )
-    oracle: ClassVar[bool] = False
+    name = TRACKING_OCP.name
+    version = TRACKING_OCP.version
+    description = TRACKING_OCP.description
+    oracle = TRACKING_OCP.oracle
     Params: ClassVar[type[TrackingOcpParams]] = TrackingOcpParams
 
     def __init__(self, params: TrackingOcpParams, rng: np.random.Generator) -> None:

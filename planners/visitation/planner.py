@@ -20,6 +20,7 @@ from typing import ClassVar
 import numpy as np
 
 from planners.geometry.dubins import dubins_distances_to_points, dubins_path_to_point, sample_path
+from planners.visitation.factory import VISITATION
 from planners.visitation.milp import (
     VisitationInfeasible,
     VisitationProblem,
@@ -49,10 +50,10 @@ def kept_icebergs(tracks: tuple[TrackEstimate, ...], fraction: float) -> list[Tr
 
 
 class VisitationPlanner:
-    name = "visitation"
-    version = "1.0.0"
-    description = "Ch. 3 MILP target visitation (MTZ) for several UAVs, Dubins first legs"
-    oracle = False
+    name = VISITATION.name
+    version = VISITATION.version
+    description = VISITATION.description
+    oracle = VISITATION.oracle
     Params: ClassVar[type[VisitationParams]] = VisitationParams
 
     def __init__(self, params: VisitationParams, rng: np.random.Generator) -> None:

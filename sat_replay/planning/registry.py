@@ -1,13 +1,15 @@
 """Planner registry: plug-ins found through the ``sat_replay.planners`` entry-point group.
 
 ``sat_replay`` never imports a planner module by name; everything goes through here, so a
-user's own planner package replays against the same logs as the built-in ones.
+user's own planner package replays against the same logs as the built-in ones. An entry point
+is named after its planner (``sat = "planners.sat.factory:SAT"``): :func:`get` loads only the
+entry point it is asked for, :func:`installed` loads them all.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 
 from sat_replay.errors import PlannerError
 from sat_replay.planning.contract import PlannerFactory
@@ -25,6 +27,10 @@ class UnknownPlannerError(PlannerError):
         )
 
 
+class PlannerEntryPointError(PlannerError):
+    """An entry point whose factory is not named after it."""
+
+
 @dataclass(frozen=True)
 class PlannerInfo:
     name: str
@@ -34,24 +40,28 @@ class PlannerInfo:
     entry_point: str
 
 
-def _load_all() -> dict[str, tuple[PlannerInfo, PlannerFactory]]:
-    found: dict[str, tuple[PlannerInfo, PlannerFactory]] = {}
-    for ep in entry_points(group=GROUP):
-        factory = ep.load()
-        info = PlannerInfo(
-            name=factory.name,
-            version=factory.version,
-            description=factory.description,
-            oracle=bool(getattr(factory, "oracle", False)),
-            entry_point=ep.value,
+def _load(ep: EntryPoint) -> tuple[PlannerInfo, PlannerFactory]:
+    factory = ep.load()
+    name = getattr(factory, "name", None)
+    if name != ep.name:
+        raise PlannerEntryPointError(
+            f"entry point {ep.name!r} = {ep.value!r} (group {GROUP}) names planner {name!r}; "
+            "an entry point takes its planner's name"
         )
-        found[info.name] = (info, factory)
-    return found
+    info = PlannerInfo(
+        name=factory.name,
+        version=factory.version,
+        description=factory.description,
+        oracle=bool(getattr(factory, "oracle", False)),
+        entry_point=ep.value,
+    )
+    return info, factory
 
 
 def installed() -> list[tuple[PlannerInfo, PlannerFactory]]:
     """Every installed planner with its factory, sorted by name."""
-    return sorted(_load_all().values(), key=lambda pair: pair[0].name)
+    found = {ep.name: ep for ep in entry_points(group=GROUP)}
+    return [_load(found[name]) for name in sorted(found)]
 
 
 def available() -> list[PlannerInfo]:
@@ -66,13 +76,13 @@ def parse_ref(ref: str) -> tuple[str, str | None]:
 
 
 def get(ref: str) -> tuple[PlannerInfo, PlannerFactory]:
-    """The planner factory for ``NAME[@VERSION]``; refuses a version that is not installed."""
+    """The planner factory for ``NAME[@VERSION]``, loading only its own entry point; refuses
+    a name or a version that is not installed (and then lists what is)."""
     name, version = parse_ref(ref)
-    found = _load_all()
-    known = [f"{i.name}@{i.version}" for i, _ in sorted(found.values(), key=lambda p: p[0].name)]
-    if name not in found:
-        raise UnknownPlannerError(name, version, known)
-    info, factory = found[name]
-    if version is not None and version != info.version:
-        raise UnknownPlannerError(name, version, known)
-    return info, factory
+    found = [ep for ep in entry_points(group=GROUP) if ep.name == name]
+    if found:
+        info, factory = _load(found[-1])
+        if version is None or version == info.version:
+            return info, factory
+    known = [f"{i.name}@{i.version}" for i in available()]
+    raise UnknownPlannerError(name, version, known)
