@@ -5,8 +5,8 @@ seen by a simulated sensor from the recorded flight (as in the Ny-Ålesund trial
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from sat_replay.importers.base import DEFAULT_MAX_SPEED_MPS, ImportedFlight
 from sat_replay.importers.errors import (
     FlightImportError,
     FlightLogNotFoundError,
@@ -16,10 +16,11 @@ from sat_replay.importers.errors import (
     UnknownKindError,
     UnreadableFlightLogError,
 )
-from sat_replay.importers.to_mission import ImportSummary, write_mission
+from sat_replay.importers.options import DEFAULT_MAX_SPEED_MPS, KINDS, POSITION_SOURCES
 
-KINDS = ("ardupilot", "px4")
-POSITION_SOURCES = ("gps", "nav")
+if TYPE_CHECKING:
+    from sat_replay.importers.base import ImportedFlight
+    from sat_replay.importers.to_mission import ImportSummary, write_mission
 
 
 def read_flight(
@@ -53,7 +54,22 @@ def read_flight(
     return read_px4(path, position_source=position_source, max_speed_mps=max_speed_mps)
 
 
+def __getattr__(name: str) -> Any:
+    # The flight model and the mission writer load numpy and the simulator: imported on first
+    # use, so that the package's options (KINDS, ...) stay light to read.
+    if name == "ImportedFlight":
+        from sat_replay.importers.base import ImportedFlight
+
+        return ImportedFlight
+    if name in ("ImportSummary", "write_mission"):
+        from sat_replay.importers import to_mission
+
+        return getattr(to_mission, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
+    "DEFAULT_MAX_SPEED_MPS",
     "KINDS",
     "POSITION_SOURCES",
     "FlightImportError",

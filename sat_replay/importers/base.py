@@ -39,6 +39,7 @@ import numpy as np
 
 from sat_replay.angles import wrap_pi
 from sat_replay.geodesy import local_radii_m
+from sat_replay.importers.options import DEFAULT_MAX_SPEED_MPS
 
 DROP_REASONS = (
     "not_finite",
@@ -49,9 +50,6 @@ DROP_REASONS = (
     "time_backwards",
     "jump",
 )
-DEFAULT_MAX_SPEED_MPS = 120.0
-"""Speed above which a fix-to-fix step is a glitch: three times a fast small UAV (40 m/s), far
-below a GNSS jump of hundreds of metres between 5 Hz fixes."""
 JUMP_CONFIRM_FIXES = 5
 """Consecutive self-consistent fixes that confirm a step in the track as real."""
 
