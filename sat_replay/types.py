@@ -15,8 +15,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:  # numpy is imported by the methods that use it: reading a log needs none
+    import numpy as np
 
 Vec2 = tuple[float, float]
 
@@ -35,6 +37,8 @@ class UavState:
 
     @property
     def position(self) -> np.ndarray:
+        import numpy as np
+
         return np.array([self.x_m, self.y_m])
 
     @property
@@ -99,18 +103,26 @@ class TrackEstimate:
 
     @property
     def mean_array(self) -> np.ndarray:
+        import numpy as np
+
         return np.asarray(self.mean, dtype=float)
 
     @property
     def covariance_matrix(self) -> np.ndarray:
+        import numpy as np
+
         return np.asarray(self.covariance, dtype=float).reshape(4, 4)
 
     @property
     def position(self) -> np.ndarray:
+        import numpy as np
+
         return np.asarray(self.mean[:2], dtype=float)
 
     @property
     def velocity(self) -> np.ndarray:
+        import numpy as np
+
         return np.asarray(self.mean[2:], dtype=float)
 
     @property
@@ -171,10 +183,14 @@ class ProbabilityGrid:
 
     @property
     def array(self) -> np.ndarray:
+        import numpy as np
+
         return np.asarray(self.values, dtype=float).reshape(self.ny, self.nx)
 
     def cell_centres(self) -> np.ndarray:
         """(nx*ny, 2) cell centres in the order of ``values``."""
+        import numpy as np
+
         ix, iy = np.meshgrid(np.arange(self.nx), np.arange(self.ny))
         x = self.origin_x_m + (ix.ravel() + 0.5) * self.cell_size_m
         y = self.origin_y_m + (iy.ravel() + 0.5) * self.cell_size_m
@@ -353,6 +369,8 @@ class SensorModel:
 
     @property
     def r_matrix(self) -> np.ndarray:
+        import numpy as np
+
         return np.asarray(self.r_m2, dtype=float).reshape(2, 2)
 
 
@@ -376,6 +394,8 @@ class ObserverModel:
 
     @property
     def q_matrix(self) -> np.ndarray:
+        import numpy as np
+
         return np.asarray(self.q, dtype=float).reshape(4, 4)
 
 

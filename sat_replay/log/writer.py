@@ -23,7 +23,6 @@ from types import TracebackType
 from typing import Any
 
 from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap_protobuf.schema import build_file_descriptor_set
 
 import sat_replay
 from sat_replay.geodesy import LocalProjection
@@ -288,6 +287,9 @@ class MissionWriter:
             raise LogWriteError(self.path, "write after close")
         schema_id = self._schema_ids.get(kind)
         if schema_id is None:
+            # mcap_protobuf loads the mcap library's writer: only a log being written needs it
+            from mcap_protobuf.schema import build_file_descriptor_set
+
             message_class = MESSAGE_CLASSES[kind]
             schema_id = self._file.add_schema(
                 message_class.DESCRIPTOR.full_name,
