@@ -1,13 +1,22 @@
 """The ``sat-replay`` application: one typer app; each command family lives in its own module
-and registers itself here. Known errors become one line on stderr and exit code 2."""
+and registers itself here. Known errors become one line on stderr and exit code 2.
+
+Start-up is kept short: a command module imports only typer and what its help texts read, and
+imports its machinery when the command runs; running a command registers only the module that
+declares it (:data:`COMMAND_MODULES`), ``--help`` registers them all (tests/cli/test_startup.py
+keeps both so).
+"""
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
+from typing import Annotated
 
 import typer
 
+import sat_replay
 from sat_replay.errors import SatReplayError
 
 app = typer.Typer(
@@ -17,6 +26,55 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"sat-replay {sat_replay.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_print_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Plan, record and replay UAV search-and-track missions."""
+
+
+COMMAND_MODULES: dict[str, str] = {
+    "campaign": "campaign_commands",
+    "import": "import_commands",
+    "info": "log_commands",
+    "doctor": "log_commands",
+    "recover": "log_commands",
+    "planners": "planner_commands",
+    "replay": "replay_commands",
+    "compare": "replay_commands",
+    "check": "replay_commands",
+    "scenarios": "scenario_commands",
+    "simulate": "sim_commands",
+    "demo": "sim_commands",
+    "view": "view_commands",
+}
+"""The module of :mod:`sat_replay.cli` that declares each command. A command missing here
+still runs: its name is unknown, so every module is registered."""
+
+
+def _register_command(argv: list[str]) -> None:
+    """Register the module of the command ``argv`` names, or every module when it names none
+    (``--help``) or one not in :data:`COMMAND_MODULES`. The app's own options take no values,
+    so the command is the first argument that is not an option."""
+    name = next((arg for arg in argv if not arg.startswith("-")), None)
+    module = COMMAND_MODULES.get(name or "")
+    if module is None:
+        _register_commands()
+    else:
+        importlib.import_module(f"sat_replay.cli.{module}")
 
 
 def _register_commands() -> None:
@@ -35,7 +93,7 @@ def _register_commands() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     os.environ.setdefault("RERUN_ANALYTICS", "0")  # never phone home from the tool
-    _register_commands()
+    _register_command(sys.argv[1:] if argv is None else argv)
     try:
         app(args=argv, standalone_mode=True)
     except SatReplayError as exc:

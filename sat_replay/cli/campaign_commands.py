@@ -3,55 +3,17 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
-from rich.table import Table
 
-from sat_replay.campaign.plot import plot_campaign, summarize, varying_axes
-from sat_replay.campaign.runner import CampaignCallbacks, run_campaign
-from sat_replay.campaign.spec import CampaignSpec, parse_axes, parse_planner_params
-from sat_replay.campaign.store import load_results, select_campaign
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.errors import ParameterError
 
-err_console = Console(stderr=True)
-
-
-class _ProgressBar(CampaignCallbacks):
-    """A rich progress bar over the runs, with the count of failed runs."""
-
-    def __init__(self, progress: Progress) -> None:
-        self.progress = progress
-        self.task = progress.add_task("campaign", total=None, failed=0)
-        self.failed = 0
-
-    def on_start(self, total: int, skipped: int) -> None:
-        note = f" ({skipped} already done)" if skipped else ""
-        self.progress.update(self.task, total=total, description=f"campaign{note}")
-
-    def on_result(self, row: Mapping[str, Any]) -> None:
-        self.failed += row["error"] is not None
-        self.progress.update(self.task, advance=1, failed=self.failed)
-        if self.progress.disable:
-            return
-        what = f"[red]failed: {row['error']}" if row["error"] else f"H = {row['score_H']:.3f}"
-        self.progress.console.log(
-            f"{row['planner']} {row['setting']} run {row['run']}: {what}", highlight=False
-        )
+if TYPE_CHECKING:
+    from sat_replay.campaign.spec import CampaignSpec
 
 
 @app.command("campaign")
@@ -104,6 +66,24 @@ def campaign_command(
 ) -> None:
     """Fly every (planner, setting, run) of a grid through Dask and stream one row per run to
     a Parquet folder; the same world seed for every planner in a (setting, run) pair."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from sat_replay.campaign.plot import plot_campaign, varying_axes
+    from sat_replay.campaign.runner import run_campaign
+    from sat_replay.campaign.spec import CampaignSpec, parse_axes, parse_planner_params
+    from sat_replay.campaign.store import load_results, select_campaign
+    from sat_replay.cli.campaign_progress import ProgressBar
+    from sat_replay.errors import ParameterError
+
+    err_console = Console(stderr=True)
     if scheduler is not None and workers is not None:
         raise ParameterError("--workers sizes the local cluster; it cannot go with --scheduler")
     names = tuple(p.strip() for p in planners.split(",") if p.strip())
@@ -135,7 +115,7 @@ def campaign_command(
             retry_failed=retry_failed,
             log_dir=logs,
             batch_rows=batch,
-            callbacks=_ProgressBar(progress),
+            callbacks=ProgressBar(progress),
         )
     frame = select_campaign(load_results(out), spec)
     x = plot_x or _default_x(frame, spec)
@@ -157,6 +137,8 @@ def campaign_command(
 
 
 def _default_x(frame: Any, spec: CampaignSpec) -> str:
+    from sat_replay.campaign.plot import varying_axes
+
     varying = varying_axes(frame, spec.axis_keys) if not frame.is_empty() else []
     if varying:
         return varying[0]
@@ -166,6 +148,11 @@ def _default_x(frame: Any, spec: CampaignSpec) -> str:
 def _print_table(frame: Any, x: str) -> None:
     if frame.is_empty() or x not in frame.columns:
         return
+    from rich.console import Console
+    from rich.table import Table
+
+    from sat_replay.campaign.plot import summarize
+
     stats = summarize(frame, x)
     table = Table("planner", x, "runs", "failed", "H mean", "H std", title="score H (5.35)")
     for row in stats.iter_rows(named=True):

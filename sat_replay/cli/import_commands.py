@@ -10,10 +10,8 @@ import typer
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.importers import KINDS, POSITION_SOURCES, read_flight, write_mission
-from sat_replay.importers.base import DEFAULT_MAX_SPEED_MPS, crop
 from sat_replay.importers.errors import ImportOptionError, UnknownKindError
-from sat_replay.importers.origin import parse_origin
+from sat_replay.importers.options import DEFAULT_MAX_SPEED_MPS, KINDS, POSITION_SOURCES
 
 
 @app.command("import")
@@ -73,6 +71,10 @@ def import_command(
 ) -> None:
     """Import a real flight into a mission log (UAV track, modes, mission items) and optionally
     fly virtual targets under it, as the Ny-Ålesund trial did (3.7)."""
+    from sat_replay.importers import read_flight, write_mission
+    from sat_replay.importers.base import crop
+    from sat_replay.importers.origin import parse_origin
+
     if kind not in KINDS:
         raise UnknownKindError(kind, KINDS)
     if position not in POSITION_SOURCES:

@@ -10,12 +10,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.log import recovery
 
 LogArg = Annotated[Path, typer.Argument(help="An MCAP mission log.", show_default=False)]
 
@@ -26,10 +23,15 @@ def info_command(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """What a mission log holds: topics and counts, duration, scenario, planner."""
-    info = recovery.inspect(log)
+    from sat_replay.log.recovery import inspect
+
+    info = inspect(log)
     if as_json:
         typer.echo(json_text(info.to_json()))
         return
+    from rich.console import Console
+    from rich.table import Table
+
     console = Console()
     state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"
     console.print(f"[bold]{info.path}[/]: {state}")
@@ -48,7 +50,9 @@ def info_command(
 @app.command("doctor")
 def doctor_command(log: LogArg) -> None:
     """Check a mission log. Exit 0 healthy, 1 damaged (says what), 2 not a mission log."""
-    report = recovery.doctor(log)
+    from sat_replay.log.recovery import doctor
+
+    report = doctor(log)
     if report.healthy:
         typer.echo(f"healthy: {report.path} ({report.messages_checked} messages checked)")
         return
@@ -66,7 +70,9 @@ def recover_command(
     force: Annotated[bool, typer.Option("--force", help="Replace OUT if it exists.")] = False,
 ) -> None:
     """Write a complete log with every message that can still be read from IN."""
-    report = recovery.recover(input_log, output_log, overwrite=force)
+    from sat_replay.log.recovery import recover
+
+    report = recover(input_log, output_log, overwrite=force)
     last = "-" if report.last_good_t_s is None else f"{report.last_good_t_s:.3f} s"
     salvaged = f" ({report.messages_salvaged} from a chunk cut short)" * bool(
         report.messages_salvaged

@@ -3,21 +3,21 @@
 from __future__ import annotations
 
 from dataclasses import asdict
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.cli.params_table import params_table
-from sat_replay.params import Params
-from sat_replay.planning import registry
-from sat_replay.planning.contract import PlannerFactory
+
+if TYPE_CHECKING:
+    from sat_replay.params import Params
+    from sat_replay.planning.contract import PlannerFactory
 
 
 def _params_type(factory: PlannerFactory) -> type[Params] | None:
+    from sat_replay.params import Params
+
     found = getattr(factory, "Params", None)
     return found if isinstance(found, type) and issubclass(found, Params) else None
 
@@ -29,6 +29,8 @@ def planners_command(
 ) -> None:
     """List the installed planners (name, version, description) and their parameters (name,
     type, default, unit, valid range, doc)."""
+    from sat_replay.planning import registry
+
     installed = registry.installed()
     if as_json:
         rows: list[dict[str, Any]] = []
@@ -37,6 +39,11 @@ def planners_command(
             rows.append({**asdict(info), "params": params_type.describe() if params_type else []})
         typer.echo(json_text(rows))
         return
+    from rich.console import Console
+    from rich.table import Table
+
+    from sat_replay.cli.params_table import params_table
+
     console = Console()
     table = Table("name", "version", "oracle", "parameters", "description")
     for info, factory in installed:

@@ -6,21 +6,21 @@ import math
 import sys
 from dataclasses import asdict
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import polars as pl
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.replay.check import check_baseline
-from sat_replay.replay.compare import compare_missions, per_replan_differences
-from sat_replay.replay.engine import replay
-from sat_replay.scenarios.base import parse_assignments
+
+if TYPE_CHECKING:
+    import polars as pl
+    from rich.table import Table
 
 
 def _frame_table(title: str, frame: pl.DataFrame) -> Table:
+    from rich.table import Table
+
     table = Table(title=title)
     for col in frame.columns:
         table.add_column(col)
@@ -31,6 +31,8 @@ def _frame_table(title: str, frame: pl.DataFrame) -> Table:
 
 def transposed_table(title: str, frame: pl.DataFrame) -> Table:
     """One column per mission, one row per metric: fits a terminal for any number of metrics."""
+    from rich.table import Table
+
     table = Table(title=title)
     table.add_column("")
     for name in frame["log"].to_list():
@@ -64,6 +66,12 @@ def replay_command(
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
     """Replay a recorded mission with another planner (open or closed loop)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from sat_replay.replay.engine import replay
+    from sat_replay.scenarios.base import parse_assignments
+
     result = replay(log, planner, out, mode, parse_assignments(set_), replan, horizon)
     summary = result.summary()
     summary["out"] = str(out)
@@ -95,6 +103,10 @@ def compare_command(
 ) -> None:
     """A side-by-side table of the missions' metrics, and per-replan differences when the logs
     fly the same mission."""
+    from rich.console import Console
+
+    from sat_replay.replay.compare import compare_missions, per_replan_differences
+
     missions = compare_missions(logs)
     replans = per_replan_differences(logs)
     if as_json:
@@ -121,6 +133,11 @@ def check_command(
 ) -> None:
     """Regression gate: exit 1 when the candidate scores worse than the recorded planner by more
     than the tolerance on any log."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from sat_replay.replay.check import check_baseline
+
     if not baseline.is_dir():
         print(f"sat-replay: error: {baseline}: not a folder of mission logs", file=sys.stderr)
         raise typer.Exit(2)

@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import typer
-from rich.console import Console
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.cli.params_table import params_table
-from sat_replay.scenarios import SCENARIOS
 
 
 @app.command("scenarios")
@@ -17,7 +14,9 @@ def scenarios_command(
 ) -> None:
     """List the scenarios with their parameters (name, type, default, unit, valid range, doc),
     which ``--set key=value`` changes."""
-    scenarios = [SCENARIOS[name] for name in sorted(SCENARIOS)]
+    from sat_replay.scenarios import NAMES, get_scenario
+
+    scenarios = [get_scenario(name) for name in NAMES]
     if as_json:
         rows = [
             {
@@ -30,6 +29,10 @@ def scenarios_command(
         ]
         typer.echo(json_text(rows))
         return
+    from rich.console import Console
+
+    from sat_replay.cli.params_table import params_table
+
     console = Console()
     for s in scenarios:
         title = f"{s.name}: {s.description} (default planner: {s.default_planner})"

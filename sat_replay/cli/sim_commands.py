@@ -4,30 +4,31 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.mission.run import PreparedMission, prepare, run_prepared
-from sat_replay.scenarios import SCENARIOS
-from sat_replay.scenarios.base import parse_assignments
+from sat_replay.scenarios import NAMES as SCENARIO_NAMES
 
-err_console = Console(stderr=True)
+if TYPE_CHECKING:
+    from sat_replay.mission.run import PreparedMission
 
 
 def run_with_progress(mission: PreparedMission, out: Path | None, quiet: bool) -> dict[str, Any]:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from sat_replay.mission.run import run_prepared
+
     duration = mission.world.duration_s
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
         TimeElapsedColumn(),
-        console=err_console,
+        console=Console(stderr=True),
         disable=quiet or not sys.stderr.isatty(),
         transient=True,
     ) as progress:
@@ -47,6 +48,9 @@ def run_with_progress(mission: PreparedMission, out: Path | None, quiet: bool) -
 
 
 def print_summary(title: str, summary: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
     table = Table(title=title, show_header=False)
     for key, value in summary.items():
         if value in ([], None) and key in ("notes", "rrd", "log"):
@@ -57,7 +61,7 @@ def print_summary(title: str, summary: dict[str, Any]) -> None:
 
 @app.command("simulate")
 def simulate_command(
-    scenario: str = typer.Argument(..., help=f"One of: {', '.join(sorted(SCENARIOS))}."),
+    scenario: str = typer.Argument(..., help=f"One of: {', '.join(SCENARIO_NAMES)}."),
     planner: str | None = typer.Option(None, "--planner", help="Planner NAME[@VERSION]."),
     seed: int = typer.Option(0, "--seed", help="World seed (same seed, same log)."),
     duration: float | None = typer.Option(None, "--duration", help="Mission length in s."),
@@ -68,6 +72,9 @@ def simulate_command(
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Fly a simulated mission with a planner and record it to an MCAP mission log."""
+    from sat_replay.mission.run import prepare
+    from sat_replay.scenarios.base import parse_assignments
+
     mission = prepare(
         scenario,
         planner,
@@ -101,6 +108,10 @@ def demo_command(
     """The main job on embedded defaults: fly a ``sat`` mission (Table 5.1) with the lawnmower
     base case, replay it closed-loop with the search-and-track planner on the same world, print
     the comparison and write a Rerun recording of both side by side."""
+    from rich.console import Console
+
+    from sat_replay.cli.replay_commands import transposed_table
+    from sat_replay.mission.run import prepare
     from sat_replay.replay.compare import compare_missions
     from sat_replay.replay.engine import replay
     from sat_replay.views.recording import write_recording
@@ -117,8 +128,6 @@ def demo_command(
     result = replay(recorded, candidate, replayed, mode="closed")
     print_summary(f"2. closed-loop replay of the same world with {candidate}", result.summary())
     frame = compare_missions([recorded, replayed])
-    from sat_replay.cli.replay_commands import transposed_table
-
     Console().print(transposed_table("3. comparison", frame))
     write_recording([recorded, replayed], rrd, names=[DEMO_RECORDED, candidate.partition("@")[0]])
     typer.echo(f"logs: {recorded}, {replayed}; inspect with: sat-replay info {recorded}")
