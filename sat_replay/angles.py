@@ -7,9 +7,10 @@ Headings are counter-clockwise from the x axis (east), as everywhere in the proj
 from __future__ import annotations
 
 import math
-from typing import overload
+from typing import TYPE_CHECKING, overload
 
-import numpy as np
+if TYPE_CHECKING:  # numpy is imported for arrays only: a float needs none of it
+    import numpy as np
 
 TAU = 2.0 * math.pi
 """A full turn, rad."""
@@ -31,6 +32,8 @@ def wrap_pi(angle_rad: float | np.ndarray) -> float | np.ndarray:
     if isinstance(angle_rad, float | int):
         wrapped = math.remainder(angle_rad, TAU)
         return math.pi if wrapped == -math.pi else wrapped
+    import numpy as np
+
     out = np.fmod(np.asarray(angle_rad, dtype=float), TAU)
     out = np.where(out > math.pi, out - TAU, out)
     return np.where(out <= -math.pi, out + TAU, out)

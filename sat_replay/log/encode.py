@@ -13,14 +13,13 @@ see ``schemas/trailer.proto``.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from foxglove_schemas_protobuf.Grid_pb2 import Grid as FoxGrid
 from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix as FoxLocationFix
 from foxglove_schemas_protobuf.Log_pb2 import Log as FoxLog
 from google.protobuf.message import Message
 
-from sat_replay.geodesy import LocalProjection
 from sat_replay.log import wire
 from sat_replay.log.fix import GeoFix, fix_fields
 from sat_replay.log.pb import (
@@ -43,6 +42,9 @@ from sat_replay.types import (
     TruthSet,
     UavState,
 )
+
+if TYPE_CHECKING:  # pyproj: reading a log needs no projection
+    from sat_replay.geodesy import LocalProjection
 
 FRAME_ID = wire.GRID_FRAME_ID
 """Foxglove frame of the local planar frame (x east, y north): "map"."""

@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from sat_replay.angles import bearing_from_heading
-from sat_replay.geodesy import LocalProjection
 from sat_replay.types import UavState
+
+if TYPE_CHECKING:  # pyproj: reading a log needs no projection
+    from sat_replay.geodesy import LocalProjection
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,6 @@ from typing import Any
 from mcap.well_known import MessageEncoding, SchemaEncoding
 
 import sat_replay
-from sat_replay.geodesy import LocalProjection
 from sat_replay.log import topics, wire
 from sat_replay.log.config_json import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_to_json
 from sat_replay.log.encode import DOMAIN_TYPES, MESSAGE_CLASSES, NS_PER_S, Encoder, time_ns
@@ -73,6 +72,8 @@ class MissionWriter:
         write_fix: bool = True,
         write_foxglove_grid: bool = True,
     ) -> None:
+        from sat_replay.geodesy import LocalProjection  # pyproj: for writing, not for reading
+
         self.path = Path(path)
         self.config = config
         try:
