@@ -10,14 +10,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
-from sat_replay.log import recovery
-from sat_replay.log.digest import content_digest
-from sat_replay.log.errors import LogError
 
 LogArg = Annotated[Path, typer.Argument(help="An MCAP mission log.", show_default=False)]
 
@@ -29,10 +24,15 @@ def info_command(
 ) -> None:
     """What a mission log holds: topics and counts, duration, scenario, planner; with --json
     also the digest of its deterministic content (docs/log-format.md, Determinism)."""
-    info = recovery.inspect(log)
+    from sat_replay.log.recovery import inspect
+
+    info = inspect(log)
     if as_json:
         typer.echo(json_text({**info.to_json(), **_digest(log)}))
         return
+    from rich.console import Console
+    from rich.table import Table
+
     console = Console()
     state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"
     console.print(f"[bold]{info.path}[/]: {state}")
@@ -51,6 +51,9 @@ def info_command(
 def _digest(log: Path) -> dict[str, str | None]:
     """``digest``: the SHA-256 of the log's deterministic content, or None (and why, in
     ``digest_error``) when a message cannot be read."""
+    from sat_replay.log.digest import content_digest
+    from sat_replay.log.errors import LogError
+
     try:
         return {"digest": content_digest(log)}
     except LogError as exc:
@@ -60,7 +63,9 @@ def _digest(log: Path) -> dict[str, str | None]:
 @app.command("doctor")
 def doctor_command(log: LogArg) -> None:
     """Check a mission log. Exit 0 healthy, 1 damaged (says what), 2 not a mission log."""
-    report = recovery.doctor(log)
+    from sat_replay.log.recovery import doctor
+
+    report = doctor(log)
     if report.healthy:
         typer.echo(f"healthy: {report.path} ({report.messages_checked} messages checked)")
         return
@@ -78,7 +83,9 @@ def recover_command(
     force: Annotated[bool, typer.Option("--force", help="Replace OUT if it exists.")] = False,
 ) -> None:
     """Write a complete log with every message that can still be read from IN."""
-    report = recovery.recover(input_log, output_log, overwrite=force)
+    from sat_replay.log.recovery import recover
+
+    report = recover(input_log, output_log, overwrite=force)
     last = "-" if report.last_good_t_s is None else f"{report.last_good_t_s:.3f} s"
     salvaged = f" ({report.messages_salvaged} from a chunk cut short)" * bool(
         report.messages_salvaged

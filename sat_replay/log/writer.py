@@ -23,10 +23,8 @@ from types import TracebackType
 from typing import Any
 
 from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap_protobuf.schema import build_file_descriptor_set
 
 import sat_replay
-from sat_replay.geodesy import LocalProjection
 from sat_replay.log import topics, wire
 from sat_replay.log.config_json import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_to_json
 from sat_replay.log.encode import DOMAIN_TYPES, MESSAGE_CLASSES, NS_PER_S, Encoder, time_ns
@@ -76,6 +74,8 @@ class MissionWriter:
         write_fix: bool = True,
         write_foxglove_grid: bool = True,
     ) -> None:
+        from sat_replay.geodesy import LocalProjection  # pyproj: for writing, not for reading
+
         self.path = Path(path)
         self.config = config
         try:
@@ -316,6 +316,9 @@ class MissionWriter:
             raise LogWriteError(self.path, "write after close")
         schema_id = self._schema_ids.get(kind)
         if schema_id is None:
+            # mcap_protobuf loads the mcap library's writer: only a log being written needs it
+            from mcap_protobuf.schema import build_file_descriptor_set
+
             message_class = MESSAGE_CLASSES[kind]
             schema_id = self._file.add_schema(
                 message_class.DESCRIPTOR.full_name,
