@@ -53,6 +53,8 @@ COMMAND_MODULES: dict[str, str] = {
     "doctor": "log_commands",
     "recover": "log_commands",
     "planners": "planner_commands",
+    "record": "record_commands",
+    "sim-vehicle": "record_commands",
     "replay": "replay_commands",
     "compare": "replay_commands",
     "check": "replay_commands",

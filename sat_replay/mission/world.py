@@ -13,14 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sat_replay.errors import SatReplayError
+from sat_replay.mission.limits import MAX_MAP_CELLS, MAX_STEPS
 from sat_replay.types import Area, GeoOrigin, ObserverModel, ParamValue, Platform, SensorModel
-
-MAX_STEPS = 1_000_000
-"""Steps of dt in a mission at most (a day at dt = 0.1 s is 864 000): the loop's work and its
-log grow with the steps, so a configuration asking for more is refused, not run for days."""
-MAX_MAP_CELLS = 1_000_000
-"""Cells of the probability map at most (the area over FOV-sized cells): a map is a few arrays
-of this many floats, stepped every ``map_step_s``."""
 
 
 class WorldError(SatReplayError):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from sat_replay.mission.world import MAX_STEPS
+from sat_replay.mission.limits import MAX_STEPS
 from sat_replay.params import DIMENSIONLESS, Params, param
 
 MAX_DURATION_S = 86400.0
