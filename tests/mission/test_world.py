@@ -24,7 +24,8 @@ def world() -> World:
     [
         ({"dt_s": 1e-9}, "at most 1000000 steps"),
         ({"dt_s": float("nan")}, "dt_s must be > 0"),
-        ({"duration_s": float("inf")}, "duration_s >= 0"),
+        ({"duration_s": float("nan")}, "duration_s >= 0"),
+        ({"duration_s": -1.0}, "duration_s >= 0"),
         ({"fov_radius_m": 0.0}, "fov_radius_m must be a positive number"),
         ({"speed_mps": float("nan")}, "speed_mps"),
         ({"fov_radius_m": 0.5}, "cells (at most"),
@@ -36,6 +37,10 @@ def world() -> World:
 def test_a_world_no_mission_can_fly_is_refused(world: World, changes: dict, words: str) -> None:
     with pytest.raises(WorldError, match="world: .*" + words.replace("(", r"\(")):
         replace(world, **changes)
+
+
+def test_an_open_ended_world_is_a_live_mission_recorded_until_stopped(world: World) -> None:
+    assert replace(world, duration_s=float("inf")).duration_s == float("inf")
 
 
 def test_a_scenario_is_refused_more_steps_than_a_mission_may_have() -> None:
