@@ -20,13 +20,17 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/sat-replay demo
 
-# The whole suite, slow tests included.
+# The whole suite, slow tests included: two workers (a test file each at a time), then the
+# real-time live-link tests on their own, so that no other test takes their core.
+PYTEST := $(BIN)/python -m pytest -q -p no:cacheprovider
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(PYTEST) -n 2 --dist loadfile -m "not live"
+	$(PYTEST) -m live
 
 # The edit loop: everything but the tests marked slow.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(PYTEST) -n 2 --dist loadfile -m "not slow and not live"
+	$(PYTEST) -m "live and not slow"
 
 # Lint, format, types, and the generated protobuf modules against their .proto files.
 lint: $(STAMP)
