@@ -329,6 +329,18 @@ class MissionConfig:
 
 
 @dataclass(frozen=True)
+class MissionEnd:
+    """How a mission ended: at ``t_s`` of its planned ``duration_s`` (s of mission time), cut
+    short or not, and why (``reason``: the signal that stopped it, "SIGINT", ...; "" for a
+    mission that ran its course). Stored in the log's ``sat_replay.mission_end`` record."""
+
+    cut_short: bool
+    t_s: float
+    duration_s: float
+    reason: str = ""
+
+
+@dataclass(frozen=True)
 class Platform:
     """The UAVs' flight envelope: the Dubins model's constant speed U and turn-rate limit u_lim
     (1.2)-(1.3)."""

@@ -12,6 +12,7 @@ import pulp
 from highspy import _core
 
 from planners.lp.model import INF, CutRow, LpOutcome, MipOutcome, NewColumn
+from sat_replay import stop
 
 
 class SparseRow(Protocol):
@@ -55,7 +56,8 @@ def change_highs_col_bounds(
 
 
 def new_quiet_highs() -> highspy.Highs:
-    """A ``highspy.Highs`` with ``output_flag`` off *before* anything can log.
+    """A ``highspy.Highs`` with ``output_flag`` off *before* anything can log, whose solves
+    end on a stop request (:func:`interrupt_on_stop`).
 
     ``highspy.Highs()`` prints the HiGHS banner on stdout as it is built (its constructor enables
     callbacks before any option can be set), which would corrupt JSON printed on stdout. This
@@ -71,11 +73,20 @@ def new_quiet_highs() -> highspy.Highs:
             for i in range(int(highspy.cb.HighsCallbackType.kCallbackMax) + 1)
         ]
         h.enableCallbacks()
-        return h
     except (AttributeError, TypeError):  # pragma: no cover - depends on the highspy version
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
-        return h
+    for interrupts in (h.cbSimplexInterrupt, h.cbIpmInterrupt, h.cbMipInterrupt):
+        interrupts.subscribe(interrupt_on_stop)
+    return h
+
+
+def interrupt_on_stop(event: highspy.highs.HighsCallbackEvent) -> None:
+    """HiGHS's interrupt callback (simplex, interior point, MIP): ends the solve (model status
+    kInterrupt) once a stop is requested (:mod:`sat_replay.stop`: Ctrl-C, SIGTERM). Python
+    runs inside it, so a signal's handler runs during a long solve too."""
+    if stop.requested():
+        event.interrupt()
 
 
 def _model_status(status: highspy.HighsModelStatus) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Mapping
@@ -18,6 +19,7 @@ from planners.ocp.problem import OcpInstance, OcpModel
 from planners.ocp.result import OcpSolution, SolveStats, Trajectory
 from planners.ocp.shooting import transcribe_multiple_shooting
 from planners.ocp.structured import stage_functions, transcribe_structured
+from sat_replay import stop
 
 Transcribe = Callable[[OcpModel, int], TranscribedNlp]
 
@@ -136,6 +138,49 @@ STRATEGIES: dict[str, Strategy] = {
 }
 
 
+class _StopOnRequest(ca.Callback):
+    """IPOPT's iteration callback: returns 1, which ends the solve (User_Requested_Stop),
+    once a stop is requested (:mod:`sat_replay.stop`: Ctrl-C, SIGTERM). Python runs inside
+    it, so a signal's handler runs at the next iteration even in a long solve."""
+
+    def __init__(self, n_x: int, n_g: int, n_p: int) -> None:
+        ca.Callback.__init__(self)
+        self._sizes = {"x": n_x, "lam_x": n_x, "g": n_g, "lam_g": n_g, "p": n_p, "lam_p": n_p}
+        self.construct(f"stop_on_request_{n_x}_{n_g}_{n_p}", {})
+
+    def get_n_in(self) -> int:
+        return int(ca.nlpsol_n_out())
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return str(ca.nlpsol_out(i))
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        return ca.Sparsity.scalar() if name == "f" else ca.Sparsity.dense(self._sizes[name])
+
+    def eval(self, arg: Any) -> list[int]:
+        return [1 if stop.requested() else 0]
+
+
+@functools.cache
+def _stop_callback(n_x: int, n_g: int, n_p: int) -> _StopOnRequest:
+    """One callback per NLP size, kept alive here (CasADi holds no reference to it)."""
+    return _StopOnRequest(n_x, n_g, n_p)
+
+
+def ipopt_stop_option(nlp: Mapping[str, Any]) -> dict[str, Any]:
+    """The nlpsol option that makes an IPOPT solve of ``nlp`` (a dict of x, f, g and maybe p)
+    end within an iteration of a stop request; its status is then "interrupted"."""
+    n_x, n_g, n_p = (int(nlp[k].numel()) if k in nlp else 0 for k in ("x", "g", "p"))
+    return {"iteration_callback": _stop_callback(n_x, n_g, n_p)}
+
+
 def _options_key(opts: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
     return tuple(sorted((k, repr(v)) for k, v in opts.items()))
 
@@ -157,7 +202,7 @@ def solver_for(
     t0 = time.perf_counter()
     opts = dict(options)
     if solver == "ipopt":
-        opts = {**IPOPT_BASE, **opts}
+        opts = {**IPOPT_BASE, **opts, **ipopt_stop_option(tn.nlp)}
     if tn.oracle and solver == "ipopt":
         opts = {**opts, **tn.oracle, "calc_lam_p": False, "calc_lam_x": False}
     if solver == "fatrop":
@@ -176,6 +221,7 @@ _IPOPT_STATUS = {
     "Maximum_CpuTime_Exceeded": "time_limit",
     "Maximum_WallTime_Exceeded": "time_limit",
     "Infeasible_Problem_Detected": "infeasible",
+    "User_Requested_Stop": "interrupted",  # a stop request (_StopOnRequest)
 }
 
 

@@ -46,7 +46,7 @@ import casadi as ca
 import numpy as np
 
 from planners.ocp.dubins_model import PathBounds, dubins_arc, dubins_rhs
-from planners.ocp.solve import ipopt_status
+from planners.ocp.solve import ipopt_status, ipopt_stop_option
 from planners.ocp.uncertainty import attraction_rhs
 
 MU_NUMERATOR = 6.0
@@ -227,7 +227,11 @@ def _nlp(
         g.append(ca.vertcat(Xk[0] + slack[k], Xk[0] - slack[k], Xk[1] + slack[k], Xk[1] - slack[k]))
     J += BOX_PENALTY_PER_M * ca.sum1(slack)
     nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g), "p": P}
-    options: dict[str, Any] = {**IPOPT_OPTIONS, "ipopt.max_wall_time": float(max_wall_s)}
+    options: dict[str, Any] = {
+        **IPOPT_OPTIONS,
+        "ipopt.max_wall_time": float(max_wall_s),
+        **ipopt_stop_option(nlp),  # ends the solve on a stop request (Ctrl-C, SIGTERM)
+    }
     return ca.nlpsol(f"sat_ocp_{n}_{n_intervals}", "ipopt", nlp, options), nx
 
 

@@ -6,6 +6,11 @@ Layout of ``OUT`` (e.g. ``results.parquet/``)::
     part-000001-3f2a9c1e.parquet       finished runs, one row each
     part-000002-77b0d4aa.parquet
     ...
+    .lock                              held (fcntl.flock) by the campaign writing OUT
+
+One campaign writes a folder at a time: :func:`locked_store` holds ``OUT/.lock`` from before it
+reads which runs are done until its last part is written, and a second campaign on the same
+folder (a second ``--resume``, say) is refused at once, so no run is flown twice.
 
 Why a folder of parts: Parquet has its footer at the end, so a single file cannot be appended
 to safely; a process killed while rewriting it would lose every finished run. Here each batch of
@@ -18,11 +23,14 @@ rows superseded by a ``--retry-failed`` resume.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import time
 import uuid
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +52,62 @@ _INT_METRICS = ("replans", "fallbacks")
 
 class CampaignStoreError(SatReplayError):
     """The output folder is not a campaign, or is another campaign than the one asked for."""
+
+
+class CampaignLockedError(CampaignStoreError):
+    """Another campaign is writing the output folder."""
+
+
+LOCK = ".lock"
+
+
+@contextmanager
+def locked_store(out: Path) -> Iterator[bool]:
+    """Hold the campaign lock of ``out`` (made if missing) for the block; yields whether this
+    call made the folder. Raises :class:`CampaignLockedError` at once when another process
+    holds it. A folder made here and left empty (a campaign that failed before its first
+    write) is removed again."""
+    made = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CampaignStoreError(f"--out {out}: cannot make the folder ({exc.strerror})") from None
+    fd = _lock(out / LOCK, out)
+    try:
+        yield made
+    finally:
+        if made and not any(p.name != LOCK for p in out.iterdir()):
+            with contextlib.suppress(OSError):
+                (out / LOCK).unlink()
+                out.rmdir()
+        os.close(fd)  # releases the lock
+
+
+def _lock(path: Path, out: Path) -> int:
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise CampaignStoreError(f"--out {out}: cannot lock it ({exc.strerror})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            os.close(fd)
+            by = f" (process {holder})" if holder.isdigit() else ""
+            raise CampaignLockedError(
+                f"--out {out} is being written by another campaign{by}; wait for it to end "
+                "or choose another --out"
+            ) from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:  # not removed by a campaign that just gave the folder up
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            return fd
+        os.close(fd)
 
 
 def _dtype(value: Any) -> pl.DataType:
@@ -98,7 +162,7 @@ def check_store(out: Path, spec: CampaignSpec, resume: bool) -> bool:
         raise CampaignStoreError(f"--out {out} is a file; a campaign writes a folder of parts")
     path = out / MANIFEST
     if not path.exists():
-        if out.exists() and any(out.iterdir()):
+        if out.exists() and any(p.name != LOCK for p in out.iterdir()):
             raise CampaignStoreError(f"--out {out} exists and is not a campaign folder")
         return False
     if not resume:

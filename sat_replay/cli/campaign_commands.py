@@ -21,7 +21,7 @@ from rich.progress import (
 from rich.table import Table
 
 from sat_replay.campaign.plot import plot_campaign, summarize, varying_axes
-from sat_replay.campaign.runner import CampaignCallbacks, run_campaign
+from sat_replay.campaign.runner import NO_WORKER_S, CampaignCallbacks, run_campaign
 from sat_replay.campaign.spec import CampaignSpec, parse_axes, parse_planner_params
 from sat_replay.campaign.store import load_results, select_campaign
 from sat_replay.cli.app import app
@@ -100,6 +100,14 @@ def campaign_command(
         typer.Option("--planner-param", help="PLANNER.key=value for one planner (repeat)."),
     ] = None,
     batch: Annotated[int, typer.Option("--batch", help="Rows per Parquet part file.")] = 10,
+    no_worker_timeout: Annotated[
+        float,
+        typer.Option(
+            "--no-worker-timeout",
+            help="End the campaign (naming the runs left) once the cluster has had no worker "
+            "for this many seconds.",
+        ),
+    ] = NO_WORKER_S,
     as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
     """Fly every (planner, setting, run) of a grid through Dask and stream one row per run to
@@ -136,6 +144,7 @@ def campaign_command(
             log_dir=logs,
             batch_rows=batch,
             callbacks=_ProgressBar(progress),
+            no_worker_s=no_worker_timeout,
         )
     frame = select_campaign(load_results(out), spec)
     x = plot_x or _default_x(frame, spec)

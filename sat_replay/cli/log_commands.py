@@ -6,6 +6,7 @@ log) are SatReplayErrors: ``sat_replay.cli.app.main`` prints them as one line an
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -31,8 +32,7 @@ def info_command(
         typer.echo(json_text(info.to_json()))
         return
     console = Console()
-    state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"
-    console.print(f"[bold]{info.path}[/]: {state}")
+    console.print(f"[bold]{info.path}[/]: {end_text(info)}", highlight=False)
     planner = f"{info.planner['name']} {info.planner['version']}" if info.planner else "-"
     console.print(f"scenario {info.scenario or '-'}, planner {planner}")
     span = "" if info.start_s is None else f" ({info.start_s:.3f} s to {info.end_s:.3f} s)"
@@ -43,6 +43,27 @@ def info_command(
     console.print(table)
     for problem in info.problems:
         console.print(f"[yellow]problem[/]: {problem}", highlight=False)
+
+
+def end_text(info: recovery.LogInfo) -> str:
+    """ "complete", or "cut short at 439 s of 600 s (stopped by SIGINT)"."""
+    if info.complete:
+        return "complete"
+    planned = info.planned_duration_s
+    of = "" if planned is None or not math.isfinite(planned) else f" of {_seconds(planned)}"
+    at = f"cut short at {_seconds(info.cut_short_at_s or 0.0)}{of}"
+    if not info.has_summary:
+        return (
+            f"[bold red]incomplete[/]: {at} ({recovery.NO_SUMMARY}; "
+            "`sat-replay recover` makes a complete log of it)"
+        )
+    why = info.cut_reason
+    why = f"stopped by {why}" if why.startswith("SIG") else why
+    return f"[bold red]{at}[/] ({why})"
+
+
+def _seconds(t_s: float) -> str:
+    return f"{round(t_s, 1):g} s"
 
 
 @app.command("doctor")

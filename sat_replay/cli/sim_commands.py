@@ -14,6 +14,7 @@ from rich.table import Table
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
 from sat_replay.mission.run import PreparedMission, prepare, run_prepared
+from sat_replay.outputs import check_output
 from sat_replay.scenarios import SCENARIOS
 from sat_replay.scenarios.base import parse_assignments
 
@@ -68,6 +69,7 @@ def simulate_command(
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Fly a simulated mission with a planner and record it to an MCAP mission log."""
+    check_output(out, what="--out")
     mission = prepare(
         scenario,
         planner,

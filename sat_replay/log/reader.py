@@ -43,9 +43,10 @@ from sat_replay.log.errors import (
     NotMcapError,
     NotMissionLogError,
 )
+from sat_replay.log.mission_end import MISSION_END_NAME, mission_end_from_metadata
 from sat_replay.log.scan import CHANNEL_ID, LOG_NS, ChunkError, ChunkRef, Problem, RawMessage
 from sat_replay.log.topics import TopicKind
-from sat_replay.types import MissionConfig
+from sat_replay.types import MissionConfig, MissionEnd
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,9 @@ class MissionReader:
                 )
             self._scanned = self._scan_chunks(schemas, channels)
         self.config: MissionConfig = self._config_from(metadata)
+        self.mission_end: MissionEnd | None = self._mission_end_from(metadata)
+        """How the mission ended, from its ``sat_replay.mission_end`` record (None: no record,
+        or one that does not read, which is then listed in the summary's problems)."""
         self._channels = {
             cid: _make_channel(ch, schemas.get(ch.schema_id)) for cid, ch in channels.items()
         }
@@ -327,13 +331,23 @@ class MissionReader:
     def _indexed_metadata(self, info: mscan.SummaryInfo) -> list[Metadata]:
         records = []
         for index in info.metadata_indexes:
-            if index.name != MISSION_METADATA_NAME:
+            if index.name not in (MISSION_METADATA_NAME, MISSION_END_NAME):
                 continue
             record = mscan.read_metadata_at(self._buf, index)
             if isinstance(record, Problem):
                 raise DamagedLogError(self.path, str(record))
             records.append(record)
         return records
+
+    def _mission_end_from(self, metadata: list[Metadata]) -> MissionEnd | None:
+        records = [m for m in metadata if m.name == MISSION_END_NAME]
+        if not records:
+            return None
+        try:
+            return mission_end_from_metadata(records[-1].metadata)
+        except ValueError as exc:
+            self._problems.append(Problem("malformed", None, str(exc)))
+            return None
 
     def _config_from(self, metadata: list[Metadata]) -> MissionConfig:
         mission = [m for m in metadata if m.name == MISSION_METADATA_NAME]

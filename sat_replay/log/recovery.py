@@ -1,6 +1,7 @@
 """Inspecting, checking and recovering mission logs, complete, cut short or damaged.
 
-- :func:`inspect`: what a log holds (counts, time span, scenario, planner, complete or not).
+- :func:`inspect`: what a log holds (counts, time span, scenario, planner), and whether its
+  mission ran its course or was cut short, when and why (:func:`end_status`).
 - :func:`doctor`: every structural check (magic, record framing, chunk CRCs and decompression,
   message indexes, data-section and summary CRCs, summary against data) and a decode of every
   message; healthy or damaged, saying what and where.
@@ -13,6 +14,7 @@
 from __future__ import annotations
 
 import contextlib
+import math
 import mmap
 import os
 import tempfile
@@ -49,13 +51,20 @@ from sat_replay.log.scan import (
     RawMessage,
 )
 from sat_replay.log.writer import DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_CHUNK_SPAN_S, LIBRARY
+from sat_replay.types import MissionConfig, MissionEnd
 
 _MAX_DECODE_PROBLEMS = 20
 
 
 @dataclass(frozen=True)
 class LogInfo:
-    """What :func:`inspect` reports (times in s of mission time)."""
+    """What :func:`inspect` reports (times in s of mission time).
+
+    ``complete``: the log has its summary and its mission ran its planned duration. Otherwise
+    it was cut short at ``cut_short_at_s`` of ``planned_duration_s``, for ``cut_reason``
+    (see :func:`end_status`); ``has_summary`` tells a log finished after a stop from one whose
+    recorder died first.
+    """
 
     path: str
     messages: int
@@ -67,6 +76,14 @@ class LogInfo:
     planner: dict[str, str] | None
     complete: bool
     problems: tuple[str, ...] = ()
+    has_summary: bool = True
+    planned_duration_s: float | None = None
+    cut_short_at_s: float | None = None
+    cut_reason: str = ""
+
+    @property
+    def status(self) -> str:
+        return "complete" if self.complete else "cut short"
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -79,8 +96,61 @@ class LogInfo:
             "scenario": self.scenario,
             "planner": None if self.planner is None else dict(self.planner),
             "complete": self.complete,
+            "status": self.status,
+            "has_summary": self.has_summary,
+            "planned_duration_s": _json_seconds(self.planned_duration_s),
+            "cut_short_at_s": self.cut_short_at_s,
+            "cut_reason": self.cut_reason,
             "problems": list(self.problems),
         }
+
+
+def _json_seconds(value: float | None) -> float | None:
+    """A duration for strict JSON: an endless one (a live recording's) is null."""
+    return value if value is None or math.isfinite(value) else None
+
+
+@dataclass(frozen=True)
+class EndStatus:
+    """Whether a mission log ran its course, or where and why it was cut short."""
+
+    complete: bool
+    cut_short_at_s: float | None
+    cut_reason: str
+
+
+NO_SUMMARY = "no summary: the recording ended before it finished the log"
+ENDS_EARLY = "the log ends before its planned duration"
+
+
+def end_status(
+    has_summary: bool,
+    end_s: float | None,
+    config: MissionConfig,
+    mission_end: MissionEnd | None,
+) -> EndStatus:
+    """Judge a log's end: a log without its summary is cut short at its last message; else its
+    ``sat_replay.mission_end`` record says; a log without one (written by an importer, or
+    recovered from a recording that was killed) is cut short when its last message comes more
+    than one time step (``dt_s``, at most 1 s) before the planned duration."""
+    last = 0.0 if end_s is None else end_s
+    if not has_summary:
+        return EndStatus(False, last, NO_SUMMARY)
+    if mission_end is not None:
+        if mission_end.cut_short:
+            return EndStatus(False, mission_end.t_s, mission_end.reason or "cut short")
+        return EndStatus(True, None, "")
+    planned = config.duration_s
+    if math.isfinite(planned) and last < planned - _step_s(config) - 1e-9 * max(1.0, planned):
+        return EndStatus(False, last, ENDS_EARLY)
+    return EndStatus(True, None, "")
+
+
+def _step_s(config: MissionConfig) -> float:
+    dt = config.params.get("dt_s")
+    if isinstance(dt, int | float) and not isinstance(dt, bool) and 0 < dt <= 1.0:
+        return float(dt)
+    return 1.0
 
 
 @dataclass(frozen=True)
@@ -123,6 +193,8 @@ def inspect(path: str | Path) -> LogInfo:
     with MissionReader(path) as reader:
         summary = reader.summary
         config = reader.config
+        mission_end = reader.mission_end
+    end = end_status(summary.complete, summary.end_s, config, mission_end)
     return LogInfo(
         path=str(path),
         messages=summary.messages,
@@ -132,8 +204,12 @@ def inspect(path: str | Path) -> LogInfo:
         topics=summary.topics,
         scenario=config.scenario,
         planner={"name": config.planner, "version": config.planner_version},
-        complete=summary.complete,
+        complete=end.complete,
         problems=summary.problems,
+        has_summary=summary.complete,
+        planned_duration_s=config.duration_s,
+        cut_short_at_s=end.cut_short_at_s,
+        cut_reason=end.cut_reason,
     )
 
 

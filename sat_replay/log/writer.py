@@ -32,11 +32,13 @@ from sat_replay.log.config_json import MISSION_METADATA_KEY, MISSION_METADATA_NA
 from sat_replay.log.encode import DOMAIN_TYPES, MESSAGE_CLASSES, NS_PER_S, Encoder, time_ns
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.mcapfile import Compression, McapFileWriter
+from sat_replay.log.mission_end import MISSION_END_NAME, mission_end_to_metadata
 from sat_replay.log.topics import TopicKind
 from sat_replay.types import (
     DetectionSet,
     Event,
     MissionConfig,
+    MissionEnd,
     NvpSet,
     Plan,
     ProbabilityGrid,
@@ -130,6 +132,10 @@ class MissionWriter:
         holding this writer) finishes it."""
         self._add_message = self._refuse_write
         self._file.abandon()
+
+    @property
+    def closed(self) -> bool:
+        return self._file.closed
 
     @property
     def message_count(self) -> int:
@@ -236,6 +242,17 @@ class MissionWriter:
 
     def write_event(self, event: Event) -> None:
         self._write(topics.EVENTS, TopicKind.EVENTS, event.t_s, event)
+
+    def write_mission_end(self, end: MissionEnd) -> None:
+        """The ``sat_replay.mission_end`` record (:mod:`sat_replay.log.mission_end`): how the
+        mission ended. Written once, after the last message; :meth:`close` follows."""
+        if self.closed:
+            raise LogWriteError(self.path, "write after close")
+        try:
+            self._file.add_metadata(MISSION_END_NAME, mission_end_to_metadata(end))
+        except OSError as exc:
+            reason = f"cannot write the mission end ({exc.strerror})"
+            raise LogWriteError(self.path, reason) from None
 
     def write_all(self, objects: Iterable[Any]) -> None:
         """Write domain objects of any topic type, each with its typed method."""

@@ -2,6 +2,12 @@
 gets a snapshot and its plan goes to actuation; everything goes to the sinks.
 
 Simulation, closed-loop replay and open-loop replay are this loop with different sources.
+
+A stop request (:mod:`sat_replay.stop`: Ctrl-C, SIGTERM, SIGHUP) is checked at every step: the
+loop then ends the mission where it is, as cut short. A plan being made when the request came
+is replaced by the fallback (the solvers stop early on a request, so the plan would not be the
+planner's own), the event ``mission_cut_short`` says when, and :attr:`MissionLoop.end` (the
+log's ``sat_replay.mission_end`` record) says how the mission ended.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from sat_replay import stop
 from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, quantile, score_h
 from sat_replay.mission.estimator import Estimator
 from sat_replay.mission.source import Source, StepData
@@ -19,6 +26,7 @@ from sat_replay.mission.world import World
 from sat_replay.types import (
     DetectionSet,
     Event,
+    MissionEnd,
     NvpSet,
     Plan,
     ProbabilityGrid,
@@ -79,6 +87,12 @@ class MissionResult:
     score_h: float
     mean_position_uncertainty_m2: float
     plans: list[Plan] = field(default_factory=list)
+    end: MissionEnd | None = None
+    """How the mission ended (None: not told, as by a loop of another making)."""
+
+    @property
+    def cut_short(self) -> bool:
+        return self.end is not None and self.end.cut_short
 
     def summary(self) -> dict[str, Any]:
         """The headline figures; the planner's wall times are those its plans record (what
@@ -92,6 +106,7 @@ class MissionResult:
             "fallbacks": self.fallbacks,
             "planner_wall_s_median": quantile(walls, 0.5),
             "planner_wall_s_p95": quantile(walls, 0.95),
+            "cut_short": self.cut_short,
         }
 
 
@@ -126,6 +141,8 @@ class MissionLoop:
         self._walls: list[float] = []
         self._plans: list[Plan] = []
         self._fallbacks = 0
+        self.end: MissionEnd | None = None
+        """Set by :meth:`run` when the mission ends."""
 
     # -- sinks ---------------------------------------------------------------------------------
     def _emit(self, event: Event) -> None:
@@ -181,6 +198,8 @@ class MissionLoop:
         except Exception as exc:  # a plug-in's failure must not end the mission (DESIGN.md)
             plan = self._fallback_plan(data.t_s, f"{type(exc).__name__}: {exc}")
             self._emit(Event(data.t_s, "planner_failed", plan.stats.message, "error"))
+        if stop.requested():  # its solvers were stopped early: not the planner's own plan
+            plan = self._fallback_plan(data.t_s, f"stopped by {stop.signal_name()} while planning")
         wall = time.perf_counter() - start
         if plan.stats.status == "fallback":
             self._fallbacks += 1
@@ -205,6 +224,11 @@ class MissionLoop:
 
     # -- the loop ------------------------------------------------------------------------------
     def run(self, on_progress: Callable[[float], None] | None = None) -> MissionResult:
+        """Fly the mission to its duration, or until the source ends or a stop is requested."""
+        with stop.polling():
+            return self._run(on_progress)
+
+    def _run(self, on_progress: Callable[[float], None] | None) -> MissionResult:
         world = self.world
         dt = world.dt_s
         steps = round(world.duration_s / dt)
@@ -215,7 +239,11 @@ class MissionLoop:
         self._record_estimates(0.0, data.truth)
         self._replan(data, "start")
         t_s = 0.0
+        stopped_by = ""
         for k in range(1, steps + 1):
+            if stop.requested():
+                stopped_by = stop.signal_name()
+                break
             step = self.source.step()
             if step is None:
                 break
@@ -242,6 +270,16 @@ class MissionLoop:
                 self._replan(data, reason)
             if on_progress is not None and k % 100 == 0:
                 on_progress(t_s)
+        self.end = MissionEnd(bool(stopped_by), t_s, world.duration_s, stopped_by)
+        if stopped_by:
+            self._emit(
+                Event(
+                    t_s,
+                    "mission_cut_short",
+                    f"stopped by {stopped_by} at {t_s:g} s of {world.duration_s:g} s",
+                    "warning",
+                )
+            )
         samples = self.metrics.frame()
         return MissionResult(
             duration_s=t_s,
@@ -252,4 +290,5 @@ class MissionLoop:
             score_h=score_h(samples),
             mean_position_uncertainty_m2=mean_uncertainty(samples),
             plans=self._plans,
+            end=self.end,
         )

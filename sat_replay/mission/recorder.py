@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
+from sat_replay.log.errors import LogWriteError
 from sat_replay.log.writer import MissionWriter
+from sat_replay.outputs import publish
 from sat_replay.types import (
     DetectionSet,
     Event,
     MissionConfig,
+    MissionEnd,
     NvpSet,
     Plan,
     ProbabilityGrid,
@@ -19,8 +23,14 @@ from sat_replay.types import (
 
 
 class McapSink:
-    def __init__(self, path: Path, config: MissionConfig) -> None:
+    """Writes ``path`` in this process; with ``publish_to``, :meth:`close` renames the finished
+    log there (:func:`sat_replay.outputs.publish`)."""
+
+    def __init__(self, path: Path, config: MissionConfig, publish_to: Path | None = None) -> None:
         self.writer = MissionWriter(path, config)
+        self.path = Path(path)
+        self.publish_to = publish_to
+        self._published = False
 
     def uav_state(self, state: UavState) -> None:
         self.writer.write_uav_state(state)
@@ -43,5 +53,27 @@ class McapSink:
     def event(self, event: Event) -> None:
         self.writer.write_event(event)
 
-    def close(self) -> None:
-        self.writer.close()
+    def close(self, end: MissionEnd | None = None) -> None:
+        """Write ``end`` (the ``sat_replay.mission_end`` record, when given), finish the log,
+        and publish it. Idempotent."""
+        if self.writer.closed:
+            return
+        try:
+            if end is not None:
+                self.writer.write_mission_end(end)
+        finally:
+            self.writer.close()
+        if self.publish_to is not None:
+            try:
+                publish(self.path, self.publish_to)
+            except OSError as exc:
+                raise LogWriteError(self.path, f"cannot rename the log ({exc.strerror})") from None
+            self._published = True
+
+    def discard(self) -> None:
+        """End the recording of a run that failed: finished, not renamed, removed."""
+        if not self.writer.closed:
+            with contextlib.suppress(LogWriteError, OSError):
+                self.writer.close(sync=False)
+        if not self._published:
+            self.path.unlink(missing_ok=True)

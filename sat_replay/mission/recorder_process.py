@@ -11,16 +11,25 @@ same order (tests/test_recorder_process.py).
 
 The pipe carries pickles made by this process for its own child, never anything read from a
 log. A write error in the child (disk full, ...) is reported back and raised as
-``LogWriteError`` a few batches later or at :meth:`close`. :meth:`close` returns once the
-child has written the summary and footer (the file is complete for every reader); the child
-then fsyncs it and exits. A parent that dies lets the child finish the log with what it was
-sent (at most the last 10 s are lost). Where a child cannot be forked (no ``fork`` start
-method, or inside a daemonic worker) :func:`open_recorder` falls back to the in-process sink.
+``LogWriteError`` a few batches later or at :meth:`close`. :meth:`close` sends the last batch
+and the mission's end (the ``sat_replay.mission_end`` record), and returns once the child has
+written the summary and footer, fsynced the file and, with ``publish_to``, renamed it into
+place (:func:`sat_replay.outputs.publish`); :meth:`discard` ends it unpublished and removes it.
+
+The child runs in a session of its own and ignores SIGINT, SIGTERM and SIGHUP: a signal to the
+whole process group (Ctrl-C, a closed terminal, ``kill -- -PGID``, even SIGKILL) reaches only
+the parent, which stops the mission and closes the log (:mod:`sat_replay.stop`), or dies. A
+parent that dies lets the child finish the log with what it was sent, at most the last 10 s of
+mission: it writes the end record itself (cut short where the records stop) and publishes the
+log as :meth:`close` would. Where a child cannot be forked (no ``fork`` start method, or inside
+a daemonic worker) :func:`open_recorder` falls back to the in-process sink.
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
+import math
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -28,17 +37,18 @@ import pickle
 import signal
 import weakref
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
-from sat_replay.durable import fsync_file
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.writer import MissionWriter
 from sat_replay.mission.recorder import McapSink
+from sat_replay.outputs import publish
 from sat_replay.types import (
     Detection,
     DetectionSet,
     Event,
     MissionConfig,
+    MissionEnd,
     NvpSet,
     NvpWindow,
     Plan,
@@ -51,9 +61,12 @@ from sat_replay.types import (
 )
 
 _BATCH = 4096
-_SEND_EVERY_ESTIMATES = 10
-"""A batch goes to the child every 10 estimate times (10 s of mission at 1 Hz, the span of a
-log chunk): what a crash of this process can lose, as a crash of the writer loses its chunk."""
+SEND_SPAN_S = 10.0
+"""A batch goes to the child every 10 s of mission (the span of a log chunk), on the first UAV
+state or estimate at or past that time: what a crash of this process can lose, as a crash of
+the writer loses its chunk."""
+PARENT_LOST = "the mission process ended without closing the log"
+"""The reason of the end record a child writes when its parent died."""
 _CHECK_EVERY_SENDS = 8
 _PARENT_ENDS: weakref.WeakSet[multiprocessing.connection.Connection] = weakref.WeakSet()
 """The parent-side pipe ends of the live recorders of this process (closed in each child)."""
@@ -68,7 +81,7 @@ class RecordBatcher:
     def __init__(self, batch: int = _BATCH) -> None:
         self._batch: list[tuple[Any, ...]] = []
         self._batch_size = batch
-        self._estimates = 0
+        self._send_at_s = SEND_SPAN_S
 
     # --- the Sink protocol ---------------------------------------------------------------
 
@@ -76,8 +89,8 @@ class RecordBatcher:
         self._batch.append(
             (_STATE, s.uav_id, s.t_s, s.x_m, s.y_m, s.heading_rad, s.speed_mps, s.turn_rate_rps)
         )
-        if len(self._batch) >= self._batch_size:
-            self._send()
+        if s.t_s >= self._send_at_s or len(self._batch) >= self._batch_size:
+            self._send_due(s.t_s)
 
     def scan(self, scan: DetectionSet) -> None:
         detections = scan.detections
@@ -105,15 +118,20 @@ class RecordBatcher:
                 grid.values,
             )
         self._batch.append((_ESTIMATES, tracks.t_s, track_items, grid_item, nvp.t_s, windows))
-        self._estimates += 1
-        if self._estimates % _SEND_EVERY_ESTIMATES == 0:
-            self._send()
+        if tracks.t_s >= self._send_at_s:
+            self._send_due(tracks.t_s)
 
     def plan(self, plan: Plan) -> None:
         self._batch.append((_PLAN, plan))
 
     def event(self, event: Event) -> None:
         self._batch.append((_EVENT, event))
+
+    def _send_due(self, t_s: float) -> None:
+        """Send now, and next once the mission is 10 s further on than ``t_s``."""
+        if t_s >= self._send_at_s:
+            self._send_at_s = t_s + SEND_SPAN_S
+        self._send()
 
     def _send(self) -> None:
         batch, self._batch = self._batch, []
@@ -126,9 +144,16 @@ class RecordBatcher:
 class BackgroundMcapSink(RecordBatcher):
     """The MCAP sink of :mod:`sat_replay.mission.recorder`, written by a forked child."""
 
-    def __init__(self, path: Path, config: MissionConfig, batch: int = _BATCH) -> None:
+    def __init__(
+        self,
+        path: Path,
+        config: MissionConfig,
+        batch: int = _BATCH,
+        publish_to: Path | None = None,
+    ) -> None:
         super().__init__(batch)
         self.path = Path(path)
+        self.publish_to = publish_to
         context = multiprocessing.get_context("fork")
         child_records, self._records = context.Pipe(duplex=False)  # (receiving, sending)
         self._errors, child_errors = context.Pipe(duplex=False)
@@ -137,7 +162,7 @@ class BackgroundMcapSink(RecordBatcher):
         _PARENT_ENDS.update((self._records, self._errors))
         self._process = context.Process(
             target=_child_main,
-            args=(writer, child_records, child_errors),
+            args=(writer, child_records, child_errors, publish_to),
             name=f"sat-replay recorder {self.path.name}",
             daemon=False,
         )
@@ -147,11 +172,13 @@ class BackgroundMcapSink(RecordBatcher):
         writer.abandon()  # the child owns the file now
         self._sends = 0
         self._closed = False
+        self._published = False
         self._error_raised = False  # the child's error has been raised once already
 
-    def close(self) -> None:
-        """Send what is left, wait until the child has finished the log (summary and footer
-        written; it fsyncs after that, on its own), and raise its error if it had one."""
+    def close(self, end: MissionEnd | None = None) -> None:
+        """Send what is left and ``end`` (the log's end record, when given), wait until the
+        child has finished the log (summary, footer, fsync) and renamed it to ``publish_to``,
+        and raise its error if it had one (the log is then finished but not renamed)."""
         if self._closed:
             return
         self._closed = True
@@ -159,14 +186,19 @@ class BackgroundMcapSink(RecordBatcher):
             if not self._error_raised:
                 self._send()
         finally:
-            self._records.close()  # end of stream: the child closes the log
-            error = self._wait_closed()
-            _PARENT_ENDS.discard(self._records)
-            _PARENT_ENDS.discard(self._errors)
-            self._errors.close()
-            multiprocessing.active_children()  # reaps recorders that have exited
+            error = self._finish(end, publish=not self._error_raised)
+        self._published = not error and not self._error_raised and self.publish_to is not None
         if error and not self._error_raised:
             raise LogWriteError(self.path, error)
+
+    def discard(self) -> None:
+        """End the recording of a run that failed: the log is finished, not renamed, and
+        removed (its name is free again)."""
+        if not self._closed:
+            self._closed = True
+            self._finish(None, publish=False)
+        if not self._published:
+            self.path.unlink(missing_ok=True)
 
     # --- internals ------------------------------------------------------------------------
 
@@ -197,6 +229,18 @@ class BackgroundMcapSink(RecordBatcher):
                 self._error_raised = True
                 raise LogWriteError(self.path, message)
 
+    def _finish(self, end: MissionEnd | None, publish: bool) -> str:
+        """Tell the child how the log ends, end the stream, wait for it; its error or ""."""
+        with contextlib.suppress(OSError):  # the child is gone: _wait_closed says how it ended
+            self._records.send_bytes(pickle.dumps(_Close(end, publish)))
+        self._records.close()
+        error = self._wait_closed()
+        _PARENT_ENDS.discard(self._records)
+        _PARENT_ENDS.discard(self._errors)
+        self._errors.close()
+        multiprocessing.active_children()  # reaps recorders that have exited
+        return error
+
     def _wait_closed(self) -> str:
         """The child's first error ("" for none), once it says the log is closed."""
         error = ""
@@ -211,30 +255,40 @@ class BackgroundMcapSink(RecordBatcher):
             error = error or message
 
 
+class _Close(NamedTuple):
+    """The parent's last message: the end record to write (None: none), and whether to
+    publish the log (False: the run failed, the parent removes it)."""
+
+    end: MissionEnd | None
+    publish: bool
+
+
 def _child_main(
     writer: MissionWriter,
     records: multiprocessing.connection.Connection,
     status: multiprocessing.connection.Connection,
+    publish_to: Path | None,
 ) -> None:
-    """Write every batch received until the parent closes its end, then close the log, say so,
-    and fsync it.
-
-    Ctrl-C reaches the whole process group: the child ignores it and lets the parent, which
-    handles it, close the stream (so the last batch is still written)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for inherited in list(_PARENT_ENDS):  # the fork copied the parents' ends of every pipe:
-        inherited.close()  # closed here, so a parent closing its end is seen as end of stream
+    """Write every batch received until the parent's close message (or, if the parent dies,
+    the end of the stream), then finish the log, publish it, say so, and exit."""
+    _detach()
     failed = False
+    close: _Close | None = None
+    last_t_s = 0.0
     try:
         while True:
             try:
-                data = records.recv_bytes()
+                message = pickle.loads(records.recv_bytes())
             except EOFError:
+                break
+            if isinstance(message, _Close):
+                close = message
                 break
             if failed:
                 continue
             try:
-                _write_batch(writer, pickle.loads(data))
+                _write_batch(writer, message)
+                last_t_s = max(last_t_s, _batch_time(message))
             except LogWriteError as exc:
                 status.send(("error", str(exc).removeprefix(f"{writer.path}: ")))
                 failed = True
@@ -242,16 +296,61 @@ def _child_main(
                 status.send(("error", f"recording failed: {type(exc).__name__}: {exc}"))
                 failed = True
     finally:
-        try:
-            writer.close(sync=False)
-            status.send(("closed", ""))
-            fsync_file(writer.path)
-        except (LogWriteError, OSError) as exc:
-            status.send(("error", f"closing the log: {exc}"))
-            status.send(("closed", ""))
-            failed = True
+        if close is None:  # the parent died: the log ends, cut short, where its records stop
+            close = _Close(MissionEnd(True, last_t_s, writer.config.duration_s, PARENT_LOST), True)
+        failed = not _finish_log(writer, status, close, failed, publish_to) or failed
         status.close()
         os._exit(1 if failed else 0)  # skip atexit handlers and buffers inherited by the fork
+
+
+def _detach() -> None:
+    """Leave the parent's session and process group, so that a signal to the group does not
+    kill the recorder before it has finished the log, and ignore the stop signals sent to this
+    process alone: the parent ends the recording (or dies, which ends it too)."""
+    os.setsid()
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
+    for inherited in list(_PARENT_ENDS):  # the fork copied the parents' ends of every pipe:
+        inherited.close()  # closed here, so a parent closing its end is seen as end of stream
+
+
+def _finish_log(
+    writer: MissionWriter,
+    status: multiprocessing.connection.Connection,
+    close: _Close,
+    failed: bool,
+    publish_to: Path | None,
+) -> bool:
+    """End record (unless the writing failed), summary, footer, fsync, rename; False when
+    closing failed. Says "closed" to a parent that still listens."""
+    end, publish_log = close
+    try:
+        if end is not None and not failed:
+            writer.write_mission_end(end)
+        writer.close(sync=False)
+        if publish_log and not failed and publish_to is not None:
+            publish(writer.path, publish_to)  # fsyncs the data, then the rename
+        _tell(status, ("closed", ""))
+        return True
+    except (LogWriteError, OSError) as exc:
+        _tell(status, ("error", f"closing the log: {exc}"))
+        _tell(status, ("closed", ""))
+        return False
+
+
+def _tell(status: multiprocessing.connection.Connection, message: tuple[str, str]) -> None:
+    with contextlib.suppress(OSError):  # a parent gone, or done waiting: nobody hears
+        status.send(message)
+
+
+def _batch_time(batch: list[tuple[Any, ...]]) -> float:
+    """The mission time of a batch's last record (batches are sent in time order)."""
+    if not batch:
+        return 0.0
+    record = batch[-1]
+    kind = record[0]
+    t_s = record[1].t_s if kind in (_PLAN, _EVENT) else record[2 if kind == _STATE else 1]
+    return float(t_s) if math.isfinite(t_s) else 0.0
 
 
 def pickle_batch(batch: list[tuple[Any, ...]]) -> memoryview:
@@ -298,12 +397,16 @@ def can_fork_recorder() -> bool:
 
 
 def open_recorder(
-    path: Path, config: MissionConfig, background: bool | None = None
+    path: Path,
+    config: MissionConfig,
+    background: bool | None = None,
+    publish_to: Path | None = None,
 ) -> McapSink | BackgroundMcapSink:
-    """The MCAP sink for a mission: in a child process when ``background`` (None: when one can
-    be forked and ``SAT_REPLAY_RECORDER`` is not ``inline``), else in this process."""
+    """The MCAP sink for a mission, writing ``path`` and, with ``publish_to``, renaming it
+    there once finished: in a child process when ``background`` (None: when one can be forked
+    and ``SAT_REPLAY_RECORDER`` is not ``inline``), else in this process."""
     if background is None:
         background = os.environ.get("SAT_REPLAY_RECORDER", "") != "inline"
     if background and can_fork_recorder():
-        return BackgroundMcapSink(path, config)
-    return McapSink(path, config)
+        return BackgroundMcapSink(path, config, publish_to=publish_to)
+    return McapSink(path, config, publish_to=publish_to)

@@ -11,6 +11,7 @@ from sat_replay.errors import PlannerError
 from sat_replay.mission.loop import MissionLoop, MissionResult, Sink
 from sat_replay.mission.recorder_process import open_recorder
 from sat_replay.mission.world import World, rng_stream
+from sat_replay.outputs import check_output, partial_path
 from sat_replay.params import Params
 from sat_replay.planning import registry
 from sat_replay.provenance import software_versions
@@ -113,12 +114,18 @@ def run_prepared(
     on_progress: Callable[[float], None] | None = None,
     extra_sinks: tuple[Sink, ...] = (),
 ) -> MissionResult:
-    """Fly ``mission`` in simulation, recording to ``out_path`` when given."""
+    """Fly ``mission`` in simulation, recording to ``out_path`` when given.
+
+    The log is written to ``NAME.partial`` and renamed to ``out_path`` when finished
+    (:mod:`sat_replay.outputs`), also when a stop request cut the mission short (the log says
+    so); a run that fails removes it and leaves an existing ``out_path`` as it was."""
     config, world = mission.config, mission.world
     source = SimulatedSource(world, config.seed)
     sinks: list[Sink] = list(extra_sinks)
-    recorder = open_recorder(out_path, config) if out_path is not None else None
-    if recorder is not None:
+    recorder = None
+    if out_path is not None:
+        check_output(out_path, what="mission log")
+        recorder = open_recorder(partial_path(out_path), config, publish_to=out_path)
         sinks.append(recorder)
     try:
         loop = MissionLoop(
@@ -130,7 +137,11 @@ def run_prepared(
             config.planner_version,
             oracle=mission.oracle,
         )
-        return loop.run(on_progress)
+        result = loop.run(on_progress)
+        if recorder is not None:
+            recorder.close(loop.end)
+            recorder = None
+        return result
     finally:
         if recorder is not None:
-            recorder.close()
+            recorder.discard()

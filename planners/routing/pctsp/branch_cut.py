@@ -54,6 +54,7 @@ from planners.routing.subtours import (
     separate_subtour_sets,
     threshold_subtour_sets,
 )
+from sat_replay import stop
 
 _INTEGRAL_TOL = 1e-6
 _CUT_TOL = 1e-6
@@ -132,6 +133,10 @@ class PrizeCycleSearch:
 
     # --- bookkeeping -----------------------------------------------------------------------------
     def _remaining(self) -> float:
+        """Seconds to the deadline; none once a stop is requested (Ctrl-C, SIGTERM), which
+        ends the search, between LP rounds, as the deadline would."""
+        if stop.requested():
+            return 0.0
         return self.deadline - time.perf_counter()
 
     def _target(self) -> float:

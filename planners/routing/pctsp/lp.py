@@ -252,7 +252,7 @@ class PctspLp:
             )
         if status in (s.kInfeasible, s.kUnboundedOrInfeasible):
             return LpResult("infeasible", None, np.inf)
-        if status == s.kTimeLimit:
+        if status in (s.kTimeLimit, s.kInterrupt):  # a stop request ends it as time would
             return LpResult("time_limit", None, np.inf)
         return LpResult("failed", None, np.inf)
 

@@ -48,6 +48,7 @@ from planners.routing.tsp.heuristics import (
     local_search,
     tour_length,
 )
+from sat_replay import stop
 
 _INTEGRAL_TOL = 1e-6
 _FIX_MARGIN = 1e-6  # reduced-cost fixing must clear its target by this (relative)
@@ -105,7 +106,9 @@ class BranchAndCut:
 
     # --- bookkeeping -------------------------------------------------------------------------
     def _remaining_s(self) -> float:
-        left = self.deadline - time.perf_counter()
+        """Seconds to the deadline; none once a stop is requested (Ctrl-C, SIGTERM), which
+        ends the search, between LP rounds, as the deadline would."""
+        left = 0.0 if stop.requested() else self.deadline - time.perf_counter()
         if left <= 0:
             self._timed_out = True
         return left
