@@ -25,123 +25,39 @@ import os
 import random
 import signal
 import statistics
-import subprocess
-import sys
 import tempfile
-import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from sat_replay.errors import SatReplayError
 from sat_replay.log.recovery import inspect
-from tests.support import solve_probe
+from tests.support.solve_probe import ProbedRun, read_progress
 
-PROBE = Path(solve_probe.__file__)
 MISSION = ["simulate", "sat", "--planner", "sat", "--duration", "600", "--seed", "1"]
 STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGKILL")
 
 
-@dataclass
-class Run:
-    """A probed ``sat-replay simulate`` in a session of its own, its stderr read by a thread."""
-
-    proc: subprocess.Popen[bytes]
-    progress: Path
-    out: Path
-    solves: list[tuple[str, str, float]]
-    """(SOLVE or SOLVED, stage, monotonic time) as announced."""
-
-    @classmethod
-    def start(cls, folder: Path, code_root: Path | None) -> Run:
-        env = dict(os.environ)
-        if code_root is not None:
-            env["PYTHONPATH"] = f"{code_root}{os.pathsep}{env.get('PYTHONPATH', '')}"
-        progress, out = folder / "progress", folder / "mission.mcap"
-        proc = subprocess.Popen(
-            [sys.executable, str(PROBE), str(progress), *MISSION, "--out", str(out), "--json"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            env=env,
-            start_new_session=True,
-        )
-        run = cls(proc, progress, out, [])
-        threading.Thread(target=run._read, daemon=True).start()
-        return run
-
-    def _read(self) -> None:
-        assert self.proc.stderr is not None
-        for line in self.proc.stderr:
-            parts = line.decode(errors="replace").split()
-            if len(parts) == 3 and parts[0] in ("SOLVE", "SOLVED"):
-                self.solves.append((parts[0], parts[1], float(parts[2])))
-
-    def recorder_pid(self) -> int | None:
-        children = Path(f"/proc/{self.proc.pid}/task/{self.proc.pid}/children")
-        try:
-            pids = children.read_text().split()
-        except OSError:
-            return None
-        return int(pids[0]) if pids else None
-
-    def wait_solve(self, index: int, timeout_s: float) -> float | None:
-        """The start time of solve number ``index`` (0-based), once it has started."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and self.proc.poll() is None:
-            starts = [t for kind, _, t in self.solves if kind == "SOLVE"]
-            if len(starts) > index:
-                return starts[index]
-            time.sleep(0.002)
-        return None
-
-    def wait_mission_time(self, t_s: float, timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and self.proc.poll() is None:
-            if solve_probe.read_progress(self.progress) >= t_s:
-                return True
-            time.sleep(0.005)
-        return False
-
-    def in_solve_at(self, t: float) -> bool:
-        """Whether a solve had started and not returned at monotonic time ``t``."""
-        open_solves = 0
-        for kind, _, when in sorted(self.solves, key=lambda s: s[2]):
-            if when > t:
-                break
-            open_solves += 1 if kind == "SOLVE" else -1
-        return open_solves > 0
-
-    def kill(self) -> None:
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        self.proc.wait()
-
-
-def send(run: Run, name: str, target: str) -> float:
-    """Send signal ``name`` to the process, its group, or everything; the monotonic time."""
-    sig = getattr(signal, name)
-    recorder = run.recorder_pid() if target == "all" else None
-    t = time.monotonic()
-    if target == "process":
-        os.kill(run.proc.pid, sig)
-    else:
-        os.killpg(run.proc.pid, sig)
-        if recorder is not None:
-            os.kill(recorder, sig)
-    return t
+def start(folder: Path, code_root: Path | None) -> tuple[ProbedRun, Path]:
+    """The probed mission, writing ``folder/mission.mcap``."""
+    env = dict(os.environ)
+    if code_root is not None:
+        env["PYTHONPATH"] = f"{code_root}{os.pathsep}{env.get('PYTHONPATH', '')}"
+    out = folder / "mission.mcap"
+    run = ProbedRun.start(folder / "progress", [*MISSION, "--out", str(out), "--json"], env)
+    return run, out
 
 
 def latency_trial(folder: Path, name: str, code_root: Path | None) -> dict[str, Any]:
-    run = Run.start(folder, code_root)
+    run, _ = start(folder, code_root)
     try:
         index = random.randrange(8)
         started = run.wait_solve(index, 300.0)
         if started is None:
             return {"error": f"solve {index} never started (exit {run.proc.poll()})"}
         time.sleep(random.uniform(0.0, 0.1))
-        t_signal = send(run, name, "process")
+        t_signal = run.send(getattr(signal, name))
         run.proc.wait(timeout=120)
         exit_s = time.monotonic() - t_signal
         time.sleep(0.05)  # the SOLVED line of the stopped solve, if any
@@ -161,16 +77,16 @@ def latency_trial(folder: Path, name: str, code_root: Path | None) -> dict[str, 
 
 
 def loss_trial(folder: Path, name: str, target: str, code_root: Path | None) -> dict[str, Any]:
-    run = Run.start(folder, code_root)
+    run, out = start(folder, code_root)
     try:
         at_s = random.uniform(60.0, 540.0)
         if not run.wait_mission_time(at_s, 600.0):
             return {"error": f"the mission never reached {at_s:.0f} s"}
-        t_signal = send(run, name, target)
+        t_signal = run.send(getattr(signal, name), target)
         run.proc.wait(timeout=120)
         exit_s = time.monotonic() - t_signal
-        reached = solve_probe.read_progress(run.progress)
-        log = _finished_log(run.out, wait_s=0.0 if target == "all" else 30.0)
+        reached = read_progress(run.progress)
+        log = _finished_log(out, wait_s=0.0 if target == "all" else 30.0)
         row: dict[str, Any] = {
             "signal": name,
             "target": target,

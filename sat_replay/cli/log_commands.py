@@ -32,7 +32,7 @@ def info_command(
         typer.echo(json_text(info.to_json()))
         return
     console = Console()
-    console.print(f"[bold]{info.path}[/]: {end_text(info)}", highlight=False)
+    console.print(f"[bold]{info.path}[/]: {end_text(info)}", highlight=False, soft_wrap=True)
     planner = f"{info.planner['name']} {info.planner['version']}" if info.planner else "-"
     console.print(f"scenario {info.scenario or '-'}, planner {planner}")
     span = "" if info.start_s is None else f" ({info.start_s:.3f} s to {info.end_s:.3f} s)"

@@ -15,7 +15,7 @@ from rich.table import Table
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
 from sat_replay.replay.check import check_baseline
-from sat_replay.replay.compare import compare_missions, per_replan_differences
+from sat_replay.replay.compare import compare_missions, length_warnings, per_replan_differences
 from sat_replay.replay.engine import replay
 from sat_replay.scenarios.base import parse_assignments
 
@@ -97,6 +97,8 @@ def compare_command(
     fly the same mission."""
     missions = compare_missions(logs)
     replans = per_replan_differences(logs)
+    for line in length_warnings(logs):
+        print(f"sat-replay: warning: {line}", file=sys.stderr)
     if as_json:
         out = {
             "missions": missions.to_dicts(),

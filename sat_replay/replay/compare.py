@@ -13,6 +13,7 @@ import polars as pl
 from sat_replay.errors import ScenarioError
 from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
+from sat_replay.log.recovery import inspect
 from sat_replay.metrics import mean_uncertainty, metrics_from_pairs, quantile, score_h
 from sat_replay.replay.divergence import first_point, order_agreement
 from sat_replay.replay.world_of import world_of
@@ -69,6 +70,28 @@ def mission_row(path: Path) -> dict[str, Any]:
 
 def compare_missions(paths: list[Path]) -> pl.DataFrame:
     return pl.DataFrame([mission_row(p) for p in paths])
+
+
+LENGTH_TOLERANCE_S = 1.0
+"""Logs whose missions end within this of each other count as equally long."""
+
+
+def length_warnings(paths: list[Path]) -> list[str]:
+    """One line per log whose mission is shorter than the longest of ``paths`` (cut short, or
+    planned shorter): metrics over missions of unequal length do not compare."""
+    infos = [inspect(p) for p in paths]
+    ends = [info.end_s or 0.0 for info in infos]
+    longest = max(ends, default=0.0)
+    lines = []
+    for path, info, end_s in zip(paths, infos, ends, strict=True):
+        if end_s >= longest - LENGTH_TOLERANCE_S:
+            continue
+        why = "" if info.complete else f", cut short ({info.cut_reason})"
+        lines.append(
+            f"{path.name} covers {end_s:g} s of mission{why}, the longest log {longest:g} s: "
+            "its metrics are over a shorter mission"
+        )
+    return lines
 
 
 def same_mission(a: MissionConfig, b: MissionConfig) -> bool:
