@@ -154,7 +154,9 @@ def stage_stepper(
         trigger()
         return x_out * scale
 
-    step.keepalive = (buf, trigger)  # type: ignore[attr-defined]
+    # The buffer writes into these arrays' memory: all of them live as long as the stepper
+    # (q_out, which step() never reads, would otherwise be freed and written after).
+    step.keepalive = (buf, trigger, v, t_arg, theta_arg, h_arg, x_out, q_out)  # type: ignore[attr-defined]
     return step
 
 
