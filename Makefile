@@ -37,5 +37,9 @@ lint: $(STAMP)
 
 check: lint test
 
+# The fuzz tests with a larger budget (SAT_REPLAY_FUZZ_EXAMPLES examples each).
+fuzz: $(STAMP)
+	$(BIN)/python -m pytest -q -m fuzz
+
 clean:
 	rm -rf $(VENV) build *.egg-info

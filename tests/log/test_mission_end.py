@@ -4,9 +4,13 @@ when and why) or complete, also for a log whose recorder was killed before it co
 from __future__ import annotations
 
 import json
+import math
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sat_replay.cli.app import main
 from sat_replay.log.mission_end import (
@@ -147,3 +151,23 @@ def test_a_malformed_end_record_is_reported_and_the_duration_decides(tmp_path: P
         assert any("t_s must be a time >= 0" in p for p in reader.summary.problems)
     info = inspect(path)
     assert not info.complete and info.cut_reason == ENDS_EARLY
+
+
+FUZZ_EXAMPLES = int(os.environ.get("SAT_REPLAY_FUZZ_EXAMPLES", "200"))
+_TEXT = st.text(max_size=40) | st.sampled_from(
+    ["true", "false", "nan", "inf", "-inf", "1e308", "1e400", "-0.0", "439.0", "1_0", " 5 "]
+)
+
+
+@pytest.mark.fuzz
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@given(st.dictionaries(st.sampled_from(["cut_short", "t_s", "duration_s", "reason", "x"]), _TEXT))
+def test_any_end_record_reads_or_is_refused_with_a_value_error(values: dict[str, str]) -> None:
+    """Hostile record values (a log may come from anywhere): a MissionEnd with finite, non
+    negative times, or ValueError; never another exception."""
+    try:
+        end = mission_end_from_metadata(values)
+    except ValueError:
+        return
+    assert math.isfinite(end.t_s) and end.t_s >= 0 and end.duration_s >= 0
+    assert mission_end_from_metadata(mission_end_to_metadata(end)) == end

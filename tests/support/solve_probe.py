@@ -50,6 +50,7 @@ class ProbedRun:
             stderr=subprocess.PIPE,
             env=env,
             start_new_session=True,
+            preexec_fn=_default_stop_signals,
         )
         run = cls(proc, progress)
         threading.Thread(target=run._read, daemon=True).start()
@@ -121,6 +122,13 @@ class ProbedRun:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(self.proc.pid, signal.SIGKILL)
         self.proc.wait()
+
+
+def _default_stop_signals() -> None:
+    """As in a terminal: a background job of a script starts with SIGINT ignored, which the
+    command would respect (sat_replay.stop)."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
 
 
 def read_progress(path: Path) -> float:
