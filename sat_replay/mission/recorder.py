@@ -6,11 +6,13 @@ import contextlib
 from pathlib import Path
 
 from sat_replay.log.errors import LogWriteError
+from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.outputs import publish
 from sat_replay.types import (
     DetectionSet,
     Event,
+    MavlinkRaw,
     MissionConfig,
     MissionEnd,
     NvpSet,
@@ -24,10 +26,17 @@ from sat_replay.types import (
 
 class McapSink:
     """Writes ``path`` in this process; with ``publish_to``, :meth:`close` renames the finished
-    log there (:func:`sat_replay.outputs.publish`)."""
+    log there (:func:`sat_replay.outputs.publish`). ``write_fix=False``: the source gives the
+    autopilots' own fixes (``geo_fix``), so none is derived from the states."""
 
-    def __init__(self, path: Path, config: MissionConfig, publish_to: Path | None = None) -> None:
-        self.writer = MissionWriter(path, config)
+    def __init__(
+        self,
+        path: Path,
+        config: MissionConfig,
+        write_fix: bool = True,
+        publish_to: Path | None = None,
+    ) -> None:
+        self.writer = MissionWriter(path, config, write_fix=write_fix)
         self.path = Path(path)
         self.publish_to = publish_to
         self._published = False
@@ -52,6 +61,12 @@ class McapSink:
 
     def event(self, event: Event) -> None:
         self.writer.write_event(event)
+
+    def geo_fix(self, fix: GeoFix) -> None:
+        self.writer.write_geo_fix(fix)
+
+    def mavlink_raw(self, raw: MavlinkRaw) -> None:
+        self.writer.write_mavlink_raw(raw)
 
     def close(self, end: MissionEnd | None = None) -> None:
         """Write ``end`` (the ``sat_replay.mission_end`` record, when given), finish the log,

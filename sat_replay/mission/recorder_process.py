@@ -10,11 +10,13 @@ or every ``batch`` records; the child writes them in the order sent, with the sa
 same order (tests/test_recorder_process.py).
 
 The pipe carries pickles made by this process for its own child, never anything read from a
-log. A write error in the child (disk full, ...) is reported back and raised as
+log; a live link's raw packets cross it as ``bytes`` values, data the child writes as they
+are. A write error in the child (disk full, ...) is reported back and raised as
 ``LogWriteError`` a few batches later or at :meth:`close`. :meth:`close` sends the last batch
-and the mission's end (the ``sat_replay.mission_end`` record), and returns once the child has
-written the summary and footer, fsynced the file and, with ``publish_to``, renamed it into
-place (:func:`sat_replay.outputs.publish`); :meth:`discard` ends it unpublished and removes it.
+and the mission's end (the ``sat_replay.mission_end`` record, when given), and returns once
+the child has written the summary and footer, fsynced the file and, with ``publish_to``,
+renamed it into place (:func:`sat_replay.outputs.publish`); :meth:`discard` ends it
+unpublished and removes it.
 
 The child runs in a session of its own and ignores SIGINT, SIGTERM and SIGHUP: a signal to the
 whole process group (Ctrl-C, a closed terminal, ``kill -- -PGID``, even SIGKILL) reaches only
@@ -39,7 +41,9 @@ import weakref
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from sat_replay.durable import fsync_file
 from sat_replay.log.errors import LogWriteError
+from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.mission.recorder import McapSink
 from sat_replay.outputs import publish
@@ -47,6 +51,7 @@ from sat_replay.types import (
     Detection,
     DetectionSet,
     Event,
+    MavlinkRaw,
     MissionConfig,
     MissionEnd,
     NvpSet,
@@ -70,7 +75,7 @@ PARENT_LOST = "the mission process ended without closing the log"
 _CHECK_EVERY_SENDS = 8
 _PARENT_ENDS: weakref.WeakSet[multiprocessing.connection.Connection] = weakref.WeakSet()
 """The parent-side pipe ends of the live recorders of this process (closed in each child)."""
-_STATE, _SCAN, _TRUTH, _ESTIMATES, _PLAN, _EVENT = range(6)
+_STATE, _SCAN, _TRUTH, _ESTIMATES, _PLAN, _EVENT, _FIX, _RAW = range(8)
 
 
 class RecordBatcher:
@@ -127,6 +132,28 @@ class RecordBatcher:
     def event(self, event: Event) -> None:
         self._batch.append((_EVENT, event))
 
+    def geo_fix(self, f: GeoFix) -> None:
+        self._batch.append(
+            (
+                _FIX,
+                f.uav_id,
+                f.t_s,
+                f.latitude_deg,
+                f.longitude_deg,
+                f.altitude_m,
+                f.bearing_rad,
+                f.velocity_east_mps,
+                f.velocity_north_mps,
+            )
+        )
+
+    def mavlink_raw(self, r: MavlinkRaw) -> None:
+        self._batch.append(
+            (_RAW, r.t_s, r.system_id, r.component_id, r.message_id, bytes(r.data), r.bad, r.sent)
+        )
+        if len(self._batch) >= self._batch_size:
+            self._send()
+
     def _send_due(self, t_s: float) -> None:
         """Send now, and next once the mission is 10 s further on than ``t_s``."""
         if t_s >= self._send_at_s:
@@ -149,6 +176,7 @@ class BackgroundMcapSink(RecordBatcher):
         path: Path,
         config: MissionConfig,
         batch: int = _BATCH,
+        write_fix: bool = True,
         publish_to: Path | None = None,
     ) -> None:
         super().__init__(batch)
@@ -158,7 +186,7 @@ class BackgroundMcapSink(RecordBatcher):
         child_records, self._records = context.Pipe(duplex=False)  # (receiving, sending)
         self._errors, child_errors = context.Pipe(duplex=False)
         # Opening the log here, before the fork, reports a bad path at once, in this process.
-        writer = MissionWriter(self.path, config)
+        writer = MissionWriter(self.path, config, write_fix=write_fix)
         _PARENT_ENDS.update((self._records, self._errors))
         self._process = context.Process(
             target=_child_main,
@@ -199,6 +227,10 @@ class BackgroundMcapSink(RecordBatcher):
             self._finish(None, publish=False)
         if not self._published:
             self.path.unlink(missing_ok=True)
+
+    def join(self, timeout_s: float | None = None) -> None:
+        """After :meth:`close`: wait until the child has exited (the log is fsynced by then)."""
+        self._process.join(timeout_s)
 
     # --- internals ------------------------------------------------------------------------
 
@@ -330,6 +362,8 @@ def _finish_log(
         writer.close(sync=False)
         if publish_log and not failed and publish_to is not None:
             publish(writer.path, publish_to)  # fsyncs the data, then the rename
+        else:
+            fsync_file(writer.path)
         _tell(status, ("closed", ""))
         return True
     except (LogWriteError, OSError) as exc:
@@ -349,7 +383,7 @@ def _batch_time(batch: list[tuple[Any, ...]]) -> float:
         return 0.0
     record = batch[-1]
     kind = record[0]
-    t_s = record[1].t_s if kind in (_PLAN, _EVENT) else record[2 if kind == _STATE else 1]
+    t_s = record[1].t_s if kind in (_PLAN, _EVENT) else record[2 if kind in (_STATE, _FIX) else 1]
     return float(t_s) if math.isfinite(t_s) else 0.0
 
 
@@ -384,8 +418,12 @@ def _write_batch(writer: MissionWriter, batch: list[tuple[Any, ...]]) -> None:
             writer.write_nvp(NvpSet(nvp_t_s, tuple(NvpWindow(*w) for w in windows)))
         elif kind == _PLAN:
             writer.write_plan(record[1])
-        else:
+        elif kind == _EVENT:
             writer.write_event(record[1])
+        elif kind == _FIX:
+            writer.write_geo_fix(GeoFix(*record[1:]))
+        else:
+            writer.write_mavlink_raw(MavlinkRaw(*record[1:]))
 
 
 def can_fork_recorder() -> bool:
@@ -400,13 +438,15 @@ def open_recorder(
     path: Path,
     config: MissionConfig,
     background: bool | None = None,
+    write_fix: bool = True,
     publish_to: Path | None = None,
 ) -> McapSink | BackgroundMcapSink:
     """The MCAP sink for a mission, writing ``path`` and, with ``publish_to``, renaming it
     there once finished: in a child process when ``background`` (None: when one can be forked
-    and ``SAT_REPLAY_RECORDER`` is not ``inline``), else in this process."""
+    and ``SAT_REPLAY_RECORDER`` is not ``inline``), else in this process. ``write_fix=False``
+    for a source that gives the autopilots' own fixes."""
     if background is None:
         background = os.environ.get("SAT_REPLAY_RECORDER", "") != "inline"
     if background and can_fork_recorder():
-        return BackgroundMcapSink(path, config, publish_to=publish_to)
-    return McapSink(path, config, publish_to=publish_to)
+        return BackgroundMcapSink(path, config, write_fix=write_fix, publish_to=publish_to)
+    return McapSink(path, config, write_fix=write_fix, publish_to=publish_to)
