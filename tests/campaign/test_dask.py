@@ -22,8 +22,8 @@ from sat_replay.campaign.execute import TIMING_COLUMNS
 from sat_replay.campaign.store import KEY, load_results, part_files
 from sat_replay.cli import campaign_commands  # noqa: F401  (registers the command)
 from sat_replay.cli.app import main
+from tests.support.dask_cluster import DASK, dask_cluster
 
-DASK = Path(sys.executable).with_name("dask")
 GRID = ["--planners", "lawnmower,random", "--set", "area_x=1000,1400", "--duration", "30"]
 CAMPAIGN = [sys.executable, "-m", "sat_replay.cli.campaign_commands", "campaign"]
 
@@ -64,41 +64,8 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """`dask scheduler` and one `dask worker` on 127.0.0.1 (free port), torn down after."""
     if not DASK.exists():
         pytest.skip(f"dask command line not found at {DASK}")
-    folder = tmp_path_factory.mktemp("dask")
-    info = folder / "scheduler.json"
-    quiet = subprocess.DEVNULL
-    sched = subprocess.Popen(
-        [DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-         "--scheduler-file", str(info)],
-        cwd=folder,
-        stdout=quiet,
-        stderr=quiet,
-    )  # fmt: skip
-    procs = [sched]
-    try:
-        deadline = time.monotonic() + 60
-        while not info.exists() and time.monotonic() < deadline:
-            time.sleep(0.2)
-        assert info.exists(), "dask scheduler did not start"
-        time.sleep(0.2)  # the file is written in one go, but let it land
-        address = json.loads(info.read_text())["address"]
-        worker = subprocess.Popen(
-            [DASK, "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
-            cwd=folder,
-            stdout=quiet,
-            stderr=quiet,
-        )
-        procs.append(worker)
+    with dask_cluster(tmp_path_factory.mktemp("dask")) as (address, _):
         yield address
-    finally:
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in reversed(procs):
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
 
 
 @pytest.mark.slow

@@ -26,7 +26,8 @@ from sat_replay.campaign.store import (
     locked_store,
     part_files,
 )
-from tests.campaign.test_dask import CAMPAIGN, DASK, campaign, report
+from tests.campaign.test_dask import CAMPAIGN, campaign, report
+from tests.support.dask_cluster import DASK, dask_cluster
 
 GRID = ["--planners", "random", "--duration", "30"]
 
@@ -95,31 +96,8 @@ def lone_worker(tmp_path: Path) -> Iterator[tuple[str, subprocess.Popen[bytes]]]
     """A `dask scheduler` and one `dask worker --no-nanny` (nothing restarts it once killed)."""
     if not DASK.exists():
         pytest.skip(f"dask command line not found at {DASK}")
-    info = tmp_path / "scheduler.json"
-    quiet = subprocess.DEVNULL
-    sched = subprocess.Popen(
-        [DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-         "--scheduler-file", str(info)],
-        cwd=tmp_path, stdout=quiet, stderr=quiet,
-    )  # fmt: skip
-    procs = [sched]
-    try:
-        deadline = time.monotonic() + 60
-        while not info.exists() and time.monotonic() < deadline:
-            time.sleep(0.2)
-        time.sleep(0.2)
-        address = json.loads(info.read_text())["address"]
-        worker = subprocess.Popen(
-            [DASK, "worker", address, "--no-nanny", "--nthreads", "1", "--no-dashboard"],
-            cwd=tmp_path, stdout=quiet, stderr=quiet,
-        )  # fmt: skip
-        procs.append(worker)
-        yield address, worker
-    finally:
-        for proc in reversed(procs):
-            if proc.poll() is None:
-                proc.kill()
-            proc.wait()
+    with dask_cluster(tmp_path, ["--no-nanny"]) as cluster:
+        yield cluster
 
 
 @pytest.mark.slow

@@ -4,11 +4,7 @@ reports it; a run that fails leaves no partial file and an existing log untouche
 
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -21,7 +17,7 @@ from sat_replay.cli.log_commands import end_text
 from sat_replay.log import topics
 from sat_replay.log.reader import MissionReader
 from sat_replay.log.recovery import inspect
-from sat_replay.mission.recorder_process import PARENT_LOST, can_fork_recorder
+from sat_replay.mission.recorder_process import can_fork_recorder
 from sat_replay.mission.run import PreparedMission, prepare, run_prepared
 from sat_replay.outputs import partial_path
 from sat_replay.types import (
@@ -158,43 +154,3 @@ def test_a_failed_run_leaves_no_partial_and_an_existing_log_untouched(
         run_prepared(_mission(), out, extra_sinks=(StopAt(30.0, fail=True),))
     assert out.read_bytes() == b"the previous log"
     assert not partial_path(out).exists()
-
-
-@pytest.mark.skipif(not can_fork_recorder(), reason="no fork start method here")
-def test_a_recorder_whose_mission_process_died_ends_the_log_as_cut_short(tmp_path: Path) -> None:
-    """The parent killed outright (here SIGKILL): the recorder, in a session of its own, writes
-    the end record itself where the records it received stop, and publishes the log."""
-    out = tmp_path / "orphan.mcap"
-    script = (
-        "import sys\n"
-        "from pathlib import Path\n"
-        "from sat_replay.mission.run import prepare, run_prepared\n"
-        "def progress(t):\n"
-        "    if t >= 150.0:\n"
-        "        print('running', flush=True)\n"
-        "        sys.stdin.read()\n"
-        f"run_prepared(prepare('sat', 'random', 1, {{}}, {{}}, 600.0), Path({str(out)!r}),"
-        " progress)\n"
-    )
-    proc = subprocess.Popen(
-        [sys.executable, "-c", script],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        env={**os.environ, "SAT_REPLAY_RECORDER": "background"},
-        start_new_session=True,
-    )
-    try:
-        assert proc.stdout is not None and proc.stdout.readline().strip() == b"running"
-        os.killpg(proc.pid, signal.SIGKILL)  # the whole process group
-        proc.wait(timeout=30)
-    finally:
-        proc.kill()
-    deadline = time.monotonic() + 30
-    while not out.exists():
-        assert time.monotonic() < deadline, "the recorder did not publish the log"
-        time.sleep(0.05)
-    info = inspect(out)
-    assert not partial_path(out).exists()
-    assert info.has_summary and not info.complete and info.cut_reason == PARENT_LOST
-    assert info.cut_short_at_s is not None and 140.0 <= info.cut_short_at_s <= 150.0
-    assert info.planned_duration_s == 600.0

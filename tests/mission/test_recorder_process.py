@@ -17,12 +17,15 @@ from sat_replay.errors import SatReplayError
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.fix import GeoFix
 from sat_replay.log.reader import MissionReader
+from sat_replay.log.recovery import inspect
 from sat_replay.mission.recorder_process import (
+    PARENT_LOST,
     BackgroundMcapSink,
     can_fork_recorder,
     open_recorder,
 )
 from sat_replay.mission.run import prepare, run_prepared
+from sat_replay.outputs import partial_path
 from sat_replay.types import MavlinkRaw, NvpSet, Plan, TrackSet, UavState
 
 pytestmark = pytest.mark.skipif(not can_fork_recorder(), reason="no fork start method here")
@@ -97,44 +100,65 @@ def test_after_an_error_raised_mid_mission_close_still_finishes_the_log(tmp_path
         assert reader.summary.topics.get("/uav/0/state") == 1
 
 
-def test_a_killed_simulation_leaves_a_finished_log(tmp_path: Path) -> None:
-    path = tmp_path / "killed.mcap"
+def kill_mid_mission(
+    path: Path, planner: str, duration_s: float, at_s: float, group: bool = False
+) -> None:
+    """Fly a background-recorded mission to ``path`` in a child Python process, SIGKILL it
+    (``group``: its whole process group) once it reaches ``at_s``, and wait until the
+    orphaned recorder has published the log."""
     script = (
         "import sys\n"
         "from pathlib import Path\n"
         "from sat_replay.mission.run import prepare, run_prepared\n"
         "def progress(t):\n"
-        "    if t >= 300.0:\n"
+        f"    if t >= {at_s!r}:\n"
         "        print('running', flush=True)\n"
         "        sys.stdin.read()  # wait to be killed\n"
-        f"run_prepared(prepare('sat', 'lawnmower', 1, {{}}, {{}}, 1800.0), Path({str(path)!r}),"
-        " progress)\n"
+        f"run_prepared(prepare('sat', {planner!r}, 1, {{}}, {{}}, {duration_s!r}),"
+        f" Path({str(path)!r}), progress)\n"
     )
     proc = subprocess.Popen(
         [sys.executable, "-c", script],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         env={**os.environ, "SAT_REPLAY_RECORDER": "background"},
+        start_new_session=group,
     )
     try:
         assert proc.stdout is not None and proc.stdout.readline().strip() == b"running"
-        os.kill(proc.pid, signal.SIGKILL)
+        if group:
+            os.killpg(proc.pid, signal.SIGKILL)
+        else:
+            os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
     finally:
         proc.kill()
     deadline = time.monotonic() + 30
-    while True:  # the orphaned child closes the log once it sees the pipe end
-        try:
-            with MissionReader(path) as reader:
-                if reader.summary.complete:
-                    end_s = reader.summary.end_s
-                    break
-        except SatReplayError:
-            pass
+    while not path.exists():  # the orphaned child publishes the log once it sees the pipe end
         assert time.monotonic() < deadline, "the recorder child did not finish the log"
-        time.sleep(0.1)
+        time.sleep(0.05)
+
+
+def test_a_killed_simulation_leaves_a_finished_log(tmp_path: Path) -> None:
+    path = tmp_path / "killed.mcap"
+    kill_mid_mission(path, "lawnmower", 1800.0, 300.0)
+    with MissionReader(path) as reader:
+        assert reader.summary.complete
+        end_s = reader.summary.end_s
     # Sent every 10 s of mission: at most the last 10 s are lost.
     assert end_s is not None and 289.0 <= end_s <= 301.0
+
+
+def test_a_recorder_whose_mission_process_died_ends_the_log_as_cut_short(tmp_path: Path) -> None:
+    """SIGKILL to the whole process group: the recorder, in a session of its own, is spared; it
+    writes the end record itself where the records it received stop, and publishes the log."""
+    out = tmp_path / "orphan.mcap"
+    kill_mid_mission(out, "random", 600.0, 150.0, group=True)
+    info = inspect(out)
+    assert not partial_path(out).exists()
+    assert info.has_summary and not info.complete and info.cut_reason == PARENT_LOST
+    assert info.cut_short_at_s is not None and 140.0 <= info.cut_short_at_s <= 150.0
+    assert info.planned_duration_s == 600.0
 
 
 def test_geo_fixes_and_raw_packets_cross_to_the_child_unchanged(tmp_path: Path) -> None:
