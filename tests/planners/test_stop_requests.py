@@ -36,8 +36,8 @@ def stop_requested() -> Iterator[None]:
 def _lp(n: int = 40) -> tuple[pulp.LpProblem, list[pulp.LpVariable]]:
     """max sum x subject to random knapsack rows: needs simplex iterations, presolve or not."""
     rng = np.random.default_rng(5)
-    x = [pulp.LpVariable(f"x{i}", 0, 1) for i in range(n)]
     prob = pulp.LpProblem("knap", pulp.LpMaximize)
+    x = [prob.add_variable(f"x{i}", 0, 1) for i in range(n)]
     prob += pulp.lpSum(x)
     for r in range(n // 2):
         prob += (
