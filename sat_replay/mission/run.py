@@ -17,7 +17,7 @@ from sat_replay.planning import registry
 from sat_replay.provenance import software_versions
 from sat_replay.scenarios import get_scenario
 from sat_replay.sim.simulator import SimulatedSource
-from sat_replay.types import MissionConfig, ParamValue
+from sat_replay.types import Event, MissionConfig, ParamValue
 
 
 @dataclass(frozen=True)
@@ -113,8 +113,10 @@ def run_prepared(
     out_path: Path | None,
     on_progress: Callable[[float], None] | None = None,
     extra_sinks: tuple[Sink, ...] = (),
+    events: tuple[Event, ...] = (),
 ) -> MissionResult:
-    """Fly ``mission`` in simulation, recording to ``out_path`` when given.
+    """Fly ``mission`` in simulation, recording to ``out_path`` when given; ``events`` go to
+    the sinks first (what a replay says about its input), not to the planner.
 
     The log is written to ``NAME.partial`` and renamed to ``out_path`` when finished
     (:mod:`sat_replay.outputs`), also when a stop request cut the mission short (the log says
@@ -128,6 +130,9 @@ def run_prepared(
         recorder = open_recorder(partial_path(out_path), config, publish_to=out_path)
         sinks.append(recorder)
     try:
+        for sink in sinks:
+            for event in events:
+                sink.event(event)
         loop = MissionLoop(
             world,
             source,
