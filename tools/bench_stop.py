@@ -1,17 +1,22 @@
 """Benchmark: how fast a signal stops ``sat-replay simulate``, and how much of the mission the
 log loses, for each signal sent to the process or to its process group.
 
-``latency`` flies the 600 s ``sat`` mission with the ``sat`` planner, sends the signal a random
-0-100 ms after a random one of the first solves started (the mPCTSP's branch-and-cut or the
-OCP's IPOPT; ``tests/support/solve_probe.py`` announces them), and times signal -> exit.
+``latency`` flies a 600 s mission (``--mission sat``: the ``sat`` scenario and planner, whose
+solves are the mPCTSP's branch-and-cut and the OCP's IPOPT; ``--mission tracking-ocp``: the
+``tracking-ocp`` scenario and planner, an IPOPT solve per replan), sends the signal a random
+0-100 ms after a random one of the first eight solves started
+(``tests/support/solve_probe.py`` announces them), and times signal -> exit.
 ``loss`` sends each signal (SIGINT, SIGTERM, SIGHUP, SIGKILL) to the process, to its process
 group, and SIGKILL to everything (the group and the recorder process), once the mission
 reaches a random time in 60-540 s, and compares that time (the probe's progress file) with the
 last message time of the log it left. Prints one JSON object per line: one per trial, then one
 summary per case (``--summary-only`` prints the summaries alone).
 
-    .venv/bin/python -m tools.bench_stop latency [--trials 40] [--signal SIGINT]
-    .venv/bin/python -m tools.bench_stop loss [--trials 8] [--code-root DIR]
+    .venv/bin/python -m tools.bench_stop latency [--trials 40] [--signal SIGINT] [--mission sat]
+    .venv/bin/python -m tools.bench_stop loss [--trials 8] [--signal S] [--target group]
+        [--code-root DIR]
+
+In ``loss`` mode ``--signal`` and ``--target`` keep the cases of that signal or target alone.
 
 ``--code-root DIR`` runs another checkout's ``sat_replay`` and ``planners`` (through
 PYTHONPATH) under the same probe, for a before/after comparison.
@@ -35,22 +40,29 @@ from sat_replay.errors import SatReplayError
 from sat_replay.log.recovery import inspect
 from tests.support.solve_probe import ProbedRun, read_progress
 
-MISSION = ["simulate", "sat", "--planner", "sat", "--duration", "600", "--seed", "1"]
+MISSIONS = ("sat", "tracking-ocp")
+"""Each names its scenario and its planner."""
 STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGKILL")
+TARGETS = ("process", "group", "all")
 
 
-def start(folder: Path, code_root: Path | None) -> tuple[ProbedRun, Path]:
+def mission_args(mission: str) -> list[str]:
+    return ["simulate", mission, "--planner", mission, "--duration", "600", "--seed", "1"]
+
+
+def start(folder: Path, code_root: Path | None, mission: str = "sat") -> tuple[ProbedRun, Path]:
     """The probed mission, writing ``folder/mission.mcap``."""
     env = dict(os.environ)
     if code_root is not None:
         env["PYTHONPATH"] = f"{code_root}{os.pathsep}{env.get('PYTHONPATH', '')}"
     out = folder / "mission.mcap"
-    run = ProbedRun.start(folder / "progress", [*MISSION, "--out", str(out), "--json"], env)
+    args = [*mission_args(mission), "--out", str(out), "--json"]
+    run = ProbedRun.start(folder / "progress", args, env)
     return run, out
 
 
-def latency_trial(folder: Path, name: str, code_root: Path | None) -> dict[str, Any]:
-    run, _ = start(folder, code_root)
+def latency_trial(folder: Path, name: str, code_root: Path | None, mission: str) -> dict[str, Any]:
+    run, _ = start(folder, code_root, mission)
     try:
         index = random.randrange(8)
         started = run.wait_solve(index, 300.0)
@@ -65,6 +77,7 @@ def latency_trial(folder: Path, name: str, code_root: Path | None) -> dict[str, 
         ended = [t for kind, st, t in run.solves if kind == "SOLVED" and t >= t_signal]
         return {
             "signal": name,
+            "mission": mission,
             "solve": index,
             "stage": stage,
             "in_solve": run.in_solve_at(t_signal),
@@ -147,15 +160,16 @@ def _quantiles(values: list[float]) -> dict[str, float]:
 def _trials(args: argparse.Namespace) -> Iterator[tuple[str, dict[str, Any]]]:
     code_root = Path(args.code_root).resolve() if args.code_root else None
     if args.mode == "latency":
-        cases = [(args.signal, "process")]
+        cases = [(args.signal or "SIGINT", f"process/{args.mission}")]
     else:
-        cases = [(s, t) for s in STOP_SIGNALS for t in ("process", "group")]
+        cases = [(s, t) for s in STOP_SIGNALS for t in TARGETS[:2]]
         cases.append(("SIGKILL", "all"))
+        cases = [(s, t) for s, t in cases if args.signal in (None, s) and args.target in (None, t)]
     for name, target in cases:
         for _ in range(args.trials):
             with tempfile.TemporaryDirectory(prefix="bench-stop-") as tmp:
                 if args.mode == "latency":
-                    row = latency_trial(Path(tmp), name, code_root)
+                    row = latency_trial(Path(tmp), name, code_root, args.mission)
                 else:
                     row = loss_trial(Path(tmp), name, target, code_root)
             yield f"{name}/{target}", row
@@ -165,11 +179,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("mode", choices=("latency", "loss"))
     parser.add_argument("--trials", type=int, default=None)
-    parser.add_argument("--signal", default="SIGINT", choices=STOP_SIGNALS[:3])
+    parser.add_argument("--signal", default=None, choices=STOP_SIGNALS)
+    parser.add_argument("--target", default=None, choices=TARGETS)
+    parser.add_argument("--mission", default="sat", choices=MISSIONS)
     parser.add_argument("--code-root", default=None)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--summary-only", action="store_true")
     args = parser.parse_args()
+    if args.mode == "latency" and args.signal == "SIGKILL":
+        parser.error("--signal: latency is measured for SIGINT, SIGTERM and SIGHUP")
     args.trials = args.trials or (40 if args.mode == "latency" else 8)
     random.seed(args.seed)
     cases: dict[str, list[dict[str, Any]]] = {}

@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from sat_replay.cli.app import main
@@ -22,6 +21,7 @@ from sat_replay.log.reader import MissionReader
 from sat_replay.log.recovery import ENDS_EARLY, NO_SUMMARY, inspect, recover
 from sat_replay.log.writer import MissionWriter
 from sat_replay.types import MissionEnd
+from tests.support.fuzz import fuzz_settings
 from tests.support.synthetic_mission import SMALL, SyntheticMission, write_mission
 
 CUT_439 = SyntheticMission(duration_s=439.0)
@@ -153,14 +153,13 @@ def test_a_malformed_end_record_is_reported_and_the_duration_decides(tmp_path: P
     assert not info.complete and info.cut_reason == ENDS_EARLY
 
 
-FUZZ_EXAMPLES = int(os.environ.get("SAT_REPLAY_FUZZ_EXAMPLES", "200"))
 _TEXT = st.text(max_size=40) | st.sampled_from(
     ["true", "false", "nan", "inf", "-inf", "1e308", "1e400", "-0.0", "439.0", "1_0", " 5 "]
 )
 
 
 @pytest.mark.fuzz
-@settings(max_examples=FUZZ_EXAMPLES, deadline=None)
+@fuzz_settings(200)
 @given(st.dictionaries(st.sampled_from(["cut_short", "t_s", "duration_s", "reason", "x"]), _TEXT))
 def test_any_end_record_reads_or_is_refused_with_a_value_error(values: dict[str, str]) -> None:
     """Hostile record values (a log may come from anywhere): a MissionEnd with finite, non

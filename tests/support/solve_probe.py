@@ -4,11 +4,11 @@
 
 (:meth:`ProbedRun.start`) runs the CLI as the program would (``main()`` on ``sys.argv``),
 after wrapping the ``sat`` planner's two solvers (the mPCTSP's branch-and-cut and the OCP's
-IPOPT) to print ``SOLVE <stage> <time>`` on stderr when each starts and ``SOLVED <stage>
-<time>`` when it returns (``time.monotonic()``, the same clock in every process of the
-machine), and writing the mission time of every simulated step to PROGRESS_FILE (8 bytes, a
-little-endian double, rewritten in place): after any signal, even SIGKILL, that file holds the
-mission time the simulation reached.
+IPOPT) and the ``tracking-ocp`` planner's IPOPT solve to print ``SOLVE <stage> <time>`` on
+stderr when each starts and ``SOLVED <stage> <time>`` when it returns (``time.monotonic()``,
+the same clock in every process of the machine), and writing the mission time of every
+simulated step to PROGRESS_FILE (8 bytes, a little-endian double, rewritten in place): after
+any signal, even SIGKILL, that file holds the mission time the simulation reached.
 """
 
 from __future__ import annotations
@@ -151,10 +151,12 @@ def _announced(stage: str, solve: Callable[..., Any]) -> Callable[..., Any]:
 
 def _install(progress: Path) -> None:
     import planners.sat.planner as sat_planner
+    import planners.tracking.planner as tracking_planner
     from sat_replay.sim.simulator import SimulatedSource
 
     sat_planner.solve_prize_cycle = _announced("mpctsp", sat_planner.solve_prize_cycle)
     sat_planner.refine = _announced("ocp", sat_planner.refine)
+    tracking_planner.solve = _announced("tracking-ocp", tracking_planner.solve)
     fd = os.open(progress, os.O_CREAT | os.O_WRONLY | os.O_TRUNC, 0o644)
     step = SimulatedSource.step
 
