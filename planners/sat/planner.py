@@ -33,7 +33,9 @@ mu, ocp_J, trail_mean_p_end and each stage's wall time (wall.<stage>).
 
 When a stage fails or its time budget runs out, the UAV flies the last good stage's path, the
 plan's status is ``fallback`` and its message names the stage. An mPCTSP stopped by its time
-limit with a cycle is not a fallback: its stats say ``time_limit`` with the proven gap.
+limit with a cycle is not a fallback: its stats say ``time_limit`` with the proven gap. A stop
+request (Ctrl-C, SIGTERM) skips the stages not yet begun, each marked failed "stopped by
+SIGINT"; the one running stops at its solver's next iteration.
 
 Theorem 1 needs the Kalman filters' process noise Q and step: they come with the snapshot
 (``snapshot.observer``), as do the UAV's speed and turn-rate limit, the FOV radius and the
@@ -83,6 +85,7 @@ from planners.sat.params import SatParams
 from planners.sat.refine import Refined, RefineProblem, attraction_weight, prepare, refine
 from planners.sat.trail import CellModel, Trail, simulate_trail
 from planners.sat.traversal import MovingNode, Traversal, best_traversal, path_traversal
+from sat_replay import stop
 from sat_replay.observers.probability_map import GridGeometry, default_probability
 from sat_replay.types import (
     Plan,
@@ -115,6 +118,16 @@ class _Run:
         if not self.fallback:
             self.fallback = f"{stage}: {why}; flying the last good stage's path"
         self.stages.append(PlanStage(stage, (), (), SolverStats("failed", message=why)))
+
+
+def _stopped(run: _Run, stage: str) -> bool:
+    """Make ``stage`` the current one, or skip it and the rest on a stop request (Ctrl-C,
+    SIGTERM: :mod:`sat_replay.stop`): the mission ends, and its loop flies the fallback."""
+    run.current = stage
+    if not stop.requested():
+        return False
+    run.fail(stage, f"stopped by {stop.signal_name()}")
+    return True
 
 
 def _encode(key: NodeKey) -> int:
@@ -190,20 +203,18 @@ class SatPlanner:
 
     def _pipeline(self, snapshot: WorldSnapshot, uav: UavState, deadline: float, run: _Run) -> _Run:
         objects, cells = self._object_nodes(snapshot, uav, run)
-        run.current = "mpctsp"
+        if _stopped(run, "mpctsp"):
+            return run
         solution = self._mpctsp(snapshot, uav, objects, cells, run, deadline)
-        if solution is None:
+        if solution is None or _stopped(run, "traversal"):
             return run
         problem, cycle = solution
-        run.current = "traversal"
         traversal, seq = self._traversal(snapshot, uav, objects, cells, problem, cycle, run)
-        if traversal is None:
+        if traversal is None or _stopped(run, "trail"):
             return run
-        run.current = "trail"
         trail = self._trail(snapshot, uav, seq, traversal, cells, run, deadline)
-        if trail is None:
+        if trail is None or _stopped(run, "ocp"):
             return run
-        run.current = "ocp"
         self._ocp(snapshot, uav, seq, traversal, trail, cells, run, deadline)
         if self.params.event_based:
             run.path = _cut_after_first_object(run.path, seq, trail, self.params.path_step_s)

@@ -4,13 +4,16 @@ end-to-end mission of the Table 5.1 scenario."""
 from __future__ import annotations
 
 import math
+import signal
 
 import numpy as np
 import pytest
 
 from planners.base import PlannerParameterError
+from planners.sat import planner as planner_module
 from planners.sat.params import SatParams
 from planners.sat.planner import SatPlanner
+from sat_replay import stop
 from sat_replay.mission.loop import MissionLoop
 from sat_replay.mission.run import resolve_planner_params
 from sat_replay.mission.world import rng_stream
@@ -110,6 +113,30 @@ def test_no_time_left_falls_back_and_names_the_stage() -> None:
     assert plan.stats.status == "fallback"
     assert plan.stats.message.startswith("mpctsp")
     assert len(plan.uavs[0].path) >= 2  # the last good stage: the object nodes
+
+
+def test_a_stop_request_skips_the_stages_not_yet_begun(
+    planner: SatPlanner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C during the mPCTSP: the trail and the OCP (0.6 s and more of a replan) are not
+    started, so the mission ends within a second."""
+    solve = planner_module.solve_prize_cycle
+
+    def solve_then_signal(*args: object, **kwargs: object) -> object:
+        result = solve(*args, **kwargs)  # type: ignore[arg-type]
+        stop.request(signal.SIGINT)  # as if it came during the solve
+        return result
+
+    monkeypatch.setattr(planner_module, "solve_prize_cycle", solve_then_signal)
+    try:
+        plan = planner.plan(_snapshot(CASES["three_objects"]))
+    finally:
+        stop.reset()
+    assert [s.name for s in plan.stages] == ["object_nodes", "mpctsp", "traversal"]
+    assert plan.stages[-1].stats.status == "failed"
+    assert plan.stages[-1].stats.message == "stopped by SIGINT"
+    assert plan.stats.status == "fallback"
+    assert plan.stats.message.startswith("traversal: stopped by SIGINT")
 
 
 @pytest.mark.slow
