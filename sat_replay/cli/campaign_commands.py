@@ -62,6 +62,14 @@ def campaign_command(
         typer.Option("--planner-param", help="PLANNER.key=value for one planner (repeat)."),
     ] = None,
     batch: Annotated[int, typer.Option("--batch", help="Rows per Parquet part file.")] = 10,
+    no_worker_timeout: Annotated[
+        float,
+        typer.Option(
+            "--no-worker-timeout",
+            help="End the campaign (naming the runs left) once the cluster has had no worker "
+            "for this many seconds.",
+        ),
+    ] = 60.0,  # the runner's NO_WORKER_S, written here: sat_replay.campaign imports dask
     as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
     """Fly every (planner, setting, run) of a grid through Dask and stream one row per run to
@@ -116,6 +124,7 @@ def campaign_command(
             log_dir=logs,
             batch_rows=batch,
             callbacks=ProgressBar(progress),
+            no_worker_s=no_worker_timeout,
         )
     frame = select_campaign(load_results(out), spec)
     x = plot_x or _default_x(frame, spec)

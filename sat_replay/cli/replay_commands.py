@@ -118,11 +118,13 @@ def compare_command(
     fly the same mission."""
     from rich.console import Console
 
-    from sat_replay.replay.compare import compare_missions, per_replan_differences
+    from sat_replay.replay.compare import compare_missions, length_warnings, per_replan_differences
 
     notes: list[str] = []
     missions = compare_missions(logs, notes)
     replans = per_replan_differences(logs)
+    for line in length_warnings(logs):
+        print(f"sat-replay: warning: {line}", file=sys.stderr)
     if as_json:
         out = {
             "missions": missions.to_dicts(),
