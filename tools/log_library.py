@@ -26,7 +26,7 @@ from sat_replay.geodesy import LocalProjection
 from sat_replay.log import topics as mtopics
 from sat_replay.log.decode import decoder_for
 from sat_replay.log.encode import FRAME_ID, NS_PER_S, Encoder, time_ns
-from sat_replay.log.fix import fix_from_state
+from sat_replay.log.fix import fix_colour, fix_from_state
 from sat_replay.log.mcapfile import McapFileWriter
 from sat_replay.log.pb import detections_pb2, estimate_pb2, trailer_pb2, truth_pb2, uav_pb2
 from sat_replay.log.topics import TopicKind
@@ -187,6 +187,7 @@ def api_fix_of_state(s: Any, plane: LocalProjection) -> bytes:
     )
     _stamp(m.timestamp, fix.t_s)
     m.velocity.x, m.velocity.y = fix.velocity_east_mps, fix.velocity_north_mps
+    m.color.r, m.color.g, m.color.b, m.color.a = fix_colour(fix.uav_id)
     return m.SerializeToString() + _trailer(fix.t_s)
 
 

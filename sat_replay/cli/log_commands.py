@@ -31,8 +31,8 @@ def info_command(
         typer.echo(json_text(info.to_json()))
         return
     console = Console()
-    state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"
-    console.print(f"[bold]{info.path}[/]: {state}")
+    state = info.status if info.complete else f"[bold red]{info.status}[/]"
+    console.print(f"[bold]{info.path}[/]: {state}", highlight=False)
     planner = f"{info.planner['name']} {info.planner['version']}" if info.planner else "-"
     console.print(f"scenario {info.scenario or '-'}, planner {planner}")
     span = "" if info.start_s is None else f" ({info.start_s:.3f} s to {info.end_s:.3f} s)"

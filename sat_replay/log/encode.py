@@ -22,7 +22,7 @@ from google.protobuf.message import Message
 
 from sat_replay.geodesy import LocalProjection
 from sat_replay.log import wire
-from sat_replay.log.fix import GeoFix, fix_fields
+from sat_replay.log.fix import GeoFix, fix_colour, fix_fields
 from sat_replay.log.pb import (
     detections_pb2,
     estimate_pb2,
@@ -131,6 +131,7 @@ class Encoder:
             f.bearing_rad,
             f.velocity_east_mps,
             f.velocity_north_mps,
+            fix_colour(f.uav_id),
         )
 
     def fix_of_state(self, s: UavState, projection: LocalProjection) -> bytes:
@@ -138,7 +139,15 @@ class Encoder:
         encoded without building the GeoFix."""
         latitude_deg, longitude_deg, altitude_m, bearing, east, north = fix_fields(s, projection)
         return wire.location_fix(
-            s.t_s, FRAME_ID, latitude_deg, longitude_deg, altitude_m, bearing, east, north
+            s.t_s,
+            FRAME_ID,
+            latitude_deg,
+            longitude_deg,
+            altitude_m,
+            bearing,
+            east,
+            north,
+            fix_colour(s.uav_id),
         )
 
     def detections(self, d: DetectionSet) -> bytes:

@@ -2,6 +2,7 @@
 
 A simulated log derives it from the UAV's planar state through the mission's
 :class:`~sat_replay.geodesy.LocalProjection`; an importer writes the autopilot's own fixes.
+Each fix carries its UAV's colour (``LocationFix.color``), the one the views draw it in.
 """
 
 from __future__ import annotations
@@ -12,6 +13,21 @@ from dataclasses import dataclass
 from sat_replay.angles import bearing_from_heading
 from sat_replay.geodesy import LocalProjection
 from sat_replay.types import UavState
+
+UAV_COLOURS: tuple[tuple[int, int, int], ...] = (
+    (255, 255, 255),
+    (0, 230, 255),
+    (255, 0, 200),
+    (160, 255, 60),
+)
+"""Each UAV's colour (8-bit RGB), by id modulo their number: in the log's fixes and in the
+views."""
+
+
+def fix_colour(uav_id: int) -> tuple[float, float, float, float]:
+    """The colour a UAV's fixes carry: RGBA in [0, 1], opaque."""
+    r, g, b = UAV_COLOURS[uav_id % len(UAV_COLOURS)]
+    return (r / 255, g / 255, b / 255, 1.0)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ topics and times are decompressed). A log cut short (no summary) is read through
 scan: every complete chunk is read; the chunk the file ends in is not (``sat-replay recover``
 salvages its whole messages into a new, complete log).
 
-Both read chunks with :mod:`sat_replay.log.scan`. The mcap library's reader
+Both read chunks with :mod:`sat_replay.log.chunks`. The mcap library's reader
 (``mcap.reader.make_reader(...).iter_messages``) would give the same objects in the same order
 from a complete log, but at 2.5 times the CPU time (``tools/bench_log.py --library``,
 docs/benchmarks.md): it builds a record object per message and merges them through a heap, where
@@ -29,6 +29,7 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 
 from sat_replay.log import scan as mscan
 from sat_replay.log import topics as mtopics
+from sat_replay.log.chunks import ChunkError, ChunkRef, decompress_chunk, parse_chunk_records
 from sat_replay.log.config_json import (
     MISSION_METADATA_KEY,
     MISSION_METADATA_NAME,
@@ -43,7 +44,8 @@ from sat_replay.log.errors import (
     NotMcapError,
     NotMissionLogError,
 )
-from sat_replay.log.scan import CHANNEL_ID, LOG_NS, ChunkError, ChunkRef, Problem, RawMessage
+from sat_replay.log.records import CHANNEL_ID, LOG_NS, Problem, RawMessage
+from sat_replay.log.summary import SummaryInfo, read_metadata_at, read_summary
 from sat_replay.log.topics import TopicKind
 from sat_replay.types import MissionConfig
 
@@ -93,32 +95,24 @@ class MissionReader:
 
     def _open(self) -> None:
         buf = self._buf
-        if not mscan.has_magic(buf):
+        if not mscan.looks_like_mcap(buf):
             raise NotMcapError(self.path)
-        info = mscan.read_summary(buf)
+        info = read_summary(buf)
         self._scanned: tuple[dict[int, int], int | None, int | None] | None = None
-        if isinstance(info, mscan.SummaryInfo):
+        self._unknown_channel_messages = 0
+        self._problems: list[Problem] = []
+        if isinstance(info, SummaryInfo) and not info.unresolved:
             self.complete = True
             schemas, channels = info.schemas, info.channels
             self._chunks = sorted(info.chunks, key=lambda c: (c.start_ns, c.offset))
             self._statistics = info.statistics
             metadata = self._indexed_metadata(info)
             if not metadata:  # a writer that does not index metadata: look in the data
-                metadata = [m for _, m in mscan.scan(buf).metadata]
-            self._problems: list[Problem] = []
+                metadata = [m for _, m in mscan.scan(buf, verify_chunks=False).metadata]
         else:
             self.complete = False
-            result = mscan.scan(buf)
-            schemas, channels = dict(result.schemas), dict(result.channels)
-            self._chunks = sorted(result.chunks, key=lambda c: (c.start_ns, c.offset))
             self._statistics = None
-            metadata = [m for _, m in result.metadata]
-            self._problems = list(result.problems)
-            if result.loose_messages:
-                self._problems.append(
-                    Problem("malformed", None, "messages outside chunks are not read")
-                )
-            self._scanned = self._scan_chunks(schemas, channels)
+            schemas, channels, metadata = self._scan(buf)
         self.config: MissionConfig = self._config_from(metadata)
         self._channels = {
             cid: _make_channel(ch, schemas.get(ch.schema_id)) for cid, ch in channels.items()
@@ -158,30 +152,49 @@ class MissionReader:
             self._summary = self._make_summary()
         return self._summary
 
-    def _scan_chunks(
-        self, schemas: dict[int, Schema], channels: dict[int, Channel]
-    ) -> tuple[dict[int, int], int | None, int | None]:
-        """For a log without summary: read every complete chunk once, for the schemas and
-        channels other writers keep inside chunks, and for message counts and time span."""
+    def _scan(
+        self, buf: bytes | mmap.mmap
+    ) -> tuple[dict[int, Schema], dict[int, Channel], list[Metadata]]:
+        """For a log without a (usable) summary: walk it once, reading every chunk that passes
+        its CRC for the schemas and channels other writers keep inside chunks, and for message
+        counts and time span. Chunks that fail are left out and listed in the problems."""
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, Channel] = {}
         counts: dict[int, int] = {}
-        lo: int | None = None
-        hi: int | None = None
-        for chunk in self._chunks:
+        span: list[int] = []
+
+        def take(chunk: ChunkRef, raw: bytes) -> None:
             try:
-                raw = mscan.decompress_chunk(self._buf, chunk)
-                content = mscan.parse_chunk_records(raw, chunk.offset)
+                content = parse_chunk_records(raw, chunk.offset)
             except ChunkError as exc:
                 self._problems.append(exc.problem)
-                continue
+                rejected.add(chunk.offset)
+                return
             for schema in content.schemas:
                 schemas.setdefault(schema.id, schema)
             for channel in content.channels:
                 channels.setdefault(channel.id, channel)
-            for channel_id, _, log_ns, _, _ in content.messages:
+            times = [m[LOG_NS] for m in content.messages]
+            for channel_id, *_ in content.messages:
                 counts[channel_id] = counts.get(channel_id, 0) + 1
-                lo = log_ns if lo is None or log_ns < lo else lo
-                hi = log_ns if hi is None or log_ns > hi else hi
-        return counts, lo, hi
+            if times:
+                span.extend((min(times), max(times)))
+
+        rejected: set[int] = set()
+        result = mscan.scan(buf, on_chunk=take)
+        for schema_id, schema in result.schemas.items():
+            schemas.setdefault(schema_id, schema)
+        for channel_id, channel in result.channels.items():
+            channels.setdefault(channel_id, channel)
+        good = [c for c in result.chunks if c.offset not in rejected]
+        self._chunks = sorted(good, key=lambda c: (c.start_ns, c.offset))
+        self._problems[:0] = result.problems
+        if result.loose_messages:
+            self._problems.append(
+                Problem("malformed", None, "messages outside chunks are not read")
+            )
+        self._scanned = (counts, min(span, default=None), max(span, default=None))
+        return schemas, channels, [m for _, m in result.metadata]
 
     def _make_summary(self) -> LogSummary:
         counts: dict[int, int] = dict.fromkeys(self._channels, 0)
@@ -245,7 +258,11 @@ class MissionReader:
         decoders = {cid: (ch.topic, ch.decode) for cid, ch in wanted.items()}
         for chunk, batch in self._batches(chunks, wanted, lo, hi):
             for channel_id, _, log_ns, _, data in batch:
-                topic, decode = decoders[channel_id]
+                entry = decoders.get(channel_id)
+                if entry is None:  # a channel whose Channel record is lost
+                    self._unknown_channel_messages += 1
+                    continue
+                topic, decode = entry
                 try:
                     obj = decode(data)  # type: ignore[misc]
                 except MessageDecodeError as exc:
@@ -255,6 +272,12 @@ class MissionReader:
                         f"{chunk.offset}) does not decode ({exc})",
                     ) from None
                 yield topic, log_ns / NS_PER_S, obj
+
+    @property
+    def unknown_channel_messages(self) -> int:
+        """Messages skipped so far by :meth:`messages` because their channel has no Channel
+        record (it was lost to damage): counted, never an error."""
+        return self._unknown_channel_messages
 
     def _wanted_channels(
         self, topics: Iterable[str] | None, include_views: bool
@@ -313,8 +336,8 @@ class MissionReader:
             yield chunk, [m]
 
     def _load_chunk(self, chunk: ChunkRef) -> list[RawMessage]:
-        raw = mscan.decompress_chunk(self._buf, chunk)
-        return mscan.parse_chunk_records(raw, chunk.offset).messages
+        raw = decompress_chunk(self._buf, chunk)
+        return parse_chunk_records(raw, chunk.offset).messages
 
     def _chunk_messages(self, chunk: ChunkRef) -> list[RawMessage]:
         try:
@@ -324,12 +347,12 @@ class MissionReader:
 
     # --- configuration --------------------------------------------------------------------
 
-    def _indexed_metadata(self, info: mscan.SummaryInfo) -> list[Metadata]:
+    def _indexed_metadata(self, info: SummaryInfo) -> list[Metadata]:
         records = []
         for index in info.metadata_indexes:
             if index.name != MISSION_METADATA_NAME:
                 continue
-            record = mscan.read_metadata_at(self._buf, index)
+            record = read_metadata_at(self._buf, index)
             if isinstance(record, Problem):
                 raise DamagedLogError(self.path, str(record))
             records.append(record)

@@ -1,56 +1,53 @@
-"""Inspecting, checking and recovering mission logs, complete, cut short or damaged.
+"""Inspecting and recovering mission logs, complete, cut short or damaged.
 
-- :func:`inspect`: what a log holds (counts, time span, scenario, planner, complete or not).
-- :func:`doctor`: every structural check (magic, record framing, chunk CRCs and decompression,
-  message indexes, data-section and summary CRCs, summary against data) and a decode of every
-  message; healthy or damaged, saying what and where.
-- :func:`recover`: a new, complete log with every message of every intact chunk, the whole
-  messages of the chunk a cut-short file ends in (streaming decompression of its stored prefix;
-  they cannot be CRC-checked, so each must decode to be kept) and the metadata records. Chunks
-  that fail their CRC are dropped whole: which of their bytes are wrong cannot be known.
+- :func:`inspect`: what a log holds (counts, time span, scenario, planner) and its status, the
+  one field that says complete, cut short or damaged (:func:`log_status`).
+- :func:`recover`: a new, complete log with every message of every chunk that passes its own
+  CRC, wherever the walk of :mod:`sat_replay.log.scan` finds it (after damaged indexes, garbage,
+  a lost summary or footer), the whole messages of the chunk a cut-short file ends in
+  (streaming decompression of its stored prefix; they cannot be CRC-checked, so each must
+  decode to be kept) and the metadata records. Chunks that fail their CRC are dropped whole:
+  which of their bytes are wrong cannot be known. A chunk stored twice gives its messages once.
+
+The checks themselves are :mod:`sat_replay.log.doctor`.
 """
 
 from __future__ import annotations
 
-import contextlib
 import mmap
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from mcap.records import Channel, Metadata, Schema
 
-from sat_replay.log import scan as mscan
-from sat_replay.log.config_json import (
-    MISSION_METADATA_KEY,
-    MISSION_METADATA_NAME,
-    config_from_json,
-)
-from sat_replay.log.decode import MessageDecodeError
-from sat_replay.log.encode import NS_PER_S
-from sat_replay.log.errors import (
-    LogNotFoundError,
-    MissionConfigFormatError,
-    NotMcapError,
-    NotMissionLogError,
-    RecoveryError,
-)
-from sat_replay.log.mcapfile import McapFileWriter
-from sat_replay.log.reader import MissionReader, _make_channel, _map_file
-from sat_replay.log.scan import (
-    CHANNEL_ID,
-    DATA,
-    LOG_NS,
+from sat_replay import outputs
+from sat_replay.log.chunks import (
+    ChunkContent,
     ChunkError,
     ChunkRef,
-    Problem,
-    RawMessage,
+    chunk_readings,
+    decompress_chunk,
+    parse_chunk_records,
+    salvage_partial_chunk,
 )
+from sat_replay.log.config_json import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_from_json
+from sat_replay.log.decode import MessageDecodeError
+from sat_replay.log.doctor import DoctorReport, doctor, mission_metadata, structure
+from sat_replay.log.encode import NS_PER_S
+from sat_replay.log.errors import LogNotFoundError, NotMcapError, RecoveryError
+from sat_replay.log.mcapfile import McapFileWriter
+from sat_replay.log.reader import MissionReader, _make_channel, _map_file
+from sat_replay.log.records import CHANNEL_ID, DATA, LOG_NS, Buffer, Problem, RawMessage
+from sat_replay.log.scan import ScanResult, looks_like_mcap, scan
+from sat_replay.log.summary import SummaryInfo, read_summary
 from sat_replay.log.writer import DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_CHUNK_SPAN_S, LIBRARY
 
-_MAX_DECODE_PROBLEMS = 20
+__all__ = ["DoctorReport", "LogInfo", "RecoveryReport", "doctor", "inspect", "recover"]
+
+COMPLETE = "complete"
+_CUT_SHORT_KINDS = frozenset({"missing-summary", "truncated"})
 
 
 @dataclass(frozen=True)
@@ -65,8 +62,14 @@ class LogInfo:
     topics: dict[str, int]
     scenario: str | None
     planner: dict[str, str] | None
-    complete: bool
+    status: str
+    """:func:`log_status`: "complete", or what keeps the log from being complete."""
     problems: tuple[str, ...] = ()
+
+    @property
+    def complete(self) -> bool:
+        """Whole and undamaged: ``sat-replay doctor`` finds it healthy."""
+        return self.status == COMPLETE
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -79,26 +82,9 @@ class LogInfo:
             "scenario": self.scenario,
             "planner": None if self.planner is None else dict(self.planner),
             "complete": self.complete,
+            "status": self.status,
             "problems": list(self.problems),
         }
-
-
-@dataclass(frozen=True)
-class DoctorReport:
-    """What :func:`doctor` found: ``healthy`` when ``problems`` is empty."""
-
-    path: str
-    problems: tuple[Problem, ...]
-    messages_checked: int
-    complete: bool
-
-    @property
-    def healthy(self) -> bool:
-        return not self.problems
-
-    @property
-    def status(self) -> str:
-        return "healthy" if self.healthy else "damaged"
 
 
 @dataclass(frozen=True)
@@ -119,10 +105,16 @@ class RecoveryReport:
 
 
 def inspect(path: str | Path) -> LogInfo:
-    """Counts, time span, scenario and planner of a mission log (complete or not)."""
+    """Counts, time span, scenario, planner and status of a mission log (complete or not)."""
     with MissionReader(path) as reader:
         summary = reader.summary
         config = reader.config
+    buf = _map_file(Path(path))
+    try:
+        report = structure(Path(path), buf)
+    finally:
+        if isinstance(buf, mmap.mmap):
+            buf.close()
     return LogInfo(
         path=str(path),
         messages=summary.messages,
@@ -132,133 +124,19 @@ def inspect(path: str | Path) -> LogInfo:
         topics=summary.topics,
         scenario=config.scenario,
         planner={"name": config.planner, "version": config.planner_version},
-        complete=summary.complete,
-        problems=summary.problems,
+        status=log_status(report),
+        problems=tuple(str(p) for p in report.problems),
     )
 
 
-# --- doctor ------------------------------------------------------------------------------
-
-
-def doctor(path: str | Path) -> DoctorReport:
-    """Check a log completely. Raises LogNotFoundError, NotMcapError or NotMissionLogError
-    (exit code 2) when the file is not a mission log at all; otherwise reports."""
-    path = Path(path)
-    buf = _map_file(path)
-    try:
-        return _doctor(path, buf)
-    finally:
-        if isinstance(buf, mmap.mmap):
-            buf.close()
-
-
-def _doctor(path: Path, buf: bytes | mmap.mmap) -> DoctorReport:
-    if not mscan.has_magic(buf):
-        raise NotMcapError(path)
-    result = mscan.scan(buf)
-    problems = list(result.problems)
-    mission = _mission_metadata(path, result)
-    try:
-        config_from_json(mission.metadata.get(MISSION_METADATA_KEY, ""), path)
-    except MissionConfigFormatError as exc:
-        problems.append(Problem("malformed", None, f"mission metadata: {exc.reason}"))
-    schemas = dict(result.schemas)
-    channels = {
-        cid: _make_channel(ch, schemas.get(ch.schema_id)) for cid, ch in result.channels.items()
-    }
-    counts: dict[int, int] = {}
-    decode_problems = 0
-    for chunk in result.chunks:
-        try:
-            content = mscan.parse_chunk_records(mscan.decompress_chunk(buf, chunk), chunk.offset)
-        except ChunkError as exc:
-            problems.append(exc.problem)
-            continue
-        for schema in content.schemas:
-            schemas.setdefault(schema.id, schema)
-        for record in content.channels:
-            if record.id not in channels:
-                channels[record.id] = _make_channel(record, schemas.get(record.schema_id))
-        per_channel: dict[int, int] = {}
-        for channel_id, _, log_ns, _, data in content.messages:
-            per_channel[channel_id] = per_channel.get(channel_id, 0) + 1
-            channel = channels.get(channel_id)
-            if channel is None:
-                problems.append(
-                    Problem("malformed", chunk.offset, f"message on unknown channel {channel_id}")
-                )
-                continue
-            if channel.decode is None:
-                continue
-            try:
-                channel.decode(data)
-            except MessageDecodeError as exc:
-                decode_problems += 1
-                if decode_problems <= _MAX_DECODE_PROBLEMS:
-                    problems.append(
-                        Problem(
-                            "undecodable",
-                            chunk.offset,
-                            f"message on {channel.topic} at {log_ns} ns ({exc})",
-                        )
-                    )
-        indexed = result.message_indexes.get(chunk.offset, {})
-        if any(per_channel.get(cid, 0) != n for cid, n in indexed.items()):
-            problems.append(
-                Problem("malformed", chunk.offset, "message index disagrees with the chunk")
-            )
-        for cid, n in per_channel.items():
-            counts[cid] = counts.get(cid, 0) + n
-    if decode_problems > _MAX_DECODE_PROBLEMS:
-        problems.append(
-            Problem("undecodable", None, f"{decode_problems} messages do not decode in all")
-        )
-    complete = False
-    if result.footer is not None:
-        summary = mscan.read_summary(buf)
-        if isinstance(summary, Problem):
-            problems.append(summary)
-        else:
-            complete = True
-            problems.extend(_summary_disagreements(result, summary, counts))
-    return DoctorReport(str(path), tuple(problems), sum(counts.values()), complete)
-
-
-def _mission_metadata(path: Path, result: mscan.ScanResult) -> Metadata:
-    for _, record in result.metadata:
-        if record.name == MISSION_METADATA_NAME:
-            return record
-    where = ""
-    if result.stopped_at < result.size or result.problems:
-        first = result.problems[0] if result.problems else None
-        where = f" ({first})" if first else ""
-    raise NotMissionLogError(path, f"no {MISSION_METADATA_NAME!r} metadata record{where}")
-
-
-def _summary_disagreements(
-    result: mscan.ScanResult, summary: mscan.SummaryInfo, counts: dict[int, int]
-) -> list[Problem]:
-    problems = []
-    at = summary.summary_start
-    if sorted(c.offset for c in summary.chunks) != sorted(c.offset for c in result.chunks):
-        problems.append(Problem("bad-summary", at, "chunk indexes disagree with the chunks"))
-    stats = summary.statistics
-    if stats is not None:
-        if stats.message_count != sum(counts.values()):
-            problems.append(
-                Problem(
-                    "bad-summary",
-                    at,
-                    f"statistics count {stats.message_count} messages, the chunks hold "
-                    f"{sum(counts.values())}",
-                )
-            )
-        elif {k: v for k, v in stats.channel_message_counts.items() if v} != counts:
-            problems.append(Problem("bad-summary", at, "per-channel counts disagree"))
-    for cid, channel in summary.channels.items():
-        if result.channels.get(cid, channel) != channel:
-            problems.append(Problem("bad-summary", at, f"channel {cid} differs from the data's"))
-    return problems
+def log_status(report: DoctorReport) -> str:
+    """A log's status in a few words: "complete" exactly when its structure is healthy."""
+    if report.healthy and report.complete:
+        return COMPLETE
+    if all(p.kind in _CUT_SHORT_KINDS for p in report.problems):
+        return "incomplete (no summary: cut short?)"
+    count = len(report.problems)
+    return f"damaged ({count} problem{'s' * (count != 1)}; `sat-replay recover` saves the rest)"
 
 
 # --- recover -----------------------------------------------------------------------------
@@ -275,19 +153,21 @@ def recover(
 
     Never writes to ``in_path``: raises RecoveryError when ``out_path`` is the input (or, unless
     ``overwrite``, when it exists). The output appears only once complete (written beside it,
-    then renamed). Raises NotMcapError / NotMissionLogError when there is no mission to save.
+    then renamed; see :mod:`sat_replay.outputs`). Raises NotMcapError / NotMissionLogError /
+    RecoveryError when there is no mission to save.
     """
     in_path, out_path = Path(in_path), Path(out_path)
     _check_paths(in_path, out_path, overwrite)
     buf = _map_file(in_path)
     try:
-        if not mscan.has_magic(buf):
+        if not looks_like_mcap(buf):
             raise NotMcapError(in_path)
         plan = _salvage(in_path, buf)
     finally:
         if isinstance(buf, mmap.mmap):
             buf.close()
-    _write_recovered(out_path, plan, chunk_size_bytes)
+    with outputs.atomic_output(out_path, [in_path], "recovered log") as partial:
+        _write_recovered(partial, plan, chunk_size_bytes)
     kept = plan.messages
     last_ns = max((m[LOG_NS] for m in kept), default=None)
     topics: dict[str, int] = {}
@@ -308,13 +188,15 @@ def recover(
 
 @dataclass
 class _Salvage:
-    metadata: list[Metadata]
-    schemas: dict[int, Schema]
-    channels: dict[int, Channel]
-    messages: list[RawMessage]
+    metadata: list[Metadata] = field(default_factory=list)
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    messages: list[RawMessage] = field(default_factory=list)
     salvaged: int = 0
     dropped: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    rejected: dict[int, str] = field(default_factory=dict)
+    """Chunks that passed their CRC but whose records do not parse: offset -> why."""
 
 
 def _check_paths(in_path: Path, out_path: Path, overwrite: bool) -> None:
@@ -322,8 +204,10 @@ def _check_paths(in_path: Path, out_path: Path, overwrite: bool) -> None:
         raise LogNotFoundError(in_path)
     same = out_path.resolve() == in_path.resolve()
     if not same and out_path.exists():
-        with contextlib.suppress(OSError):
+        try:
             same = os.path.samefile(in_path, out_path)
+        except OSError:
+            same = False
     if same:
         raise RecoveryError(
             out_path, "is the input log; recover writes a new file, never the input"
@@ -332,32 +216,127 @@ def _check_paths(in_path: Path, out_path: Path, overwrite: bool) -> None:
         raise RecoveryError(out_path, "exists; choose another output (or --force to replace it)")
     if not out_path.parent.is_dir():
         raise RecoveryError(out_path, "its directory does not exist")
+    outputs.check_output(out_path, [in_path], "recovered log")
 
 
-def _salvage(path: Path, buf: bytes | mmap.mmap) -> _Salvage:
-    result = mscan.scan(buf)
-    mission = _mission_metadata(path, result)
+def _salvage(path: Path, buf: Buffer) -> _Salvage:
+    plan = _Salvage()
+
+    def take(chunk: ChunkRef, raw: bytes) -> None:
+        try:
+            content = parse_chunk_records(raw, chunk.offset)
+        except ChunkError as exc:
+            plan.rejected[chunk.offset] = exc.problem.detail
+            return
+        _add_content(plan, content)
+        plan.messages.extend(content.messages)
+
+    summary = read_summary(buf)
+    result = scan(buf, on_chunk=take)
+    if not isinstance(summary, SummaryInfo) and result.footer_offset is not None:
+        summary = read_summary(buf, result.footer_offset)
+    mission = mission_metadata(path, buf, result, summary)
+    if isinstance(mission, Problem):
+        raise RecoveryError(path, f"{mission}: without the mission's configuration, no log")
     config_from_json(mission.metadata.get(MISSION_METADATA_KEY, ""), path)
-    plan = _Salvage(
-        metadata=[m for _, m in result.metadata],
-        schemas=dict(result.schemas),
-        channels=dict(result.channels),
-        messages=list(result.loose_messages),
-    )
-    summary = mscan.read_summary(buf) if result.footer is not None else None
-    if isinstance(summary, mscan.SummaryInfo):
+    plan.metadata = [m for _, m in result.metadata]
+    if not any(m.name == MISSION_METADATA_NAME for m in plan.metadata):
+        plan.metadata.insert(0, mission)
+    for schema_id, schema in result.schemas.items():
+        plan.schemas.setdefault(schema_id, schema)
+    for channel_id, channel in result.channels.items():
+        plan.channels.setdefault(channel_id, channel)
+    if isinstance(summary, SummaryInfo):
         # the summary passed its CRC; data-section records are only covered by the DataEnd CRC
         plan.schemas.update(summary.schemas)
         plan.channels.update(summary.channels)
-    for chunk in result.chunks:
-        _take_chunk(buf, chunk, result, plan)
+        _take_indexed_chunks(buf, summary, result, take)
+    elif result.footer_offset is not None:
+        plan.dropped.append(f"the summary ({summary}): rebuilt from the data")
     if result.partial_chunk is not None:
         _take_partial_chunk(buf, result.partial_chunk, plan)
+    _take_loose_messages(result, plan)
+    _report(result, plan)
+    plan.messages = list(dict.fromkeys(plan.messages))  # a chunk stored twice counts once
+    _drop_orphans(plan)
+    return plan
+
+
+def _take_indexed_chunks(buf: Buffer, summary: SummaryInfo, result: ScanResult, take: Any) -> None:
+    """Chunks the summary's indexes point to that the walk did not reach as whole chunks."""
+    seen = {c.offset for c in result.chunks} | {c.offset for c in result.bad_chunks}
+    for index in summary.chunk_indexes:
+        offset = index.chunk_start_offset
+        if offset in seen:
+            continue
+        seen.add(offset)
+        for ref in chunk_readings(buf, offset, any_opcode=True):
+            try:
+                raw = decompress_chunk(buf, ref)
+            except ChunkError:
+                continue
+            take(ref, raw)
+            result.chunks.append(ref)
+            break
+
+
+def _take_partial_chunk(buf: Buffer, chunk: ChunkRef, plan: _Salvage) -> None:
+    raw = salvage_partial_chunk(buf, chunk)
+    content = parse_chunk_records(raw, chunk.offset, partial=True)
+    _add_content(plan, content)
+    kept = _decoding_prefix(plan, content.messages)
+    plan.messages.extend(kept)
+    plan.salvaged += len(kept)
+    stored = chunk.available
+    plan.dropped.append(
+        f"chunk cut short at byte {chunk.offset} ({stored} of {chunk.data_length} bytes "
+        f"stored): kept its first {len(kept)} whole messages, not CRC-checked; dropped the rest"
+    )
+
+
+def _take_loose_messages(result: ScanResult, plan: _Salvage) -> None:
+    """Messages outside chunks (this project's writers write none): kept only when the data
+    section passes its CRC, the one check that covers them."""
+    loose = result.loose_messages
+    if not loose:
+        return
+    if result.data_section_crc_ok:
+        plan.messages.extend(loose)
+    else:
+        plan.dropped.append(f"{len(loose)} messages outside chunks: no CRC vouches for them")
+
+
+def _decoding_prefix(plan: _Salvage, messages: list[RawMessage]) -> list[RawMessage]:
+    """The messages up to the first that does not decode on its channel (bytes past it are
+    not to be trusted); messages of channels with no decoder are passed over."""
+    decoders = {
+        cid: _make_channel(ch, plan.schemas.get(ch.schema_id)) for cid, ch in plan.channels.items()
+    }
+    kept = []
+    for m in messages:
+        channel = decoders.get(m[CHANNEL_ID])
+        if channel is None or channel.decode is None:
+            continue
+        try:
+            channel.decode(m[DATA])
+        except MessageDecodeError:
+            break
+        kept.append(m)
+    return kept
+
+
+def _report(result: ScanResult, plan: _Salvage) -> None:
+    """One line per part of the input dropped, one warning per damage that remains."""
+    bad = {c.offset: c for c in result.bad_chunks}
     partial_at = None if result.partial_chunk is None else result.partial_chunk.offset
     for problem in result.problems:
         if problem.offset is None or problem.offset == partial_at:
             continue
-        if problem.kind == "truncated":
+        if problem.offset in bad and problem.kind == "bad-crc":
+            count = result.indexed_count(bad[problem.offset])
+            lost = "" if count is None else f", {count} messages by its index"
+            plan.dropped.append(f"chunk at byte {problem.offset}: {problem.detail}{lost}")
+        elif problem.kind == "truncated":
             tail = result.size - problem.offset
             plan.dropped.append(
                 f"the last {tail} bytes (from byte {problem.offset}): {problem.detail}"
@@ -367,53 +346,13 @@ def _salvage(path: Path, buf: bytes | mmap.mmap) -> _Salvage:
                 f"{problem}: records outside chunks (mission metadata, schemas, channels) may "
                 "be damaged; messages were kept only from chunks that pass their own CRC"
             )
-        elif problem.kind in ("malformed", "bad-crc"):
+        elif problem.kind != "missing-summary":
             plan.dropped.append(str(problem))
-    _drop_orphans(plan)
-    return plan
+    for offset, why in plan.rejected.items():
+        plan.dropped.append(f"chunk at byte {offset}: {why}")
 
 
-def _take_chunk(
-    buf: bytes | mmap.mmap, chunk: ChunkRef, result: mscan.ScanResult, plan: _Salvage
-) -> None:
-    try:
-        content = mscan.parse_chunk_records(mscan.decompress_chunk(buf, chunk), chunk.offset)
-    except ChunkError as exc:
-        indexed = result.message_indexes.get(chunk.offset)
-        lost = f", {sum(indexed.values())} messages by its index" if indexed else ""
-        plan.dropped.append(f"chunk at byte {chunk.offset}: {exc.problem.detail}{lost}")
-        return
-    _add_content(plan, content)
-    plan.messages.extend(content.messages)
-
-
-def _take_partial_chunk(buf: bytes | mmap.mmap, chunk: ChunkRef, plan: _Salvage) -> None:
-    raw = mscan.salvage_partial_chunk(buf, chunk)
-    content = mscan.parse_chunk_records(raw, chunk.offset, partial=True)
-    _add_content(plan, content)
-    decoders = {
-        cid: _make_channel(ch, plan.schemas.get(ch.schema_id)) for cid, ch in plan.channels.items()
-    }
-    kept = 0
-    for m in content.messages:
-        channel = decoders.get(m[CHANNEL_ID])
-        if channel is None or channel.decode is None:
-            continue
-        try:
-            channel.decode(m[DATA])
-        except MessageDecodeError:
-            break  # bytes past this point are not to be trusted
-        plan.messages.append(m)
-        kept += 1
-    plan.salvaged += kept
-    stored = chunk.available
-    plan.dropped.append(
-        f"chunk cut short at byte {chunk.offset} ({stored} of {chunk.data_length} bytes "
-        f"stored): kept its first {kept} whole messages, not CRC-checked; dropped the rest"
-    )
-
-
-def _add_content(plan: _Salvage, content: mscan.ChunkContent) -> None:
+def _add_content(plan: _Salvage, content: ChunkContent) -> None:
     for schema in content.schemas:
         plan.schemas.setdefault(schema.id, schema)
     for channel in content.channels:
@@ -434,38 +373,30 @@ def _drop_orphans(plan: _Salvage) -> None:
             plan.messages = [m for m in plan.messages if m[CHANNEL_ID] != cid]
 
 
-def _write_recovered(out_path: Path, plan: _Salvage, chunk_size_bytes: int) -> None:
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out_path.name}.", dir=out_path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
+def _write_recovered(path: Path, plan: _Salvage, chunk_size_bytes: int) -> None:
+    writer = McapFileWriter(
+        path,
+        chunk_size_bytes=chunk_size_bytes,
+        chunk_span_ns=round(DEFAULT_CHUNK_SPAN_S * NS_PER_S),
+        library=f"{LIBRARY} (recovered)",
+    )
     try:
-        writer = McapFileWriter(
-            tmp,
-            chunk_size_bytes=chunk_size_bytes,
-            chunk_span_ns=round(DEFAULT_CHUNK_SPAN_S * NS_PER_S),
-            library=f"{LIBRARY} (recovered)",
-        )
-        try:
-            for record in plan.metadata:
-                writer.add_metadata(record.name, dict(record.metadata))
-            schema_ids = {
-                sid: writer.add_schema(s.name, s.encoding, s.data)
-                for sid, s in sorted(plan.schemas.items())
-            }
-            channel_ids = {
-                cid: writer.add_channel(
-                    c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), dict(c.metadata)
-                )
-                for cid, c in sorted(plan.channels.items())
-            }
-            # sorted by log time (stable: ties keep file order), so chunks come out in order
-            for channel_id, sequence, log_ns, publish_ns, data in sorted(
-                plan.messages, key=lambda m: m[LOG_NS]
-            ):
-                writer.add_message(channel_ids[channel_id], log_ns, data, publish_ns, sequence)
-        finally:
-            writer.close()
-        os.replace(tmp, out_path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+        for record in plan.metadata:
+            writer.add_metadata(record.name, dict(record.metadata))
+        schema_ids = {
+            sid: writer.add_schema(s.name, s.encoding, s.data)
+            for sid, s in sorted(plan.schemas.items())
+        }
+        channel_ids = {
+            cid: writer.add_channel(
+                c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), dict(c.metadata)
+            )
+            for cid, c in sorted(plan.channels.items())
+        }
+        # sorted by log time (stable: ties keep file order), so chunks come out in order
+        for channel_id, sequence, log_ns, publish_ns, data in sorted(
+            plan.messages, key=lambda m: m[LOG_NS]
+        ):
+            writer.add_message(channel_ids[channel_id], log_ns, data, publish_ns, sequence)
+    finally:
+        writer.close()

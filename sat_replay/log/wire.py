@@ -17,6 +17,7 @@ import functools
 import struct
 from typing import Any
 
+from foxglove_schemas_protobuf.Color_pb2 import Color
 from foxglove_schemas_protobuf.Grid_pb2 import Grid as FoxGrid
 from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
 from google.protobuf import timestamp_pb2
@@ -206,6 +207,8 @@ _VECTOR3 = LocationFix.DESCRIPTOR.fields_by_name["velocity"].message_type._concr
 _VEL_KEYS = [_key(_VECTOR3, name, FieldDescriptor.TYPE_DOUBLE) for name in ("x", "y", "z")]
 _VEL_BYTES = sum(len(k) + 8 for k in _VEL_KEYS)
 _VEL_HEAD = _FIX_VELOCITY + varint(_VEL_BYTES)
+_FIX_COLOUR = _key(LocationFix, "color", FieldDescriptor.TYPE_MESSAGE)
+_COLOUR_DOUBLES, _COLOUR_KEYS = _with_keys(Color, ("r", "g", "b", "a"))
 _TRAILER_T_KEY = _key(trailer_pb2.Trailer, "t_s", FieldDescriptor.TYPE_DOUBLE)
 _FIX_TAIL = struct.Struct(
     "<"
@@ -224,6 +227,15 @@ _STAMP_MAX_S = 9.2e9
 def stamp_ns(t_s: float) -> int | None:
     """round(t_s * 1e9) when a timestamp can hold it (|t_s| < 9.2e9 s), else None."""
     return round(t_s * _NS_PER_S) if -_STAMP_MAX_S < t_s < _STAMP_MAX_S else None
+
+
+@functools.lru_cache(maxsize=64)
+def _colour_field(rgba: tuple[float, float, float, float]) -> bytes:
+    """LocationFix.color: every fix carries one (Rerun's MCAP converter writes GeoPoints whose
+    colour column an ``.rrd`` check rejects when the fix has none)."""
+    k = _COLOUR_KEYS
+    body = _COLOUR_DOUBLES.pack(k[0], rgba[0], k[1], rgba[1], k[2], rgba[2], k[3], rgba[3])
+    return _length_delimited(_FIX_COLOUR, body)
 
 
 @functools.lru_cache(maxsize=64)
@@ -257,14 +269,17 @@ def location_fix(
     bearing_rad: float,
     velocity_east_mps: float,
     velocity_north_mps: float,
+    colour_rgba: tuple[float, float, float, float],
 ) -> bytes:
-    """``foxglove.LocationFix`` bytes (timestamp = round(t_s * 1e9) ns) and a Trailer t_s."""
+    """``foxglove.LocationFix`` bytes (timestamp = round(t_s * 1e9) ns, colour components in
+    [0, 1]) and a Trailer t_s."""
     ka, kb, kc, kd = _FIX_GEO_KEYS
     vx, vy, vz = _VEL_KEYS
     frame = _MAP_FRAME_FIELD if frame_id == GRID_FRAME_ID else _frame_field(frame_id)
     return (
         _timestamp_field(_FIX_STAMP, t_s)
         + frame
+        + _colour_field(colour_rgba)
         + _FIX_TAIL.pack(
             ka,
             latitude_deg,

@@ -249,6 +249,7 @@ def _open(
     on_progress: Callable[[float], None] | None,
 ) -> ReplayResult:
     world = replace(world_of(config, recorded.uav_states), duration_s=recorded.end_s)
+    _check_flight_start(in_path, config, recorded, world.dt_s, len(world.uavs))
     mission = prepare_planner(
         config, world, planner_ref, planner_params, "replay-open", _provenance(in_path, config)
     )
@@ -281,6 +282,25 @@ def _open(
         sink.close()
     return ReplayResult(
         "open", out_config, result, sink.divergences, sink.diverged_at_s, notes=notes
+    )
+
+
+def _check_flight_start(
+    in_path: Path, config: MissionConfig, recorded: RecordedMission, dt_s: float, uavs: int
+) -> None:
+    """Open loop feeds the recorded flight to the planner from 0 s, and the estimates grow
+    from there: a log without every UAV's first states (a recovered log whose first chunk was
+    lost) is refused, not replayed from a later start, whose plans could not be compared with
+    the recorded ones."""
+    late = recorded.late_uavs(uavs, 1e-6 * dt_s)
+    if not late:
+        return
+    uav_id, first_s = next(iter(late.items()))
+    when = "has no state" if first_s is None else f"has no state before {first_s:.3f} s"
+    closed = "; --mode closed rebuilds the flight" if config.source == "simulation" else ""
+    raise ReplayError(
+        f"{in_path}: open-loop replay feeds the recorded flight from 0 s, and UAV {uav_id} "
+        f"{when} (the log lost its start){closed}"
     )
 
 

@@ -65,6 +65,20 @@ class RecordedMission:
                 out.uav_states.append(obj)
         return out
 
+    def late_uavs(self, uav_count: int, tol_s: float) -> dict[int, float | None]:
+        """The UAVs (ids 0 .. ``uav_count`` - 1) with no state at the mission's start, 0 s
+        (within ``tol_s``): id -> the time of its first state, None when it has none. A log
+        recovered without its first chunk has such UAVs."""
+        first: dict[int, float] = {}
+        for state in self.uav_states:
+            first.setdefault(state.uav_id, state.t_s)
+        late: dict[int, float | None] = {}
+        for uav_id in range(uav_count):
+            t_s = first.get(uav_id)
+            if t_s is None or t_s > tol_s:
+                late[uav_id] = t_s
+        return late
+
     @property
     def end_s(self) -> float:
         times = [s.t_s for s in self.uav_states[-1:]] + [s.t_s for s in self.scans[-1:]]

@@ -68,6 +68,8 @@ class MissionData:
     nvp: list[NvpSet] = field(default_factory=list)
     plans: list[Plan] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
+    skipped_messages: int = 0
+    """Messages left out because their channel's record is lost (a damaged log)."""
 
     @property
     def params(self) -> Mapping[str, ParamValue]:
@@ -97,6 +99,7 @@ def load_mission(path: str | Path) -> MissionData:
             target = lists.get(topic)
             if target is not None:
                 target.append(obj)
+        data.skipped_messages = reader.unknown_channel_messages
     for uav_id, rows in sorted(columns.items()):
         a = np.asarray(rows, dtype=float)
         data.uavs[uav_id] = UavSeries(uav_id, a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4])

@@ -107,7 +107,8 @@ class RecordingResult:
     read_s: float
     log_s: float
     notes: tuple[str, ...] = ()
-    """What differs between compared missions (:func:`compare.comparison_notes`)."""
+    """What differs between compared missions (:func:`compare.comparison_notes`), and what
+    was left out of a damaged log."""
 
     @property
     def seconds(self) -> float:
@@ -168,7 +169,11 @@ def write_recording(
     if spawn:
         spawn_viewer(rrd)
     counts = tuple(MissionCounts.of(c.paths.root, c.data) for c in contexts)
-    notes = tuple(comparison_notes([m.config for m in missions]))
+    notes = tuple(comparison_notes([m.config for m in missions])) + tuple(
+        f"{m.path}: {m.skipped_messages} messages skipped (their channel's record is lost)"
+        for m in missions
+        if m.skipped_messages
+    )
     return RecordingResult(rrd, counts, read_s, log_s, notes)
 
 

@@ -9,6 +9,8 @@ import zlib
 
 import numpy as np
 
+from sat_replay.log import fix
+
 Rgb = tuple[int, int, int]
 
 # Tableau 10: distinct, readable on the viewer's dark background
@@ -24,7 +26,8 @@ TARGET_PALETTE: tuple[Rgb, ...] = (
     (156, 117, 95),
     (186, 176, 172),
 )
-UAV_COLOURS: tuple[Rgb, ...] = ((255, 255, 255), (0, 230, 255), (255, 0, 200), (160, 255, 60))
+UAV_COLOURS: tuple[Rgb, ...] = fix.UAV_COLOURS
+"""The colours the log's fixes carry (sat_replay.log.fix)."""
 AREA_COLOUR: Rgb = (200, 200, 200)
 CELL_COLOUR: Rgb = (90, 90, 90)
 FOV_COLOUR: Rgb = (255, 255, 140)

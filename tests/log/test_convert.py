@@ -24,7 +24,7 @@ from sat_replay.log.decode import decode_event, decode_fix, decode_grid_foxglove
 from sat_replay.log.encode import DOMAIN_TYPES
 from sat_replay.log.encode import Encoder as ConvertEncoder
 from sat_replay.log.errors import LogError, LogWriteError, MissionConfigFormatError
-from sat_replay.log.fix import fix_from_state
+from sat_replay.log.fix import fix_colour, fix_from_state
 from sat_replay.log.pb import detections_pb2, truth_pb2, uav_pb2
 from sat_replay.log.topics import TopicKind
 from sat_replay.types import (
@@ -184,6 +184,7 @@ def test_fix_bytes_are_the_api_location_fix_of_the_state(state: UavState) -> Non
     )
     api.timestamp.seconds, api.timestamp.nanos = divmod(t_ns, 10**9)
     api.velocity.x, api.velocity.y = fix.velocity_east_mps, fix.velocity_north_mps
+    api.color.r, api.color.g, api.color.b, api.color.a = fix_colour(state.uav_id)
     parsed = LocationFix.FromString(data)
     parsed.DiscardUnknownFields()  # the sat_replay trailer (field 1000)
     assert parsed == api
