@@ -37,5 +37,9 @@ lint: $(STAMP)
 
 check: lint test
 
+# The fuzz tests with a larger budget: SAT_REPLAY_FUZZ_EXAMPLES examples each (default 1000).
+fuzz: $(STAMP)
+	SAT_REPLAY_FUZZ_EXAMPLES=$${SAT_REPLAY_FUZZ_EXAMPLES:-1000} $(BIN)/python -m pytest -q -m fuzz
+
 clean:
 	rm -rf $(VENV) build *.egg-info

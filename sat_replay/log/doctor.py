@@ -267,32 +267,50 @@ class _Check:
     def _metadata(self, result: ScanResult, summary: SummaryInfo | Problem) -> list[Problem]:
         """The mission configuration's record: NotMissionLogError when the file has none and
         its summary names none; a problem when it is damaged or does not parse."""
-        record = mission_metadata(self.path, self.buf, result, summary)
-        if isinstance(record, Problem):
-            return [record]
+        mission = mission_metadata(self.path, self.buf, result, summary)
+        if isinstance(mission, Problem):
+            return [mission]
+        problems = [] if mission.problem is None else [mission.problem]
         try:
-            config_from_json(record.metadata.get(MISSION_METADATA_KEY, ""), self.path)
+            config_from_json(mission.record.metadata.get(MISSION_METADATA_KEY, ""), self.path)
         except MissionConfigFormatError as exc:
-            return [Problem("malformed", None, f"mission metadata: {exc.reason}")]
-        return []
+            problems.append(Problem("malformed", mission.offset, f"mission metadata: {exc.reason}"))
+        return problems
+
+
+@dataclass(frozen=True)
+class MissionRecord:
+    """The mission metadata record of a log: where it is, and what was wrong with it."""
+
+    record: Metadata
+    offset: int | None
+    problem: Problem | None = None
 
 
 def mission_metadata(
     path: Path, buf: Buffer, result: ScanResult, summary: SummaryInfo | Problem
-) -> Metadata | Problem:
+) -> MissionRecord | Problem:
     """The mission metadata record the walk found, else the one the summary's index points
-    to; a Problem when the summary names one that is damaged. Raises NotMissionLogError when
-    neither has one (the file is not a mission log, or was cut before its first record)."""
-    for _, record in result.metadata:
+    to (its name restored when only that is damaged: the index, under the summary's CRC, names
+    it); a Problem when that record is damaged. Raises NotMissionLogError when neither has one
+    (the file is not a mission log, or was cut before its first record)."""
+    for offset, record in result.metadata:
         if record.name == MISSION_METADATA_NAME:
-            return record
+            return MissionRecord(record, offset)
     if isinstance(summary, SummaryInfo):
         for index in summary.metadata_indexes:
-            if index.name == MISSION_METADATA_NAME:
-                found = read_metadata_at(buf, index)
-                if isinstance(found, Metadata):
-                    return found
+            if index.name != MISSION_METADATA_NAME:
+                continue
+            found = read_metadata_at(buf, index)
+            if isinstance(found, Problem) or MISSION_METADATA_KEY not in found.metadata:
                 return Problem("malformed", index.offset, "the mission metadata record is damaged")
+            if found.name == MISSION_METADATA_NAME:
+                return MissionRecord(found, index.offset)
+            renamed = Metadata(name=MISSION_METADATA_NAME, metadata=found.metadata)
+            damage = Problem(
+                "malformed", index.offset, "the mission metadata record's name is damaged"
+            )
+            return MissionRecord(renamed, index.offset, damage)
     where = ""
     if result.stopped_at < result.size or result.problems:
         first = result.problems[0] if result.problems else None

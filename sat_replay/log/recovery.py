@@ -238,10 +238,10 @@ def _salvage(path: Path, buf: Buffer) -> _Salvage:
     mission = mission_metadata(path, buf, result, summary)
     if isinstance(mission, Problem):
         raise RecoveryError(path, f"{mission}: without the mission's configuration, no log")
-    config_from_json(mission.metadata.get(MISSION_METADATA_KEY, ""), path)
-    plan.metadata = [m for _, m in result.metadata]
+    config_from_json(mission.record.metadata.get(MISSION_METADATA_KEY, ""), path)
+    plan.metadata = [m for at, m in result.metadata if at != mission.offset]
     if not any(m.name == MISSION_METADATA_NAME for m in plan.metadata):
-        plan.metadata.insert(0, mission)
+        plan.metadata.insert(0, mission.record)
     for schema_id, schema in result.schemas.items():
         plan.schemas.setdefault(schema_id, schema)
     for channel_id, channel in result.channels.items():

@@ -83,12 +83,19 @@ class ScanResult:
         return None if not indexes else sum(n for _, n in indexes.values())
 
 
+_HEADER_SEARCH_BYTES = 64
+
+
 def looks_like_mcap(buf: Buffer) -> bool:
-    """Starts with MCAP magic, or with damaged magic bytes before a Header record."""
+    """Starts with MCAP magic, or has a Header record within its first bytes (the magic
+    damaged, or bytes at the very start lost or repeated)."""
     if has_magic(buf):
         return True
-    header = record_at(buf, len(MAGIC), strict=True)
-    return header is not None and header.opcode == Opcode.HEADER
+    for offset in range(min(len(buf), _HEADER_SEARCH_BYTES)):
+        header = record_at(buf, offset, strict=True)
+        if header is not None and header.opcode == Opcode.HEADER:
+            return True
+    return False
 
 
 def scan(

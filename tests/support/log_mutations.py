@@ -13,6 +13,7 @@ import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from mcap.data_stream import ReadDataStream
 from mcap.reader import make_reader
@@ -36,6 +37,18 @@ class IntactLog:
     """(offset, opcode) of every record outside chunks' data, in file order."""
     metadata: Span
     header: Span
+
+    def __repr__(self) -> str:
+        return f"IntactLog({self.name!r}, {len(self.data)} bytes, {len(self.chunks)} chunks)"
+
+    def _repr_pretty_(self, printer: Any, cycle: bool) -> None:  # hypothesis's reports
+        printer.text(repr(self))
+
+    def start_survives(self, data: bytes) -> bool:
+        """Whether ``data`` starts as an MCAP file: this log's magic, or its Header record
+        within the first bytes (a change at the very start moves it)."""
+        start, end = self.header
+        return data[:8] == self.data[:8] or self.data[start:end] in data[: end + 64]
 
     @property
     def universe(self) -> frozenset[MessageKey]:
@@ -87,9 +100,15 @@ class Mutant:
     may_keep: frozenset[MessageKey]
     metadata_intact: bool
     start_intact: bool
-    """The leading magic, or the Header record after it, survived."""
+    """The leading magic, or the Header record near the start, survived."""
     changed: bool
     """False when the bytes equal an intact log's (a change that changes nothing)."""
+
+    def __repr__(self) -> str:
+        return f"Mutant({self.how!r})"
+
+    def _repr_pretty_(self, printer: Any, cycle: bool) -> None:
+        printer.text(repr(self))
 
 
 Survives = Callable[[Span], bool]
@@ -168,6 +187,6 @@ def splice(first: IntactLog, second: IntactLog, cut: int, resume: int) -> Mutant
         keep,
         first.universe | second.universe,
         first.metadata[1] <= cut or second.metadata[0] >= resume,
-        cut >= 8 or second.header[0] >= resume,
+        first.start_survives(data) or second.start_survives(data),
         data not in (first.data, second.data),
     )
