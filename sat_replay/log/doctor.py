@@ -42,6 +42,7 @@ from sat_replay.log.writer import LIBRARY
 
 _MAX_DECODE_PROBLEMS = 20
 _DATA_END_BYTES = 9 + 4
+_FOOTER_TAIL = FOOTER_BYTES + len(MAGIC)
 _OUR_LIBRARY = LIBRARY.split("/")[0]
 
 
@@ -150,20 +151,37 @@ class _Check:
                     "undecodable", None, f"{self.decode_problems} messages do not decode in all"
                 )
             )
-        complete = False
-        if result.footer_offset is not None:
-            at_end = result.footer_offset == len(buf) - len(MAGIC) - FOOTER_BYTES
-            at_footer = summary if at_end else read_summary(buf, result.footer_offset)
-            if isinstance(at_footer, Problem):
-                problems.append(at_footer)
-            else:
-                complete = True
-                problems += result.summary_problems
-                if not problems:
-                    problems += _disagreements(result, at_footer, self._counts())
+        complete, summary_problems = self._summary(result, summary, not problems)
+        problems += summary_problems
         problems += _missing_crcs(result)
         checked = sum(self._counts().values())
         return DoctorReport(str(self.path), tuple(problems), checked, complete)
+
+    # --- the summary ------------------------------------------------------------------------
+
+    def _summary(
+        self, result: ScanResult, at_end: SummaryInfo | Problem, data_ok: bool
+    ) -> tuple[bool, list[Problem]]:
+        """Whether the file has a summary that passes its CRC, and what is wrong with it or
+        with the footer (the walk reported a footer that is missing or damaged)."""
+        footer, footer_at = result.footer, result.footer_offset
+        if footer is None or footer_at is None:
+            return False, []
+        if result.data_end_offset is not None and footer.summary_start != 0:
+            starts = result.data_end_offset + _DATA_END_BYTES  # the summary follows DataEnd
+            if footer.summary_start != starts:
+                detail = f"the footer points to byte {footer.summary_start} for the summary, "
+                return False, [Problem("bad-footer", footer_at, detail + f"which is at {starts}")]
+        at_footer = at_end
+        if not isinstance(at_end, SummaryInfo) or footer_at != len(self.buf) - _FOOTER_TAIL:
+            at_footer = read_summary(self.buf, footer_at)
+        if isinstance(at_footer, Problem):
+            return False, [at_footer]
+        problems = list(result.summary_problems)
+        problems += _definitions_differ(result, at_footer)
+        if data_ok and not problems:
+            problems += _disagreements(result, at_footer, self._counts())
+        return True, problems
 
     # --- chunks ---------------------------------------------------------------------------
 
@@ -341,9 +359,23 @@ def _disagreements(
             )
         elif {k: v for k, v in stats.channel_message_counts.items() if v} != counts:
             problems.append(Problem("bad-summary", at, "per-channel counts disagree"))
-    for cid, channel in summary.channels.items():
-        if result.channels.get(cid, channel) != channel:
-            problems.append(Problem("bad-summary", at, f"channel {cid} differs from the data's"))
+    return problems
+
+
+def _definitions_differ(result: ScanResult, summary: SummaryInfo) -> list[Problem]:
+    """The data section's Schema and Channel records against the summary's (which passed its
+    CRC): one that differs is damaged."""
+    problems = []
+    for opcode, theirs, ours in (
+        (Opcode.SCHEMA, summary.schemas, result.schemas),
+        (Opcode.CHANNEL, summary.channels, result.channels),
+    ):
+        for record_id, record in theirs.items():
+            offset = result.definition_offsets.get((opcode, record_id))
+            if offset is not None and ours.get(record_id, record) != record:
+                name = "Schema" if opcode == Opcode.SCHEMA else "Channel"
+                detail = f"{name} {record_id} is damaged (it differs from the summary's)"
+                problems.append(Problem("malformed", offset, detail))
     return problems
 
 

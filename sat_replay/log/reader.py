@@ -258,11 +258,7 @@ class MissionReader:
         decoders = {cid: (ch.topic, ch.decode) for cid, ch in wanted.items()}
         for chunk, batch in self._batches(chunks, wanted, lo, hi):
             for channel_id, _, log_ns, _, data in batch:
-                entry = decoders.get(channel_id)
-                if entry is None:  # a channel whose Channel record is lost
-                    self._unknown_channel_messages += 1
-                    continue
-                topic, decode = entry
+                topic, decode = decoders[channel_id]
                 try:
                     obj = decode(data)  # type: ignore[misc]
                 except MessageDecodeError as exc:
@@ -340,10 +336,18 @@ class MissionReader:
         return parse_chunk_records(raw, chunk.offset).messages
 
     def _chunk_messages(self, chunk: ChunkRef) -> list[RawMessage]:
+        """A chunk's messages, less those of channels with no Channel record (lost to damage:
+        counted in :attr:`unknown_channel_messages`)."""
         try:
-            return self._load_chunk(chunk)
+            messages = self._load_chunk(chunk)
         except ChunkError as exc:
             raise DamagedLogError(self.path, str(exc.problem)) from None
+        known = self._channels
+        if chunk.channel_ids is None or not chunk.channel_ids <= known.keys():
+            kept = [m for m in messages if m[CHANNEL_ID] in known]
+            self._unknown_channel_messages += len(messages) - len(kept)
+            return kept
+        return messages
 
     # --- configuration --------------------------------------------------------------------
 

@@ -54,6 +54,8 @@ class ScanResult:
     header: Header | None = None
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
+    definition_offsets: dict[tuple[int, int], int] = field(default_factory=dict)
+    """(opcode, id) -> offset of the data section's Schema and Channel records."""
     metadata: list[tuple[int, Metadata]] = field(default_factory=list)
     chunks: list[ChunkRef] = field(default_factory=list)
     """Whole chunks, in file order (each passed its CRC when the walk verified chunks)."""
@@ -255,6 +257,7 @@ class _Walk:
         elif record.opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
             known: dict = result.schemas if record.opcode == Opcode.SCHEMA else result.channels
             first = known.setdefault(value.id, value)
+            result.definition_offsets.setdefault((record.opcode, value.id), record.offset)
             if first != value:
                 result.problems.append(
                     Problem(
@@ -365,7 +368,9 @@ class _Walk:
         opcode, length = RECORD_HEADER.unpack_from(self.buf, pos)
         footer_place = left == FOOTER_BYTES + len(MAGIC) and bytes(self.buf[-len(MAGIC) :]) == MAGIC
         if footer_place and self.section != _DATA:
-            problems.append(Problem("bad-footer", pos, "the footer record is damaged"))
+            self._problems("bad-footer").append(
+                Problem("bad-footer", pos, "the footer record is damaged")
+            )
             return
         if opcode == Opcode.CHUNK:
             ref = chunk_ref_at(self.buf, pos, allow_partial=True)
@@ -378,8 +383,8 @@ class _Walk:
         what, kind = self._what_is_at(pos)
         problems.append(Problem(kind, pos, f"{what}; the last {left} bytes hold no record"))
 
-    def _problems(self) -> list[Problem]:
-        if self.section == _SUMMARY:
+    def _problems(self, kind: str = "") -> list[Problem]:
+        if self.section == _SUMMARY and kind != "bad-footer":
             return self.result.summary_problems
         return self.result.problems
 

@@ -61,7 +61,8 @@ def read_summary(buf: Buffer, footer_offset: int | None = None) -> SummaryInfo |
     if footer.summary_crc != 0:
         crc = crc32(buf, footer.summary_start, footer_offset + FOOTER_BYTES - 4)
         if crc != footer.summary_crc:
-            return Problem("bad-crc", footer.summary_start, "the summary section fails its CRC")
+            detail = "the summary section fails its CRC (it, or the footer's CRC, is damaged)"
+            return Problem("bad-crc", footer.summary_start, detail)
     return _read_records(buf, footer.summary_start, footer_offset)
 
 

@@ -1,6 +1,6 @@
 """A mission log opens in Rerun: ``rerun mcap convert`` turns ``/uav/<id>/fix`` into GeoPoints
-(read back from the .rrd with rerun.chunk.RrdReader), and ``rerun mcap check`` finds no issue.
-Skipped when the rerun CLI is not installed."""
+(read back from the .rrd with rerun.chunk.RrdReader), ``rerun mcap check`` finds no issue, and
+``rerun rrd verify`` accepts the converted .rrd. Skipped when the rerun CLI is not installed."""
 
 from __future__ import annotations
 
@@ -79,6 +79,34 @@ def test_convert_decodes_fixes_into_geo_points(
             assert lon == pytest.approx(fix.longitude_deg, abs=1e-9)
 
 
+def converts_and_verifies(log: Path, rrd: Path) -> None:
+    proc = rerun("mcap", "convert", str(log), "-o", str(rrd))
+    assert proc.returncode == 0, proc.stderr
+    proc = rerun("rrd", "verify", str(rrd))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+
+
+def test_converted_log_passes_rrd_verify(mission: tuple[Path, list[Any]], tmp_path: Path) -> None:
+    """Each fix carries its UAV's colour: Rerun wrote fixes without one as GeoPoints whose
+    colour column ``rrd verify`` rejected."""
+    path, _ = mission
+    converts_and_verifies(path, tmp_path / "out.rrd")
+    colours = {fix_colours(tmp_path / "out.rrd", f"/uav/{uav}/fix") for uav in (0, 1)}
+    assert len(colours) == 2 and all(len(c) == 1 for c in colours)  # one per UAV
+
+
+def fix_colours(rrd: Path, entity: str) -> frozenset[int]:
+    """The packed RGBA colours of an entity's GeoPoints in an .rrd."""
+    from rerun.chunk import RrdReader
+
+    colours: set[int] = set()
+    for chunk in RrdReader(rrd).stream().collect().stream():
+        batch = chunk.to_record_batch()
+        if chunk.entity_path == entity and "GeoPoints:colors" in batch.schema.names:
+            colours.update(c for row in batch.column("GeoPoints:colors").to_pylist() for c in row)
+    return frozenset(colours)
+
+
 def check_rows(output: str) -> list[list[str]]:
     """The table rows of ``rerun mcap check``: status, id, chunks, topic, issues."""
     lines = output.splitlines()
@@ -117,5 +145,5 @@ def test_recovered_log_converts(mission: tuple[Path, list[Any]], tmp_path: Path)
     proc = rerun("mcap", "check", str(tmp_path / "rec.mcap"))
     assert all(r[0] == "ok" for r in check_rows(proc.stdout)), proc.stdout
     rrd = tmp_path / "rec.rrd"
-    assert rerun("mcap", "convert", str(tmp_path / "rec.mcap"), "-o", str(rrd)).returncode == 0
+    converts_and_verifies(tmp_path / "rec.mcap", rrd)
     assert geo_points(rrd, "/uav/0/fix")
