@@ -34,7 +34,7 @@ from sat_replay.log.mcapfile import McapFileWriter
 from sat_replay.replay.engine import replay
 from sat_replay.views.recording import write_recording
 from tests.support import log_mutations as lm
-from tests.support.fuzz import fuzz_settings, within
+from tests.support.fuzz import FUZZ_EXAMPLES, fuzz_settings, within
 from tests.support.paths import LOGS, REPO
 from tests.support.synthetic_mission import SMALL, write_mission
 
@@ -46,7 +46,8 @@ BOUND_S = 60.0
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, lm.IntactLog]:
     """Two chunkings of one short mission (zstd; splices join them), the same uncompressed,
-    and the start of a real recorded mission (the golden log's first 10 s, recovered)."""
+    and the start of a real recorded mission (the golden log's first 10 s, recovered); under
+    ``make fuzz``, the whole golden log too."""
     root = tmp_path_factory.mktemp("intact")
     short = replace(SMALL, duration_s=10.0)
     out = {}
@@ -58,6 +59,8 @@ def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, lm.IntactLog]:
         write_mission(root / f"{name}.mcap", short, **options)
         out[name] = lm.intact_log(root / f"{name}.mcap")
     out["real"] = lm.intact_log(real_log_start(root))
+    if FUZZ_EXAMPLES:  # make fuzz: the whole recorded mission too (413 KB, 19 chunks)
+        out["golden"] = lm.intact_log(LOGS / "golden-sat-random.mcap")
     return out
 
 
@@ -118,7 +121,8 @@ def no_fsync(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_damage_anywhere_loses_only_what_is_damaged(
     logs: dict[str, lm.IntactLog], tmp_path: Path, no_fsync: None, data: st.DataObject
 ) -> None:
-    mutant = data.draw(mutants(logs, ["zstd", "raw", "real"]), label="mutant")
+    names = ["zstd", "raw", "real", *(["golden"] if "golden" in logs else [])]
+    mutant = data.draw(mutants(logs, names), label="mutant")
     path, out = tmp_path / "mutant.mcap", tmp_path / "recovered.mcap"
     path.write_bytes(mutant.data)
     healthy = None
