@@ -17,7 +17,8 @@ UAV's recorded position.
   ``target_id, x_m, y_m, vx_mps, vy_mps``), and optionally ``t`` / ``appears_s`` (when the target
   enters). JSON: a list of objects, or an object with a ``targets`` list. Positions are used as
   given; the sensor is Table 3.2's (FOV 150 m, R = 5 I m^2, 2 Hz), the filter step 0.1 s, and the
-  targets move at constant velocity (no process noise).
+  targets move at constant velocity (no process noise). A file holds at most
+  ``MAX_FILE_TARGETS`` targets, each value within ``FILE_LIMITS``.
 
 The sensor runs on the mission-time grid k * sensor_period_s (a multiple of the filter step, as
 the simulator does, so a Kalman bank stepped at dt_s can fuse every scan) at the UAV position
@@ -39,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from sat_replay.importers.errors import TargetSpecError
+from sat_replay.importers.plausible import MAX_FLIGHT_S
 from sat_replay.mission.world import rng_stream
 from sat_replay.models.sensor import FovSensor
 from sat_replay.models.target import NcvTargets
@@ -50,6 +52,11 @@ MAX_FIX_GAP_S = 2.0
 """No scan between two fixes further apart than this (s)."""
 FILE_DEFAULTS = {"fov_radius_m": 150.0, "r_m2": 5.0, "sensor_period_s": 0.5, "dt_s": 0.1}
 """Sensor of a target file: Table 3.2 (FOV 150 m, R = 5 I m^2, 2 Hz), filter step 0.1 s."""
+MAX_FILE_TARGETS = 1000
+"""Targets a target file may hold: the sensor is simulated for each at every step."""
+FILE_LIMITS = {"id": 2.0**32 - 1, "x": 1e6, "y": 1e6, "vx": 1e3, "vy": 1e3, "t": MAX_FLIGHT_S}
+"""Largest magnitude of each value of a target file: ids are unsigned 32-bit in the log,
+positions within 1000 km of the origin, speeds under 1000 m/s, entry within one flight."""
 
 
 @dataclass(frozen=True)
@@ -109,33 +116,39 @@ class TargetSetup:
 
 def resolve_targets(
     spec: str,
-    track_xy_m: np.ndarray,
+    track_xy_m: np.ndarray | None,
     *,
     seed: int = 0,
     fov_radius_m: float | None = None,
 ) -> TargetSetup:
     """The target set of ``spec`` (a scenario name or a CSV/JSON file), placed for the flight
-    whose projected fixes are ``track_xy_m`` (n, 2). ``fov_radius_m`` overrides the sensor's.
+    whose projected fixes are ``track_xy_m`` (n, 2); None leaves a scenario's targets where the
+    scenario puts them (a live flight, not flown yet). ``fov_radius_m`` overrides the sensor's.
 
     Raises TargetSpecError for an unknown name or an unreadable file.
     """
-    from sat_replay.scenarios import SCENARIOS
-
     if fov_radius_m is not None and not (math.isfinite(fov_radius_m) and fov_radius_m > 0):
         raise TargetSpecError(f"--fov must be a positive number of metres, got {fov_radius_m}")
-    if spec in SCENARIOS:
+    setup = check_targets_spec(spec)
+    if setup is None:
         setup = _scenario_targets(spec, track_xy_m, seed)
-    else:
-        path = Path(spec)
-        if not path.is_file():
-            known = ", ".join(sorted(SCENARIOS))
-            raise TargetSpecError(
-                f"--targets {spec!r}: neither a scenario ({known}) nor a target file"
-            )
-        setup = _file_targets(path)
     if fov_radius_m is not None:
         setup = replace(setup, fov_radius_m=float(fov_radius_m))
     return setup
+
+
+def check_targets_spec(spec: str) -> TargetSetup | None:
+    """The targets of a target file ``spec``, None for a scenario name (placed under a flight
+    by :func:`resolve_targets`). Raises TargetSpecError for an unknown name or a bad file."""
+    from sat_replay.scenarios import SCENARIOS
+
+    if spec in SCENARIOS:
+        return None
+    path = Path(spec)
+    if not path.is_file():
+        known = ", ".join(sorted(SCENARIOS))
+        raise TargetSpecError(f"--targets {spec!r}: neither a scenario ({known}) nor a target file")
+    return _file_targets(path)
 
 
 def fit_to_flight(
@@ -161,7 +174,7 @@ def fit_to_flight(
     )
 
 
-def _scenario_targets(name: str, track_xy_m: np.ndarray, seed: int) -> TargetSetup:
+def _scenario_targets(name: str, track_xy_m: np.ndarray | None, seed: int) -> TargetSetup:
     from sat_replay.scenarios import SCENARIOS
 
     scenario = SCENARIOS[name]
@@ -178,7 +191,12 @@ def _scenario_targets(name: str, track_xy_m: np.ndarray, seed: int) -> TargetSet
     if not states:
         raise TargetSpecError(f"--targets {name!r}: the scenario has no targets")
     points = np.array([s[:2] for _, s, _ in states])
-    scale, offset, centre = fit_to_flight(points, track_xy_m)
+    if track_xy_m is None:
+        mid = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        centre = (float(mid[0]), float(mid[1]))
+        scale, offset = 1.0, centre
+    else:
+        scale, offset, centre = fit_to_flight(points, track_xy_m)
     targets = tuple(
         VirtualTarget(
             int(tid),
@@ -232,6 +250,10 @@ def _file_targets(path: Path) -> TargetSetup:
         raise TargetSpecError(f"{path}: not a readable target file ({exc})") from None
     if not rows:
         raise TargetSpecError(f"{path}: no targets in the file")
+    if len(rows) > MAX_FILE_TARGETS:
+        raise TargetSpecError(
+            f"{path}: {len(rows)} targets, more than the {MAX_FILE_TARGETS} a file may hold"
+        )
     targets = tuple(_target_row(path, i, row) for i, row in enumerate(rows, start=1))
     ids = [t.target_id for t in targets]
     if len(set(ids)) != len(ids):
@@ -260,8 +282,11 @@ def _target_row(path: Path, line: int, row: Mapping[str, object]) -> VirtualTarg
             raise TargetSpecError(
                 f"{path}: target {line}: {key} is not a number: {raw!r}"
             ) from None
-        if not math.isfinite(number):
-            raise TargetSpecError(f"{path}: target {line}: {key} must be finite")
+        if not abs(number) <= FILE_LIMITS[key]:
+            raise TargetSpecError(
+                f"{path}: target {line}: {key} must be finite and within "
+                f"±{FILE_LIMITS[key]:g}, got {raw!r}"
+            )
         return number
 
     target_id = value("id", None)
@@ -291,6 +316,66 @@ class SensorRun:
     entries: tuple[tuple[float, int], ...]
 
 
+class VirtualTargets:
+    """The targets of a :class:`TargetSetup` moving on the mission-time grid k * dt_s (5.1), and
+    the simulated sensor (5.2)-(5.3) that sees them from a UAV position, stepped one dt at a
+    time: over a recorded flight (:func:`simulate_sensor`) or over a live UAV. Each has its own
+    seeded stream; a scan draws the sensor noise, a skipped scan (a GPS gap) draws nothing."""
+
+    def __init__(self, setup: TargetSetup, seed: int = 0) -> None:
+        self.setup = setup
+        self.dt_s = setup.dt_s
+        self.scan_every = max(1, round(setup.sensor_period_s / setup.dt_s))
+        pending = sorted(setup.targets, key=lambda t: (t.appears_s, t.target_id))
+        active = [t for t in pending if t.appears_s <= 0.0]
+        self._pending = [t for t in pending if t.appears_s > 0.0]
+        self._truth = NcvTargets(
+            [t.target_id for t in active],
+            np.array([[t.x_m, t.y_m, t.vx_mps, t.vy_mps] for t in active]).reshape(-1, 4),
+            setup.q_truth,
+        )
+        self._sensor = FovSensor(setup.fov_radius_m, setup.r_m2, None)
+        self._target_rng = rng_stream(seed, "target_noise")
+        self._sensor_rng = rng_stream(seed, "sensor_noise")
+        self.steps = 0
+
+    @property
+    def t_s(self) -> float:
+        return self.steps * self.dt_s
+
+    @property
+    def scan_due(self) -> bool:
+        """The sensor scans at this step (every sensor_period_s)."""
+        return self.steps % self.scan_every == 0
+
+    def step(self) -> list[int]:
+        """Move the targets one dt; the ids of the targets that entered at the new time."""
+        self.steps += 1
+        t_s = self.t_s
+        self._truth.step(self.dt_s, self._target_rng, None)
+        entered = []
+        while self._pending and self._pending[0].appears_s <= t_s + 1e-9:
+            late = self._pending.pop(0)
+            self._truth.add(
+                late.target_id, np.array([late.x_m, late.y_m, late.vx_mps, late.vy_mps])
+            )
+            entered.append(late.target_id)
+        return entered
+
+    def scan(self, uav_xy: np.ndarray, uav_id: int) -> DetectionSet:
+        """The detections of a scan now from ``uav_xy`` (m)."""
+        truth = self._truth
+        detections = (
+            self._sensor.measure(uav_xy, truth.ids, truth.states[:, :2], self._sensor_rng)
+            if truth.ids
+            else ()
+        )
+        return DetectionSet(self.t_s, uav_id, detections)
+
+    def truth(self) -> TruthSet:
+        return TruthSet(self.t_s, self._truth.truth())
+
+
 def simulate_sensor(
     setup: TargetSetup,
     fix_t_s: np.ndarray,
@@ -301,40 +386,20 @@ def simulate_sensor(
 ) -> SensorRun:
     """Simulated scans from the recorded UAV positions (``fix_t_s`` increasing mission times,
     ``fix_xy_m`` (n, 2)), from t = 0 to the last fix, on the grid k * sensor_period_s."""
-    dt_s = setup.dt_s
-    every = max(1, round(setup.sensor_period_s / dt_s))
-    steps = math.floor(fix_t_s[-1] / dt_s + 1e-9)
-    pending = sorted(setup.targets, key=lambda t: (t.appears_s, t.target_id))
-    active = [t for t in pending if t.appears_s <= 0.0]
-    pending = [t for t in pending if t.appears_s > 0.0]
-    truth = NcvTargets(
-        [t.target_id for t in active],
-        np.array([[t.x_m, t.y_m, t.vx_mps, t.vy_mps] for t in active]).reshape(-1, 4),
-        setup.q_truth,
-    )
-    sensor = FovSensor(setup.fov_radius_m, setup.r_m2, None)
-    target_rng = rng_stream(seed, "target_noise")
-    sensor_rng = rng_stream(seed, "sensor_noise")
-    scans, truths, entries = [], [TruthSet(0.0, truth.truth())], []
+    targets = VirtualTargets(setup, seed)
+    steps = math.floor(fix_t_s[-1] / setup.dt_s + 1e-9)
+    scans, truths, entries = [], [targets.truth()], []
     gap_scans = 0
-    for step in range(1, steps + 1):
-        t_s = step * dt_s
-        truth.step(dt_s, target_rng, None)
-        while pending and pending[0].appears_s <= t_s + 1e-9:
-            late = pending.pop(0)
-            truth.add(late.target_id, np.array([late.x_m, late.y_m, late.vx_mps, late.vy_mps]))
-            entries.append((t_s, late.target_id))
-        if step % every:
+    for _ in range(steps):
+        entries += [(targets.t_s, tid) for tid in targets.step()]
+        if not targets.scan_due:
             continue
-        uav_xy = _position_at(fix_t_s, fix_xy_m, t_s)
+        uav_xy = _position_at(fix_t_s, fix_xy_m, targets.t_s)
         if uav_xy is None:
             gap_scans += 1
             continue
-        detections = (
-            sensor.measure(uav_xy, truth.ids, truth.states[:, :2], sensor_rng) if truth.ids else ()
-        )
-        scans.append(DetectionSet(t_s, uav_id, detections))
-        truths.append(TruthSet(t_s, truth.truth()))
+        scans.append(targets.scan(uav_xy, uav_id))
+        truths.append(targets.truth())
     return SensorRun(tuple(scans), tuple(truths), gap_scans, tuple(entries))
 
 

@@ -32,14 +32,18 @@ _MESSAGE_HEADER = struct.Struct("<BQHIQQ")
 _CHUNK_FIXED = struct.Struct("<QQQII")  # start, end, uncompressed size, crc, compression len
 _COMPRESSIONS = ("zstd", "lz4", "")
 _MAX_NAME_BYTES = 64
-_MAX_CHUNK_BYTES = 1 << 28
-"""A chunk claiming more uncompressed bytes than this (256 MiB) has a damaged size field: the
-writers this project knows cut chunks at 256 KiB, other MCAP writers at a few MiB."""
-MAX_RATIO = 1024
-"""A chunk claiming more than this many uncompressed bytes per stored byte (plus 64 KiB) has a
-damaged size field or is a decompression bomb. Mission chunks compress 2-5 times; grids that
-differ only in their time, about 90 times. The bound keeps what reading a file allocates
-proportional to its size."""
+MAX_CHUNK_BYTES = 1 << 26
+"""A chunk claiming more uncompressed bytes than this (64 MiB) is refused, unread: the writers
+of this project cut chunks at 256 KiB (one message can make one larger: a detection set of
+200 000 entries is 4.4 MB), other MCAP writers at a few MiB. It bounds what reading one chunk
+allocates."""
+MAX_RATIO = 1 << 15
+"""No chunk can hold more than this many uncompressed bytes per stored byte (plus 64 KiB): a
+zstd block of 128 KiB takes at least 4 bytes (an RLE block), an lz4 one far more. A chunk that
+claims more has a damaged size field. Mission chunks compress 2-5 times; messages that differ
+only in their time, 90 to 2 000 times."""
+_PRIVATE_OPCODES = 0x80
+"""MCAP leaves opcodes from 0x80 to writers' own records; a reader skips them."""
 
 
 @dataclass
@@ -210,7 +214,7 @@ def decompress_chunk(buf: Buffer, ref: ChunkRef, *, check_crc: bool = True) -> b
 
 def _check_size(ref: ChunkRef) -> None:
     claimed = ref.uncompressed_size
-    if claimed > _MAX_CHUNK_BYTES or claimed > MAX_RATIO * ref.data_length + (1 << 16):
+    if claimed > MAX_CHUNK_BYTES or claimed > MAX_RATIO * ref.data_length + (1 << 16):
         raise ChunkError(
             "malformed",
             ref.offset,
@@ -219,15 +223,14 @@ def _check_size(ref: ChunkRef) -> None:
 
 
 def _zstd(data: bytes, ref: ChunkRef) -> bytes:
-    """zstd data decompressed into at most ``uncompressed_size`` + 1 bytes: the frame's own
-    content size is checked first (zstandard allocates it whatever the caller's limit)."""
+    """zstd data decompressed into a buffer of the chunk's claimed size (bounded by
+    :func:`_check_size`). The frame's own content size is checked first: zstandard allocates it
+    whatever the caller's limit."""
     content_size = zstandard.get_frame_parameters(data).content_size
-    if content_size == ref.uncompressed_size:
-        return zstandard.ZstdDecompressor().decompress(data)
-    if content_size != zstandard.CONTENTSIZE_UNKNOWN:
+    if content_size not in (ref.uncompressed_size, zstandard.CONTENTSIZE_UNKNOWN):
         raise ChunkError("bad-crc", ref.offset, "chunk decompresses to the wrong size")
-    reader = zstandard.ZstdDecompressor().stream_reader(data)
-    return reader.read(ref.uncompressed_size + 1)
+    limit = ref.uncompressed_size + 1  # for a frame without its content size
+    return zstandard.ZstdDecompressor().decompress(data, max_output_size=limit)
 
 
 def salvage_partial_chunk(buf: Buffer, ref: ChunkRef) -> bytes:
@@ -296,8 +299,11 @@ def parse_chunk_records(raw: bytes, offset: int, *, partial: bool = False) -> Ch
                 raise ChunkError(
                     "malformed", offset, f"malformed record in chunk ({exc})"
                 ) from None
-        elif partial:
-            break  # a chunk holds only those three kinds: this is not a record
+        elif partial or opcode < _PRIVATE_OPCODES:
+            # a chunk holds only those three kinds (and records of private opcodes, skipped)
+            if partial:
+                break
+            raise ChunkError("malformed", offset, f"record of opcode {opcode} in chunk at {pos}")
         pos = end
     return content
 

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import pytest
 
-from sat_replay.cli.app import main
 from sat_replay.errors import SatReplayError
 from sat_replay.log import MissionReader, doctor, inspect, recover
 from sat_replay.log.mcapfile import McapFileWriter
@@ -20,6 +19,7 @@ from sat_replay.log.records import Problem
 from tests.log.test_fuzz_logs import library_messages, write_bomb
 from tests.support import log_mutations as lm
 from tests.support.fs import unwritable_dir
+from tests.support.fuzz import run_cli
 from tests.support.paths import LOGS
 
 GOLDEN = LOGS / "golden-sat-random.mcap"
@@ -42,15 +42,6 @@ def written(tmp_path: Path, data: bytes, name: str = "damaged.mcap") -> Path:
     path = tmp_path / name
     path.write_bytes(data)
     return path
-
-
-def cli(argv: list[str]) -> int:
-    """The exit code of ``sat-replay ARGV``, run in this process."""
-    try:
-        main(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    return 0
 
 
 def problems_of(path: Path) -> list[Problem]:
@@ -239,21 +230,21 @@ def test_doctor_names_each_damage_in_one_line(
 
 
 def test_doctor_exit_codes_are_0_healthy_1_damaged_2_not_a_mission_log(
-    golden: lm.IntactLog, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    golden: lm.IntactLog, tmp_path: Path
 ) -> None:
     text = written(tmp_path, b"not a log at all\n", "notes.mcap")
     magic = written(tmp_path, lm.change_byte(golden, 0, 0x00).data, "magic.mcap")
-    for path, code in ((GOLDEN, 0), (magic, 1), (text, 2)):
-        assert cli(["doctor", str(path)]) == code, path.name
-    out, err = capsys.readouterr()
-    assert "bad-magic at byte 0" in out and err.count("\n") == 1
+    runs = {path: run_cli(["doctor", str(path)]) for path in (GOLDEN, magic, text)}
+    assert [run.code for run in runs.values()] == [0, 1, 2]
+    assert "bad-magic at byte 0" in runs[magic].stdout
+    assert runs[text].stdout == "" and runs[text].stderr.count("\n") == 1
 
 
 # --- info --------------------------------------------------------------------------------
 
 
 def test_info_says_complete_only_for_a_log_doctor_calls_healthy(
-    golden: lm.IntactLog, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    golden: lm.IntactLog, tmp_path: Path
 ) -> None:
     """A chunk failing its CRC once read "complete" (the summary was readable)."""
     (start, end), _ = golden.chunks[2]
@@ -262,8 +253,8 @@ def test_info_says_complete_only_for_a_log_doctor_calls_healthy(
     cut = written(tmp_path, golden.data[:end], "cut.mcap")
     for path, complete in ((GOLDEN, True), (bad, False), (cut, False)):
         assert inspect(path).complete is complete is doctor(path).healthy
-        assert cli(["info", str(path), "--json"]) == 0
-        shown = json.loads(capsys.readouterr().out)
+        run = run_cli(["info", str(path), "--json"])
+        shown = json.loads(run.stdout)
         assert shown["complete"] is complete and shown["status"] == inspect(path).status
     assert inspect(bad).status.startswith("damaged")
     assert inspect(cut).status.startswith("incomplete")

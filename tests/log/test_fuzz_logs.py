@@ -16,6 +16,7 @@ import json
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -29,12 +30,13 @@ from mcap.records import Chunk
 
 from sat_replay.errors import SatReplayError
 from sat_replay.log import MissionReader, doctor, inspect, recover
+from sat_replay.log.chunks import MAX_CHUNK_BYTES
 from sat_replay.log.config_json import MISSION_METADATA_KEY, MISSION_METADATA_NAME, config_to_json
 from sat_replay.log.mcapfile import McapFileWriter
 from sat_replay.replay.engine import replay
 from sat_replay.views.recording import write_recording
 from tests.support import log_mutations as lm
-from tests.support.fuzz import FUZZ_EXAMPLES, fuzz_settings, within
+from tests.support.fuzz import FUZZ_EXAMPLES_ENV, fuzz_settings, time_bound
 from tests.support.paths import LOGS, REPO
 from tests.support.synthetic_mission import SMALL, write_mission
 
@@ -59,7 +61,7 @@ def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, lm.IntactLog]:
         write_mission(root / f"{name}.mcap", short, **options)
         out[name] = lm.intact_log(root / f"{name}.mcap")
     out["real"] = lm.intact_log(real_log_start(root))
-    if FUZZ_EXAMPLES:  # make fuzz: the whole recorded mission too (413 KB, 19 chunks)
+    if os.environ.get(FUZZ_EXAMPLES_ENV):  # make fuzz: the whole recorded log (19 chunks) too
         out["golden"] = lm.intact_log(LOGS / "golden-sat-random.mcap")
     return out
 
@@ -111,33 +113,40 @@ def library_messages(path: Path) -> list[lm.MessageKey]:
         return [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages()]
 
 
-@pytest.fixture
-def no_fsync(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(os, "fsync", lambda fd: None)
+@pytest.fixture(scope="module")
+def no_fsync() -> Iterator[None]:
+    """Hundreds of recoveries: skip the disk flush, not the logic."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(os, "fsync", lambda fd: None)
+        yield
 
 
 @fuzz_settings(25)
 @given(data=st.data())
 def test_damage_anywhere_loses_only_what_is_damaged(
-    logs: dict[str, lm.IntactLog], tmp_path: Path, no_fsync: None, data: st.DataObject
+    logs: dict[str, lm.IntactLog],
+    tmp_path_factory: pytest.TempPathFactory,
+    no_fsync: None,
+    data: st.DataObject,
 ) -> None:
     names = ["zstd", "raw", "real", *(["golden"] if "golden" in logs else [])]
     mutant = data.draw(mutants(logs, names), label="mutant")
+    tmp_path = tmp_path_factory.mktemp("mutant")
     path, out = tmp_path / "mutant.mcap", tmp_path / "recovered.mcap"
     path.write_bytes(mutant.data)
     healthy = None
-    with within(BOUND_S, "doctor"), contextlib.suppress(SatReplayError):
+    with time_bound(BOUND_S), contextlib.suppress(SatReplayError):
         healthy = doctor(path).healthy
     if mutant.changed:
         assert healthy is not True, f"{mutant.how}: doctor calls a changed log healthy"
     else:
         assert healthy is True, f"{mutant.how} changes nothing, but doctor says {healthy}"
-    with within(BOUND_S, "info"), contextlib.suppress(SatReplayError):
+    with time_bound(BOUND_S), contextlib.suppress(SatReplayError):
         assert inspect(path).complete is (healthy is True), mutant.how
-    with within(BOUND_S, "reading"), contextlib.suppress(SatReplayError), MissionReader(path) as r:
+    with time_bound(BOUND_S), contextlib.suppress(SatReplayError), MissionReader(path) as r:
         for _ in r.messages(include_views=True):
             pass
-    with within(BOUND_S, "recover"):
+    with time_bound(BOUND_S):
         try:
             report = recover(path, out, overwrite=True)
         except SatReplayError as exc:
@@ -156,11 +165,15 @@ def test_damage_anywhere_loses_only_what_is_damaged(
 @fuzz_settings(2, share=0.05)
 @given(data=st.data())
 def test_view_and_open_loop_replay_of_a_damaged_log_refuse_or_run(
-    logs: dict[str, lm.IntactLog], tmp_path: Path, no_fsync: None, data: st.DataObject
+    logs: dict[str, lm.IntactLog],
+    tmp_path_factory: pytest.TempPathFactory,
+    no_fsync: None,
+    data: st.DataObject,
 ) -> None:
     """``view`` and ``replay --mode open`` on a damaged real log, and on what ``recover``
     makes of it: each runs, or refuses with a SatReplayError (one line, exit 2)."""
     mutant = data.draw(mutants(logs, ["real"]), label="mutant")
+    tmp_path = tmp_path_factory.mktemp("mutant")
     path = tmp_path / "mutant.mcap"
     path.write_bytes(mutant.data)
     recovered = tmp_path / "recovered.mcap"
@@ -169,11 +182,11 @@ def test_view_and_open_loop_replay_of_a_damaged_log_refuse_or_run(
         recover(path, recovered, overwrite=True)
         inputs.append(recovered)
     for log in inputs:
-        with within(BOUND_S, f"view of {log.name}"), contextlib.suppress(SatReplayError):
+        with time_bound(BOUND_S), contextlib.suppress(SatReplayError):
             write_recording([log], tmp_path / "view.rrd")
         out = tmp_path / "replayed.mcap"
         out.unlink(missing_ok=True)
-        with within(BOUND_S, f"replay of {log.name}"):
+        with time_bound(BOUND_S):
             try:
                 replay(log, "random", out, mode="open")
             except SatReplayError:
@@ -210,14 +223,15 @@ print(json.dumps({name: peak_kib(Path(name)) - baseline for name in sys.argv[1:]
 def test_memory_stays_within_a_bound_proportional_to_the_file(
     logs: dict[str, lm.IntactLog], tmp_path: Path
 ) -> None:
-    """The worst inputs found: a chunk that claims 512 MiB from 25 KB (a decompression bomb,
-    refused before any allocation), and the largest real log with a length field of 2^63 and
-    with a third of it repeated. Peak RSS above the imports, measured in a fresh process: under
-    16 MiB for each (64 MiB and 64 times the file's size are allowed)."""
-    bomb = tmp_path / "bomb.mcap"
-    write_bomb(bomb, claimed_bytes=512 << 20)
+    """The worst inputs found: chunks of zeros that claim 512 MiB (over the 64 MiB a chunk may
+    claim: refused unread) and 60 MiB (read: it holds that much) from 17 and 3 KB; the largest
+    real log with a length field of 2^63, and with a third of it repeated. Peak RSS above the
+    imports, measured in a fresh process: 1.5, 68, 6 and 7 MiB. Allowed: one chunk of 64 MiB,
+    16 MiB, and 64 times the file's size."""
+    inputs = [tmp_path / "bomb.mcap", tmp_path / "zeros.mcap"]
+    write_bomb(inputs[0], claimed_bytes=512 << 20)
+    write_bomb(inputs[1], claimed_bytes=60 << 20)
     golden = lm.intact_log(LOGS / "golden-sat-random.mcap")
-    inputs = [bomb]
     for mutant in (
         lm.change_length(golden, 3, 7, 0x80),
         lm.duplicate_range(golden, len(golden.data) // 3, 2 * len(golden.data) // 3),
@@ -234,8 +248,9 @@ def test_memory_stays_within_a_bound_proportional_to_the_file(
     )
     extra_kib = json.loads(proc.stdout.strip().splitlines()[-1])
     for name, kib in extra_kib.items():
-        size = Path(name).stat().st_size
-        assert kib * 1024 < (64 << 20) + 64 * size, f"{name}: {kib / 1024:.0f} MiB"
+        allowed = MAX_CHUNK_BYTES + (16 << 20) + 64 * Path(name).stat().st_size
+        assert kib * 1024 < allowed, f"{name}: {kib / 1024:.0f} MiB"
+    assert extra_kib[str(inputs[0])] < 16 << 10  # the refused claim allocates nothing
 
 
 def write_bomb(path: Path, claimed_bytes: int) -> None:

@@ -1,23 +1,20 @@
 """Every reader accepts what ``recover`` writes: the reader, ``info``, ``doctor``, ``view``,
 ``compare``, the mcap library, open-loop ``replay``; also a recovered log whose first chunk was
-lost (its configuration is outside chunks and survives; its first UAV states do not), which
-open-loop replay refuses in one line, writing nothing: it feeds the recorded flight from 0 s,
-and plans made from a later start could not be compared with the recorded ones."""
+lost (its configuration is outside chunks and survives; its first UAV states do not)."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
-from sat_replay.cli.app import main
-from sat_replay.log import MissionReader, doctor, inspect, recover
+from sat_replay.log import MissionReader, doctor, inspect, recover, topics
 from sat_replay.replay.compare import compare_missions
 from sat_replay.replay.engine import replay
 from sat_replay.views.recording import write_recording
 from tests.log.test_fuzz_logs import library_messages
 from tests.support import log_mutations as lm
+from tests.support.fuzz import run_cli
 from tests.support.paths import LOGS
 
 GOLDEN = LOGS / "golden-sat-random.mcap"
@@ -58,19 +55,19 @@ def test_every_reader_accepts_what_recover_writes(
     assert row["log"] == log.name
 
 
-def test_open_loop_replay_refuses_a_log_that_lost_its_start(
-    recovered: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+def test_open_loop_replay_of_a_log_that_lost_its_start_runs(
+    recovered: dict[str, Path], tmp_path: Path
 ) -> None:
     """It once crashed (``uav_positions_m must have shape (k, 2), got (0,)``), leaving a
-    6-message log that doctor called healthy."""
+    6-message log that doctor called healthy. The UAV now flies from its start in the world
+    until its first recorded state (sat_replay/replay/log_source.py)."""
     out = tmp_path / "replayed.mcap"
     argv = ["replay", str(recovered["headless"]), "--planner", "random", "--mode", "open"]
-    with pytest.raises(SystemExit) as exit_:
-        main([*argv, "--out", str(out)])
-    _, err = capsys.readouterr()
-    assert exit_.value.code == 2 and err.count("\n") == 1
-    assert "UAV 0 has no state before 10.000 s (the log lost its start)" in err
-    assert not out.exists() and os.listdir(tmp_path) == []
+    assert run_cli([*argv, "--out", str(out)]).code == 0
+    assert doctor(out).healthy
+    with MissionReader(out) as reader:
+        first = next(obj for topic, _, obj in reader.messages([topics.uav_state_topic(0)]))
+        assert first.t_s == 0.0 and reader.summary.end_s == pytest.approx(30.0, abs=10.0)
 
 
 def test_open_loop_replay_of_a_recovered_log_runs(

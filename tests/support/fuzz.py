@@ -1,48 +1,45 @@
-"""Budgets and bounds for the fuzz tests (marked ``fuzz``).
+"""The budget of the fuzz tests, and running a command in this process within a time bound.
 
-In the normal suite each fuzz test runs the few examples it asks for (the whole fuzz set costs
-seconds); ``make fuzz`` sets ``SAT_REPLAY_FUZZ_EXAMPLES`` and each runs that many (a costly one,
-a share of them). Every command a fuzz test runs on a mutated input is bounded in time
-(:func:`within`); memory is measured in a fresh process (:func:`peak_rss_bytes`).
-"""
+In the normal suite each fuzz test draws a few examples, from a fixed seed (``derandomize``), so
+CI stays fast and repeatable; ``make fuzz`` sets ``SAT_REPLAY_FUZZ_EXAMPLES`` to draw many,
+at random."""
 
 from __future__ import annotations
 
 import contextlib
-import json
+import io
 import os
 import signal
-import subprocess
-import sys
 from collections.abc import Iterator
-from pathlib import Path
+from dataclasses import dataclass
+from typing import Any
 
 from hypothesis import HealthCheck, settings
 
-FUZZ_EXAMPLES = int(os.environ.get("SAT_REPLAY_FUZZ_EXAMPLES", "0") or 0)
-"""Examples per fuzz test under ``make fuzz``; 0 in the normal suite."""
+FUZZ_EXAMPLES_ENV = "SAT_REPLAY_FUZZ_EXAMPLES"
 
 
-def fuzz_settings(examples: int, share: float = 1.0) -> settings:
-    """Hypothesis settings: ``examples`` examples in the suite, ``share`` of
-    :data:`FUZZ_EXAMPLES` (if more) under ``make fuzz``."""
+def fuzz_settings(ci_examples: int, share: float = 1.0) -> Any:
+    """Hypothesis settings: ``ci_examples`` from a fixed seed, or ``share`` of
+    ``SAT_REPLAY_FUZZ_EXAMPLES`` (a costly test: a part of them) at random when it is set."""
+    long_run = os.environ.get(FUZZ_EXAMPLES_ENV)
     return settings(
-        max_examples=max(examples, round(share * FUZZ_EXAMPLES)),
+        max_examples=max(ci_examples, round(share * int(long_run))) if long_run else ci_examples,
+        derandomize=not long_run,
         deadline=None,
-        suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+        database=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     )
 
 
-class TookTooLong(Exception):
-    """A command ran past its bound: it hangs, or loops for ever on its input."""
+class TookTooLong(BaseException):
+    """A command ran past its time bound (a BaseException: nothing on the way catches it)."""
 
 
 @contextlib.contextmanager
-def within(seconds: float, what: str) -> Iterator[None]:
-    """Raise :class:`TookTooLong` in the block once ``seconds`` of wall time have passed."""
-
-    def expire(signum: int, frame: object) -> None:
-        raise TookTooLong(f"{what} took more than {seconds} s")
+def time_bound(seconds: float) -> Iterator[None]:
+    def expire(signum: int, frame: Any) -> None:
+        raise TookTooLong(f"still running after {seconds} s")
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, seconds)
@@ -53,31 +50,24 @@ def within(seconds: float, what: str) -> Iterator[None]:
         signal.signal(signal.SIGALRM, previous)
 
 
-_MEASURE = """
-import json, resource, sys
-from sat_replay.cli.app import main
-try:
-    main(sys.argv[1:])
-except SystemExit as exc:
-    code = exc.code or 0
-else:
+@dataclass(frozen=True)
+class Run:
+    code: int
+    stdout: str
+    stderr: str
+
+
+def run_cli(args: list[str], seconds: float = 60.0) -> Run:
+    """``sat-replay ARGS`` in this process, as ``main`` runs it: its exit code and output. Any
+    exception other than the SystemExit of a one-line error is a traceback and propagates,
+    failing the test; so does a run past ``seconds``."""
+    from sat_replay.cli.app import main
+
+    out, err = io.StringIO(), io.StringIO()
     code = 0
-peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"code": code, "peak_rss_bytes": peak_kib * 1024}), file=sys.stderr)
-"""
-
-
-def peak_rss_bytes(argv: list[str], cwd: Path, timeout_s: float = 120.0) -> tuple[int, int]:
-    """(exit code, peak resident memory in bytes) of ``sat-replay ARGV`` in a fresh process."""
-    proc = subprocess.run(
-        [sys.executable, "-c", _MEASURE, *argv],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=timeout_s,
-        env={**os.environ, "RERUN_ANALYTICS": "0"},
-        check=False,
-    )
-    last = proc.stderr.strip().splitlines()[-1]
-    found = json.loads(last)
-    return int(found["code"]), int(found["peak_rss_bytes"])
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), time_bound(seconds):
+        try:
+            main(args)
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    return Run(code, out.getvalue(), err.getvalue())
