@@ -16,7 +16,7 @@ from sat_replay.errors import SatReplayError
 from sat_replay.log import MissionReader, doctor, inspect, recover
 from sat_replay.log.mcapfile import McapFileWriter
 from sat_replay.log.records import Problem
-from tests.log.test_fuzz_logs import library_messages, write_bomb
+from tests.log.test_fuzz_logs import write_bomb
 from tests.support import log_mutations as lm
 from tests.support.fs import unwritable_dir
 from tests.support.fuzz import run_cli
@@ -60,7 +60,7 @@ def test_recover_keeps_intact_chunks_after_a_damaged_index(
     path = written(tmp_path, lm.change_byte(golden, at + 2, golden.data[at + 2] ^ 0x10).data)
     report = recover(path, tmp_path / "out.mcap")
     assert report.messages_kept == 6319
-    assert set(library_messages(tmp_path / "out.mcap")) == golden.universe
+    assert set(lm.library_messages(tmp_path / "out.mcap")) == golden.universe
 
 
 def test_recover_reads_on_after_garbage_between_records(
@@ -95,7 +95,7 @@ def test_a_chunk_stored_twice_is_recovered_once(golden: lm.IntactLog, tmp_path: 
     (start, end), _ = golden.chunks[7]
     path = written(tmp_path, lm.duplicate_range(golden, start, end).data)
     recover(path, tmp_path / "out.mcap")
-    got = library_messages(tmp_path / "out.mcap")
+    got = lm.library_messages(tmp_path / "out.mcap")
     assert len(got) == len(set(got)) and set(got) == golden.universe
 
 
@@ -105,7 +105,7 @@ def test_recover_drops_only_the_chunk_that_fails_its_crc(
     (start, end), lost = golden.chunks[0]
     path = written(tmp_path, lm.flip_bit(golden, (start + end) // 2, 3).data)
     report = recover(path, tmp_path / "out.mcap")
-    assert set(library_messages(tmp_path / "out.mcap")) == golden.universe - lost
+    assert set(lm.library_messages(tmp_path / "out.mcap")) == golden.universe - lost
     assert report.dropped == (
         f"chunk at byte {start}: chunk CRC mismatch, {len(lost)} messages by its index",
     )

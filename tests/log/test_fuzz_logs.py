@@ -25,7 +25,6 @@ import zstandard
 from hypothesis import given
 from hypothesis import strategies as st
 from mcap.data_stream import RecordBuilder
-from mcap.reader import make_reader
 from mcap.records import Chunk
 
 from sat_replay.errors import SatReplayError
@@ -105,14 +104,6 @@ def mutants(draw: st.DrawFn, logs: dict[str, lm.IntactLog], names: list[str]) ->
     return lm.splice(first, second, cut, draw(st.integers(0, len(second.data))))
 
 
-def library_messages(path: Path) -> list[lm.MessageKey]:
-    """A log's messages as the mcap library reads them, CRCs checked."""
-    with open(path, "rb") as f:
-        reader = make_reader(f, validate_crcs=True)
-        assert reader.get_summary() is not None
-        return [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages()]
-
-
 @pytest.fixture(scope="module")
 def no_fsync() -> Iterator[None]:
     """Hundreds of recoveries: skip the disk flush, not the logic."""
@@ -153,7 +144,7 @@ def test_damage_anywhere_loses_only_what_is_damaged(
             saveable = mutant.metadata_intact and mutant.start_intact
             assert not saveable, f"{mutant.how}: recover refused ({exc})"
             return
-    got = library_messages(out)
+    got = lm.library_messages(out)
     assert len(set(got)) == len(got), f"{mutant.how}: a message recovered twice"
     lost = mutant.must_keep - set(got)
     assert not lost, f"{mutant.how}: lost {len(lost)} messages of untouched chunks"
@@ -226,7 +217,7 @@ def test_memory_stays_within_a_bound_proportional_to_the_file(
     """The worst inputs found: chunks of zeros that claim 512 MiB (over the 64 MiB a chunk may
     claim: refused unread) and 60 MiB (read: it holds that much) from 17 and 3 KB; the largest
     real log with a length field of 2^63, and with a third of it repeated. Peak RSS above the
-    imports, measured in a fresh process: 1.5, 68, 6 and 7 MiB. Allowed: one chunk of 64 MiB,
+    imports, measured in a fresh process: 8, 68, 12 and 13 MiB. Allowed: one chunk of 64 MiB,
     16 MiB, and 64 times the file's size."""
     inputs = [tmp_path / "bomb.mcap", tmp_path / "zeros.mcap"]
     write_bomb(inputs[0], claimed_bytes=512 << 20)

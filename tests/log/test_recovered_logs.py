@@ -12,7 +12,6 @@ from sat_replay.log import MissionReader, doctor, inspect, recover, topics
 from sat_replay.replay.compare import compare_missions
 from sat_replay.replay.engine import replay
 from sat_replay.views.recording import write_recording
-from tests.log.test_fuzz_logs import library_messages
 from tests.support import log_mutations as lm
 from tests.support.fuzz import run_cli
 from tests.support.paths import LOGS
@@ -47,7 +46,7 @@ def test_every_reader_accepts_what_recover_writes(
     with MissionReader(log) as reader:
         count = sum(1 for _ in reader.messages(include_views=True))
         assert reader.summary.complete and count == reader.summary.messages
-    assert len(library_messages(log)) == count
+    assert len(lm.library_messages(log)) == count
     assert doctor(log).healthy and inspect(log).complete
     result = write_recording([log], tmp_path / "view.rrd")
     assert result.missions[0].uav_states[0] > 0

@@ -85,6 +85,14 @@ def intact_log(path: Path) -> IntactLog:
     return IntactLog(path.stem, data, tuple(chunks), tuple(records), metadata, header)
 
 
+def library_messages(path: Path) -> list[MessageKey]:
+    """A log's messages as the mcap library reads them, CRCs checked."""
+    with open(path, "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        assert reader.get_summary() is not None
+        return [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages()]
+
+
 def _span(data: bytes, offset: int) -> Span:
     (length,) = struct.unpack_from("<Q", data, offset + 1)
     return offset, offset + 9 + length
