@@ -52,11 +52,13 @@ def info_command(
 
 
 def end_text(info: LogInfo) -> str:
-    """ "complete", or "cut short at 439 s of 600 s (stopped by SIGINT)"."""
-    from sat_replay.log.recovery import NO_SUMMARY
+    """ "complete", "cut short at 439 s of 600 s (stopped by SIGINT)", or the damage."""
+    from sat_replay.log.recovery import COMPLETE, CUT_SHORT, NO_SUMMARY
 
     if info.complete:
-        return "complete"
+        return COMPLETE
+    if info.has_summary and info.status != CUT_SHORT:  # damaged: doctor and recover say more
+        return f"[bold red]{info.status}[/]"
     planned = info.planned_duration_s
     of = "" if planned is None or not math.isfinite(planned) else f" of {_seconds(planned)}"
     at = f"cut short at {_seconds(info.cut_short_at_s or 0.0)}{of}"

@@ -79,6 +79,8 @@ class MissionData:
     """Whether the configuration passed its checks (its values are used only then)."""
     notes: list[str] = field(default_factory=list)
     """What was not shown, and why (a configuration out of its ranges, skipped messages)."""
+    skipped_messages: int = 0
+    """Messages left out because their channel's record is lost (a damaged log)."""
 
     @property
     def params(self) -> Mapping[str, ParamValue]:
@@ -114,8 +116,12 @@ def load_mission(path: str | Path) -> MissionData:
             target = lists.get(topic)
             if target is not None:
                 target.append(obj)
+        data.skipped_messages = reader.unknown_channel_messages
     if contents.skipped:
         data.notes.append(f"{Path(path).name}: {contents.note()}")
+    if data.skipped_messages:
+        lost = f"{data.skipped_messages} messages skipped (their channel's record is lost)"
+        data.notes.append(f"{Path(path).name}: {lost}")
     for uav_id, rows in sorted(columns.items()):
         a = np.asarray(rows, dtype=float)
         data.uavs[uav_id] = UavSeries(uav_id, a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4])
