@@ -50,6 +50,7 @@ from sat_replay.types import MissionConfig, MissionEnd
 __all__ = ["DoctorReport", "LogInfo", "RecoveryReport", "doctor", "inspect", "recover"]
 
 COMPLETE = "complete"
+CUT_SHORT = "cut short"
 _CUT_SHORT_KINDS = frozenset({"missing-summary", "truncated"})
 
 
@@ -78,6 +79,11 @@ class LogInfo:
     planned_duration_s: float | None = None
     cut_short_at_s: float | None = None
     cut_reason: str = ""
+
+    @property
+    def healthy(self) -> bool:
+        """Whole and undamaged (``sat-replay doctor`` finds it healthy), run to its end or not."""
+        return self.status in (COMPLETE, CUT_SHORT)
 
     @property
     def complete(self) -> bool:
@@ -198,9 +204,6 @@ def inspect(path: str | Path) -> LogInfo:
         cut_short_at_s=end.cut_short_at_s,
         cut_reason=end.cut_reason,
     )
-
-
-CUT_SHORT = "cut short"
 
 
 def log_status(report: DoctorReport, end: EndStatus) -> str:

@@ -4,7 +4,8 @@ length fields and opcodes), cuts, ranges removed or repeated, splices of two log
 The oracle is the intact log (tests/support/log_mutations.py): ``recover`` keeps every message of
 every chunk whose bytes are untouched and nothing the intact logs do not hold; ``doctor`` never
 calls a changed file healthy (every byte of a log is under a CRC, a magic or a framing check, so
-no change is in a place that does not matter), ``info`` says complete exactly when ``doctor``
+no change is in a place that does not matter), ``info`` calls it healthy (complete or cut
+short) exactly when ``doctor``
 finds it healthy; no command gives a traceback or runs past its bound. ``make fuzz`` runs these
 with a larger budget (tests/support/fuzz.py).
 """
@@ -133,7 +134,7 @@ def test_damage_anywhere_loses_only_what_is_damaged(
     else:
         assert healthy is True, f"{mutant.how} changes nothing, but doctor says {healthy}"
     with time_bound(BOUND_S), contextlib.suppress(SatReplayError):
-        assert inspect(path).complete is (healthy is True), mutant.how
+        assert inspect(path).healthy is (healthy is True), mutant.how
     with time_bound(BOUND_S), contextlib.suppress(SatReplayError), MissionReader(path) as r:
         for _ in r.messages(include_views=True):
             pass
@@ -150,7 +151,7 @@ def test_damage_anywhere_loses_only_what_is_damaged(
     assert not lost, f"{mutant.how}: lost {len(lost)} messages of untouched chunks"
     assert set(got) <= mutant.may_keep, f"{mutant.how}: recovered messages never written"
     assert report.messages_kept == len(got)
-    assert doctor(out).healthy and inspect(out).complete
+    assert doctor(out).healthy and inspect(out).healthy
 
 
 @fuzz_settings(2, share=0.05)

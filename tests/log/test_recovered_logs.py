@@ -47,7 +47,7 @@ def test_every_reader_accepts_what_recover_writes(
         count = sum(1 for _ in reader.messages(include_views=True))
         assert reader.summary.complete and count == reader.summary.messages
     assert len(lm.library_messages(log)) == count
-    assert doctor(log).healthy and inspect(log).complete
+    assert doctor(log).healthy and inspect(log).healthy  # cut short: the recording was
     result = write_recording([log], tmp_path / "view.rrd")
     assert result.missions[0].uav_states[0] > 0
     (row,) = compare_missions([log]).to_dicts()
