@@ -2,6 +2,11 @@
 
 ``sat_replay`` never imports a planner module by name; everything goes through here, so a
 user's own planner package replays against the same logs as the built-in ones.
+
+A name may have several installed versions (one entry point each, e.g. ``sat`` and ``sat@1``
+naming two factories that both call themselves ``sat``). ``NAME`` means the newest installed
+version, ``NAME@VERSION`` a given one; VERSION may be a prefix of whole components (``sat@1``
+matches 1.0.0 and 1.2.3, the newest of them is taken; ``sat@1.0`` matches 1.0.x).
 """
 
 from __future__ import annotations
@@ -34,8 +39,20 @@ class PlannerInfo:
     entry_point: str
 
 
-def _load_all() -> dict[str, tuple[PlannerInfo, PlannerFactory]]:
-    found: dict[str, tuple[PlannerInfo, PlannerFactory]] = {}
+def version_key(version: str) -> tuple[tuple[int, str], ...]:
+    """Sort key of a dotted version: numeric components by value, others as text after them."""
+    return tuple((int(p), "") if p.isdigit() else (-1, p) for p in version.split("."))
+
+
+def matches(version: str, wanted: str) -> bool:
+    """Whether ``version`` (e.g. 1.2.3) is ``wanted`` or starts with its whole components
+    (1, 1.2); 12.0.0 does not match 1."""
+    have, want = version.split("."), wanted.split(".")
+    return have[: len(want)] == want
+
+
+def _load_all() -> dict[tuple[str, str], tuple[PlannerInfo, PlannerFactory]]:
+    found: dict[tuple[str, str], tuple[PlannerInfo, PlannerFactory]] = {}
     for ep in entry_points(group=GROUP):
         factory = ep.load()
         info = PlannerInfo(
@@ -45,17 +62,23 @@ def _load_all() -> dict[str, tuple[PlannerInfo, PlannerFactory]]:
             oracle=bool(getattr(factory, "oracle", False)),
             entry_point=ep.value,
         )
-        found[info.name] = (info, factory)
+        found[(info.name, info.version)] = (info, factory)
     return found
 
 
+def _sorted(
+    found: dict[tuple[str, str], tuple[PlannerInfo, PlannerFactory]],
+) -> list[tuple[PlannerInfo, PlannerFactory]]:
+    return sorted(found.values(), key=lambda pair: (pair[0].name, version_key(pair[0].version)))
+
+
 def installed() -> list[tuple[PlannerInfo, PlannerFactory]]:
-    """Every installed planner with its factory, sorted by name."""
-    return sorted(_load_all().values(), key=lambda pair: pair[0].name)
+    """Every installed planner version with its factory, sorted by name, then version."""
+    return _sorted(_load_all())
 
 
 def available() -> list[PlannerInfo]:
-    """Every installed planner, sorted by name."""
+    """Every installed planner version, sorted by name, then version."""
     return [info for info, _ in installed()]
 
 
@@ -66,13 +89,16 @@ def parse_ref(ref: str) -> tuple[str, str | None]:
 
 
 def get(ref: str) -> tuple[PlannerInfo, PlannerFactory]:
-    """The planner factory for ``NAME[@VERSION]``; refuses a version that is not installed."""
+    """The planner factory for ``NAME[@VERSION]``: the newest installed version of NAME, or
+    the newest whose version matches VERSION (see the module docstring)."""
     name, version = parse_ref(ref)
-    found = _load_all()
-    known = [f"{i.name}@{i.version}" for i, _ in sorted(found.values(), key=lambda p: p[0].name)]
-    if name not in found:
+    ordered = _sorted(_load_all())
+    known = [f"{i.name}@{i.version}" for i, _ in ordered]
+    candidates = [
+        pair
+        for pair in ordered
+        if pair[0].name == name and (version is None or matches(pair[0].version, version))
+    ]
+    if not candidates:
         raise UnknownPlannerError(name, version, known)
-    info, factory = found[name]
-    if version is not None and version != info.version:
-        raise UnknownPlannerError(name, version, known)
-    return info, factory
+    return candidates[-1]

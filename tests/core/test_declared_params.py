@@ -17,7 +17,7 @@ from sat_replay.params import Params, ParamSpec
 from sat_replay.planning import registry
 from sat_replay.scenarios import SCENARIOS
 
-PLANNERS = {info.name: factory for info, factory in registry.installed()}
+PLANNERS = {f"{info.name}@{info.version}": factory for info, factory in registry.installed()}
 DECLARED: dict[str, type[Params]] = {
     **{f"planner-{name}": factory.Params for name, factory in PLANNERS.items()},
     **{f"scenario-{name}": s.params_type for name, s in SCENARIOS.items()},
@@ -73,7 +73,8 @@ def test_out_of_range_values_are_refused_naming_the_key(params_type: type[Params
 
 @pytest.mark.parametrize("name", sorted(PLANNERS))
 def test_a_recorded_config_parses_back_to_the_same_parameters(name: str) -> None:
-    scenario = next((s for s in SCENARIOS.values() if s.default_planner == name), SCENARIOS["sat"])
+    base = name.partition("@")[0]
+    scenario = next((s for s in SCENARIOS.values() if s.default_planner == base), SCENARIOS["sat"])
     mission = prepare(scenario.name, name, 3, {}, {}, 20.0)
     back = config_from_json(config_to_json(mission.config))
     params_type = PLANNERS[name].Params
