@@ -3,6 +3,12 @@
 One UAV at (150, 200, 0), 22 m/s, minimum turn radius 105.8 m, FOV radius 200 m; 5 objects with
 velocities uniform in [-3, 3] m/s; Q, R, dt from Table 5.1; area X by ``area_x`` (1000..2200 m),
 Y = 1600 m, periodic boundary (objects wrap, the sensor sees across the edges), T = 1800 s.
+
+Several UAVs (``uavs``, not in the thesis; its first future work): the area's height is split
+into ``uavs`` equal bands and UAV k starts in band k at the same x and heading as the single
+UAV, at the single UAV's height above the band's lower edge (at most the band's middle), so one
+UAV starts exactly as Table 5.1 says and N UAVs start Y/N apart, each at the foot of its own
+band. A count whose starts would be closer than ``start_separation_m`` is refused.
 """
 
 from __future__ import annotations
@@ -33,6 +39,10 @@ class SatScenarioParams(Params):
     area_x: float = param(2000.0, "width X of the area (Table 5.1)", "m", min=1000.0, max=2200.0)
     area_y: float = param(1600.0, "height Y of the area (Table 5.1)", "m", min=100.0, max=5000.0)
     objects: int = param(5, "objects to search for and track", DIMENSIONLESS, min=0, max=100)
+    uavs: int = param(1, "UAVs, one band of the area's height each", DIMENSIONLESS, min=1, max=8)
+    start_separation_m: float = param(
+        200.0, "least distance between two UAVs' starts", "m", min=0.0, max=5000.0
+    )
     uav_x_m: float = param(150.0, "UAV start, x (inside the area)", "m", min=0.0, max=5000.0)
     uav_y_m: float = param(200.0, "UAV start, y (inside the area)", "m", min=0.0, max=5000.0)
     uav_heading_rad: float = param(
@@ -86,6 +96,27 @@ class SatScenarioParams(Params):
             self.fail(
                 "uav_y_m", f"must be inside the area (<= {self.area_y:g} m), got {self.uav_y_m:g}"
             )
+        fits = max_uavs(self.area_y, self.start_separation_m)
+        if self.uavs > fits:
+            self.fail(
+                "uavs",
+                f"must fit the area: its {self.area_y:g} m height places at most {fits} UAVs "
+                f"{self.start_separation_m:g} m apart, got {self.uavs}",
+            )
+
+
+def max_uavs(area_y_m: float, separation_m: float) -> int:
+    """How many bands of the height are at least ``separation_m`` tall (at least one)."""
+    if separation_m <= 0.0:
+        return 8
+    return max(1, math.floor(area_y_m / separation_m + 1e-9))
+
+
+def uav_starts(p: SatScenarioParams) -> tuple[UavStart, ...]:
+    """UAV k at the single UAV's x, heading and height above band k's foot (module docstring)."""
+    band = p.area_y / p.uavs
+    lift = min(p.uav_y_m, band / 2.0) if p.uavs > 1 else p.uav_y_m
+    return tuple(UavStart(p.uav_x_m, k * band + lift, p.uav_heading_rad) for k in range(p.uavs))
 
 
 def build(params: SatScenarioParams, rng: np.random.Generator) -> World:
@@ -105,7 +136,7 @@ def build(params: SatScenarioParams, rng: np.random.Generator) -> World:
         origin=GeoOrigin(p.latitude_deg, p.longitude_deg, 0.0),
         dt_s=p.dt_s,
         duration_s=p.duration_s,
-        uavs=(UavStart(p.uav_x_m, p.uav_y_m, p.uav_heading_rad),),
+        uavs=uav_starts(p),
         speed_mps=p.speed_mps,
         max_turn_rate_rps=turn_rate_limit(p.speed_mps, p.turn_radius_m),
         fov_radius_m=p.fov_radius_m,
@@ -133,7 +164,8 @@ def build(params: SatScenarioParams, rng: np.random.Generator) -> World:
 
 SCENARIO = Scenario(
     name="sat",
-    description="Search and track, Table 5.1: 1 UAV, 5 objects, X x 1600 m periodic area, 1800 s",
+    description="Search and track, Table 5.1: 1 UAV (or up to 8), 5 objects, X x 1600 m periodic "
+    "area, 1800 s",
     params_type=SatScenarioParams,
     build=build,
     default_planner="lawnmower",
