@@ -1,11 +1,15 @@
 """Lane geometry shared by the patrol base cases (5.7.2): parallel lanes along x, spaced two FOV
-radii apart so the sensor's swaths just touch, inset by one FOV radius from the area's edges."""
+radii apart so the sensor's swaths just touch, inset by one FOV radius from the area's edges.
+
+Several UAVs (not in the thesis): the area's height is split into as many equal bands as there
+are UAVs, lowest band to the lowest UAV id, and each UAV flies the pattern in its own band (the
+sat scenario starts UAV k in band k). One UAV's band is the whole area."""
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from sat_replay.types import Area, Plan, SolverStats, UavPlan, UavState, Waypoint, WorldSnapshot
 
@@ -33,15 +37,31 @@ def rotate_to_nearest(points: Sequence[Waypoint], uav: UavState) -> list[Waypoin
     return list(points[best:]) + list(points[:best])
 
 
+def bands(area: Area, n: int) -> list[Area]:
+    """The area's height split into ``n`` equal bands, lowest first (``[area]`` for one)."""
+    if n <= 1:
+        return [area]
+    step = area.height_m / n
+    return [
+        Area(area.x_min_m, area.y_min_m + k * step, area.x_max_m, area.y_min_m + (k + 1) * step)
+        for k in range(n)
+    ]
+
+
 def circuit_plan(
     snapshot: WorldSnapshot,
     name: str,
     version: str,
-    circuit: Sequence[Waypoint],
+    circuit_of: Callable[[Area], Sequence[Waypoint]],
     started: float,
 ) -> Plan:
-    """A plan that flies ``circuit`` once for every UAV, from its nearest point."""
-    uavs = tuple(UavPlan(u.uav_id, tuple(rotate_to_nearest(circuit, u))) for u in snapshot.uavs)
+    """A plan that flies, for every UAV, the circuit of its band once, from its nearest point."""
+    ordered = sorted(snapshot.uavs, key=lambda u: u.uav_id)
+    by_id = {
+        u.uav_id: rotate_to_nearest(circuit_of(band), u)
+        for u, band in zip(ordered, bands(snapshot.area, len(ordered)), strict=True)
+    }
+    uavs = tuple(UavPlan(u.uav_id, tuple(by_id[u.uav_id])) for u in snapshot.uavs)
     return Plan(
         snapshot.t_s,
         name,

@@ -2,7 +2,8 @@
 
 Back and forth along parallel lanes two FOV radii apart, then back up the same lanes, so the
 circuit closes. It ignores every estimate. The thesis smooths the turns with its OCP; here the
-line-of-sight autopilot flies them (lanes 400 m apart leave room for the 212 m U-turn)."""
+line-of-sight autopilot flies them (lanes 400 m apart leave room for the 212 m U-turn). Several
+UAVs fly it one band of the area each (:mod:`planners.baselines.lanes`)."""
 
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ def lawnmower_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Wayp
 
 class LawnmowerPlanner:
     name = "lawnmower"
-    version = "1.0.0"
+    version = "1.1.0"
     description = "Straight-line patrol along parallel lanes (base case 1, Fig. 5.8)"
     oracle = False
     Params: ClassVar[type[LawnmowerParams]] = LawnmowerParams
@@ -49,5 +50,10 @@ class LawnmowerPlanner:
         fov = snapshot.sensor.fov_radius_m
         spacing = self.params.lane_spacing_m or 2 * fov
         inset = self.params.inset_m or fov
-        circuit = lawnmower_circuit(snapshot.area, spacing, inset)
-        return circuit_plan(snapshot, self.name, self.version, circuit, started)
+        return circuit_plan(
+            snapshot,
+            self.name,
+            self.version,
+            lambda band: lawnmower_circuit(band, spacing, inset),
+            started,
+        )

@@ -4,6 +4,7 @@ Choice (the figure is lost in the text): the lanes of the straight-line patrol a
 racetrack loops, lane i flown east and lane i + n/2 flown west, loop after loop. Every turn then
 spans half the area's height instead of one lane, so the UAV never needs a tight U-turn and keeps
 its sensor on new ground; the thesis reports this pattern does slightly better than base case 1.
+Several UAVs fly it one band of the area each (:mod:`planners.baselines.lanes`).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def loop_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]
 
 class LoopPlanner:
     name = "loop"
-    version = "1.0.0"
+    version = "1.1.0"
     description = (
         "Looping patrol of paired lanes, racetrack after racetrack (base case 2, Fig. 5.9)"
     )
@@ -50,5 +51,10 @@ class LoopPlanner:
         fov = snapshot.sensor.fov_radius_m
         spacing = self.params.lane_spacing_m or 2 * fov
         inset = self.params.inset_m or fov
-        circuit = loop_circuit(snapshot.area, spacing, inset)
-        return circuit_plan(snapshot, self.name, self.version, circuit, started)
+        return circuit_plan(
+            snapshot,
+            self.name,
+            self.version,
+            lambda band: loop_circuit(band, spacing, inset),
+            started,
+        )

@@ -42,7 +42,6 @@ from sat_replay.types import (
     TargetTruth,
     TrackEstimate,
     UavPlan,
-    UavState,
     Waypoint,
     WorldSnapshot,
 )
@@ -146,7 +145,7 @@ def best_sequence(
 
 class OraclePlanner:
     name = "oracle"
-    version = "1.0.0"
+    version = "1.1.0"
     description = "Perfect-information case (5.7.3): all visiting orders by (5.36), sees the truth"
     oracle = True
     Params: ClassVar[type[OracleParams]] = OracleParams
@@ -182,14 +181,15 @@ class OraclePlanner:
             [],
             [("t_last." + str(o.target_id), float(t)) for o, t in zip(truth, t_last, strict=True)],
         )
-        result: VisitSequence | None = None
-        for uav in snapshot.uavs:
-            result = self._sequence(snapshot, uav, truth, t_last)
+        sequences = self._sequences(snapshot, truth, t_last)
+        for uav, result in zip(snapshot.uavs, sequences, strict=True):
             ids = [truth[i].target_id for i in result.order]
             waypoints = tuple(
                 Waypoint(float(x), float(y), 0.0, tid)
                 for (x, y), tid in zip(result.points_m, ids, strict=True)
             )
+            if not waypoints:  # a UAV of a team left without an object holds its place
+                waypoints = (Waypoint(uav.x_m, uav.y_m, self.params.dt_sim_s),)
             path = ((uav.x_m, uav.y_m), *((float(x), float(y)) for x, y in result.points_m))
             uav_plans.append(UavPlan(uav.uav_id, waypoints, path, tuple(ids)))
             stages.append(
@@ -215,7 +215,7 @@ class OraclePlanner:
             )
             terms += [(f"t_visit.{i}", float(t)) for i, t in zip(ids, result.times_s, strict=True)]
             terms += [("A_s2", result.cost_a), ("B_m", result.cost_b_m)]
-        assert result is not None
+        result = _total(sequences)
         stats = SolverStats(
             "optimal" if result.exact else "heuristic",
             objective=result.cost_a,
@@ -232,23 +232,41 @@ class OraclePlanner:
             tuple(terms),
         )
 
-    def _sequence(
+    def _sequences(
         self,
         snapshot: WorldSnapshot,
-        uav: UavState,
         truth: tuple[TargetTruth, ...],
         t_last: np.ndarray,
-    ) -> VisitSequence:
+    ) -> list[VisitSequence]:
+        """One sequence per UAV of the snapshot (several: :mod:`planners.baselines.oracle_team`)."""
+        from planners.baselines.oracle_team import best_team
+
         s0 = np.array([[o.x_m, o.y_m] for o in truth])
         v = np.array([[o.vx_mps, o.vy_mps] for o in truth])
-        return best_sequence(
-            uav.position,
+        speed = snapshot.uavs[0].speed_mps or snapshot.platform.speed_mps
+        return best_team(
+            np.array([u.position for u in snapshot.uavs]).reshape(-1, 2),
             s0,
             v,
             t_last,
-            uav.speed_mps or snapshot.platform.speed_mps,
+            speed,
             snapshot.area,
             self.params.eta_m,
             self.params.exact_max,
             self.params.beam_width,
         )
+
+
+def _total(sequences: list[VisitSequence]) -> VisitSequence:
+    """The team's figures in one sequence: the only one for one UAV, else the sums."""
+    if len(sequences) == 1:
+        return sequences[0]
+    return VisitSequence(
+        (),
+        np.zeros(0),
+        np.zeros((0, 2)),
+        float(sum(s.cost_a for s in sequences)),
+        float(sum(s.cost_b_m for s in sequences)),
+        all(s.exact for s in sequences),
+        int(sum(s.evaluated for s in sequences)),
+    )

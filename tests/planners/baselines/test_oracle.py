@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from planners.baselines.oracle import OraclePlanner, best_sequence, time_last
+from planners.baselines.oracle_team import best_team
 from planners.baselines.params import OracleParams
 from planners.sat.intercept import intercept
 from sat_replay.types import Area, TargetTruth, TrackEstimate, UavState, WorldSnapshot
@@ -111,3 +113,60 @@ def test_oracle_plans_waypoints_to_the_true_objects() -> None:
 def test_oracle_without_truth_says_so() -> None:
     plan = OraclePlanner(OracleParams(), np.random.default_rng(0)).plan(_snapshot(False))
     assert plan.stats.status == "fallback" and "truth" in plan.stats.message
+
+
+def _brute_team(uavs, s0, v, t_last, area):
+    """Every split of the objects among the UAVs, each UAV's part in every order."""
+    n, m = len(s0), len(uavs)
+    best = None
+    for owners in itertools.product(range(m), repeat=n):
+        a = b = 0.0
+        for u in range(m):
+            part = [i for i in range(n) if owners[i] == u]
+            if part:
+                _, _, pa, pb = _brute(uavs[u], s0[part], v[part], t_last[part], area)
+                a, b = a + pa, b + pb
+        if best is None or (round(a, 6), b) < best[0]:
+            best = ((round(a, 6), b), owners, a, b)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_team_split_matches_every_assignment(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    n, m = int(rng.integers(1, 6)), int(rng.integers(2, 4))
+    s0, v = rng.uniform(0, 1600, (n, 2)), rng.uniform(-3, 3, (n, 2))
+    t_last = np.where(rng.random(n) < 0.3, 0.0, rng.uniform(10, 400, n))
+    uavs = rng.uniform(0, 1600, (m, 2))
+    area = AREA if seed % 2 else None
+    got = best_team(uavs, s0, v, t_last, SPEED, area, 150.0)
+    _, _, a, b = _brute_team(uavs, s0, v, t_last, area)
+    assert len(got) == m
+    assert sorted(i for seq in got for i in seq.order) == list(range(n))
+    assert sum(s.cost_a for s in got) == pytest.approx(a, rel=1e-9, abs=1e-9)
+    assert sum(s.cost_b_m for s in got) == pytest.approx(b, rel=1e-6)
+
+
+def test_one_uav_team_is_the_single_uav_case() -> None:
+    rng = np.random.default_rng(7)
+    s0, v, t_last = rng.uniform(0, 1600, (5, 2)), rng.uniform(-3, 3, (5, 2)), rng.uniform(0, 300, 5)
+    (team,) = best_team(np.array([[150.0, 200.0]]), s0, v, t_last, SPEED, AREA, 150.0)
+    single = best_sequence(np.array([150.0, 200.0]), s0, v, t_last, SPEED, AREA, 150.0)
+    assert team.order == single.order and team.cost_a == single.cost_a
+    np.testing.assert_array_equal(team.points_m, single.points_m)
+
+
+def test_oracle_team_visits_every_object_once_and_idle_uavs_hold() -> None:
+    snap = _snapshot(True)
+    uavs = (
+        UavState(0, 0.0, 1400.0, 900.0, 0.0, 22.0),
+        UavState(1, 0.0, 300.0, 1100.0, 0.0, 22.0),
+        UavState(2, 0.0, 1000.0, 100.0, 0.0, 22.0),
+    )
+    # no estimates: t_last = 0 for both, so each is best met at once, by the UAV beside it
+    snap = replace(snap, uavs=uavs, tracks=())
+    plan = OraclePlanner(OracleParams(), np.random.default_rng(0)).plan(snap)
+    orders = [u.order for u in plan.uavs]
+    assert orders[0] == (0,) and orders[1] == (1,)
+    idle = plan.uavs[2]
+    assert idle.order == () and idle.waypoints[0].loiter_s > 0
