@@ -9,8 +9,8 @@ position, and the team minimises lexicographically
 
 Exact for up to ``TEAM_EXACT_MAX`` objects: for every UAV and every subset of the objects the
 best visiting order of that subset (:func:`planners.baselines.oracle.best_sequence`, itself
-exact up to its ``exact_max``), then the best split of the objects among the UAVs by dynamic
-programming over subsets (3^n pairs per UAV). Beyond, each object goes to the UAV that meets it
+exact up to its ``exact_max``), then the best split of the objects among the UAVs
+(:func:`planners.sat.split.best_split`). Beyond, each object goes to the UAV that meets it
 first and each UAV orders its own (a heuristic, reported as such). A UAV may be left without
 an object; one UAV is exactly the single-UAV case.
 """
@@ -19,20 +19,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.baselines.oracle import TIE_REL, VisitSequence, best_sequence
+from planners.baselines.oracle import VisitSequence, best_sequence
 from planners.sat.intercept import intercept_batch
+from planners.sat.split import best_split
 from sat_replay.types import Area
 
 TEAM_EXACT_MAX = 8
 """Up to this many objects the split among the UAVs is exact."""
 
 EMPTY = VisitSequence((), np.zeros(0), np.zeros((0, 2)), 0.0, 0.0, True, 0)
-
-
-def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
-    """(A, B) lexicographically smaller, A's ties to a relative TIE_REL."""
-    tol = TIE_REL * max(1.0, abs(b[0]))
-    return a[0] < b[0] - tol or (a[0] <= b[0] + tol and a[1] < b[1])
 
 
 def _on_subset(seq: VisitSequence, members: list[int]) -> VisitSequence:
@@ -79,24 +74,7 @@ def best_team(
         return [order(0, list(range(n)))]
     if n > TEAM_EXACT_MAX:
         return _nearest_split(uavs, s0, v, speed_mps, area, eta_m, order)
-    full = (1 << n) - 1
-    members = [[i for i in range(n) if mask >> i & 1] for mask in range(full + 1)]
-    best = [[order(u, members[mask]) for mask in range(full + 1)] for u in range(m)]
-    # cost[mask]: the best (A, B) covering exactly ``mask`` with the UAVs so far
-    cost = [(s.cost_a, s.cost_b_m) for s in best[0]]
-    choice = [[mask] for mask in range(full + 1)]
-    for u in range(1, m):
-        new_cost, new_choice = list(cost), [[*c, 0] for c in choice]
-        for mask in range(full + 1):
-            sub = mask
-            while sub:
-                rest = mask ^ sub
-                cand = (cost[rest][0] + best[u][sub].cost_a, cost[rest][1] + best[u][sub].cost_b_m)
-                if _better(cand, new_cost[mask]):
-                    new_cost[mask], new_choice[mask] = cand, [*choice[rest], sub]
-                sub = (sub - 1) & mask
-        cost, choice = new_cost, new_choice
-    return [best[u][sub] for u, sub in enumerate(choice[full])]
+    return best_split(m, n, order, lambda s: (s.cost_a, s.cost_b_m))
 
 
 def _nearest_split(uavs, s0, v, speed_mps, area, eta_m, order) -> list[VisitSequence]:

@@ -53,6 +53,8 @@ MU_NUMERATOR = 6.0
 """The 6 of (5.34)."""
 BOX_PENALTY_PER_M = 100.0
 """Weight of the box slack (exact L1 penalty, module docstring), per metre of violation."""
+SEPARATION_PENALTY_PER_M = 100.0
+"""Weight of the separation shortfall between UAVs (several UAVs), per metre."""
 PAD_TO = 4
 FAR_M = 1e6
 
@@ -171,16 +173,28 @@ def _grid_states(
 
 @functools.cache
 def _nlp(
-    n_nodes: int, n_intervals: int, substeps: int, max_wall_s: float
+    n_nodes: int,
+    n_intervals: int,
+    substeps: int,
+    max_wall_s: float,
+    n_others: int = 0,
+    max_iter: int = 0,
 ) -> tuple[ca.Function, int]:
     """The multiple-shooting NLP of (5.29) for ``n_nodes`` (padded) nodes and N intervals,
-    with IPOPT stopping after ``max_wall_s`` seconds.
+    with IPOPT stopping after ``max_wall_s`` seconds (and ``max_iter`` iterations, 0: its
+    default).
 
     Variables w = (x_0, u_0, x_1, ..., u_{N-1}, x_N, s_1..s_N), x = (x, y, psi, p_1..p_n),
     s_k >= 0 the box slack of grid point k; parameters P = (z0 (3), nodes (2n), weights (n),
     speed, k0, mu, h). Constraints: the initial state and shooting gaps (= 0), then for each
     k = 1..N the four rows x_k + s_k, x_k - s_k, y_k + s_k, y_k - s_k against the box (bounds
     given at solve time). Returns the solver and n_x.
+
+    With ``n_others`` > 0 (several UAVs, not in the thesis) the UAV keeps a distance d from the
+    planned positions q_jk of ``n_others`` other UAVs at the grid points k = 1..N: further
+    variables sigma_1..sigma_N >= 0 and rows |(x_k, y_k) - q_jk|^2 + 2 d sigma_k >= d^2, with
+    the exact penalty ``SEPARATION_PENALTY_PER_M`` sum sigma_k (sigma is the shortfall in
+    metres, to first order); parameters P then end with q (2 n_others N) and d.
     """
     n = n_nodes
     nx = 3 + n
@@ -226,17 +240,40 @@ def _nlp(
     for k, Xk in enumerate(states):  # (5.29d-e), softened by s_k (module docstring)
         g.append(ca.vertcat(Xk[0] + slack[k], Xk[0] - slack[k], Xk[1] + slack[k], Xk[1] - slack[k]))
     J += BOX_PENALTY_PER_M * ca.sum1(slack)
+    if n_others:
+        others = ca.SX.sym("q", 2 * n_others * n_intervals)
+        d_sep = ca.SX.sym("d_sep")
+        sigma = ca.SX.sym("sigma", n_intervals)
+        w.append(sigma)
+        q = ca.reshape(others, 2, n_others * n_intervals)
+        for j in range(n_others):
+            for k, Xk in enumerate(states):
+                c = q[:, j * n_intervals + k]
+                gap = (Xk[0] - c[0]) ** 2 + (Xk[1] - c[1]) ** 2
+                g.append(gap + 2.0 * d_sep * sigma[k])  # >= d^2
+        J += SEPARATION_PENALTY_PER_M * ca.sum1(sigma)
+        P = ca.vertcat(P, others, d_sep)
     nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g), "p": P}
     options: dict[str, Any] = {**IPOPT_OPTIONS, "ipopt.max_wall_time": float(max_wall_s)}
-    return ca.nlpsol(f"sat_ocp_{n}_{n_intervals}", "ipopt", nlp, options), nx
+    if max_iter:
+        options["ipopt.max_iter"] = int(max_iter)
+    name = f"sat_ocp_{n}_{n_intervals}" + (f"_sep{n_others}" if n_others else "")
+    return ca.nlpsol(name, "ipopt", nlp, options), nx
 
 
 def prepare(
-    n_slots: int, horizon_s: float, dt_s: float, time_limit_s: float, substeps: int = 2
+    n_slots: int,
+    horizon_s: float,
+    dt_s: float,
+    time_limit_s: float,
+    substeps: int = 2,
+    n_others: int = 0,
+    max_iter: int = 0,
 ) -> None:
     """Build (and cache) the NLP ahead of the first solve (it takes a second or two)."""
     n_intervals = max(1, round(horizon_s / dt_s))
-    _nlp(int(n_slots), n_intervals, substeps, max(0.1, round(float(time_limit_s), 1)))
+    wall = max(0.1, round(float(time_limit_s), 1))
+    _nlp(int(n_slots), n_intervals, substeps, wall, int(n_others), int(max_iter))
 
 
 def padded_count(n: int) -> int:
@@ -250,18 +287,26 @@ def refine(
     time_limit_s: float,
     substeps: int = 2,
     n_slots: int | None = None,
+    others_xy_m: np.ndarray | None = None,
+    separation_m: float = 0.0,
+    max_iter: int = 0,
 ) -> Refined:
     """Solve (5.29) from the guess (``guess_z`` (N+1, 3) states at the grid times, ``guess_u``
     (N,) turn rates), IPOPT stopping after ``time_limit_s`` (rounded to 0.1 s: one solver is
     built per value). ``n_slots`` fixes the NLP's node count (default: the node count rounded up
-    to a multiple of 4), so one built NLP serves every replan."""
+    to a multiple of 4), so one built NLP serves every replan. ``others_xy_m`` (j, N+1, 2):
+    other UAVs' planned positions at the grid times, to keep ``separation_m`` from (see
+    :func:`_nlp`)."""
     t0 = time.perf_counter()
     N = problem.n_intervals
     h = problem.h_s
     nodes = np.asarray(problem.nodes_xy_m, dtype=float).reshape(-1, 2)
     n_real = nodes.shape[0]
     n = padded_count(n_real) if n_slots is None else int(n_slots)
-    solver, nx = _nlp(n, N, substeps, max(0.1, round(float(time_limit_s), 1)))
+    others = None if others_xy_m is None else np.asarray(others_xy_m, dtype=float)
+    n_others = 0 if others is None else int(others.shape[0])
+    wall = max(0.1, round(float(time_limit_s), 1))
+    solver, nx = _nlp(n, N, substeps, wall, n_others, int(max_iter))
     if n_real > n:
         raise ValueError(f"{n_real} OCP nodes but the NLP has room for {n}")
     node_par = np.full((n, 2), FAR_M)
@@ -272,6 +317,15 @@ def refine(
     lbw, ubw = _bounds(problem, N, nx)
     lbg, ubg = _constraint_bounds(problem, N, nx)
     w0 = _initial(problem, guess_z, guess_u, node_par, N, nx, h)
+    if others is not None and n_others:
+        q = others[:, 1 : N + 1, :]  # (j, N, 2), the grid points 1..N
+        par = np.r_[par, q.reshape(-1), float(separation_m)]
+        lbw, ubw = np.r_[lbw, np.zeros(N)], np.r_[ubw, np.full(N, np.inf)]
+        lbg = np.r_[lbg, np.full(n_others * N, float(separation_m) ** 2)]
+        ubg = np.r_[ubg, np.full(n_others * N, np.inf)]
+        guess_xy = guess_z[1 : N + 1, :2]
+        short = float(separation_m) - np.sqrt(((guess_xy[None] - q) ** 2).sum(axis=2)).min(axis=0)
+        w0 = np.r_[w0, np.maximum(0.0, short)]
     res = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, p=par)
     stats = solver.stats()
     w = np.asarray(res["x"]).ravel()
