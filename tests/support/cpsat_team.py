@@ -20,6 +20,9 @@ from planners.routing.team.problem import TeamProblem
 
 MM = 1000.0
 PRIZE_SCALE = 1e6
+CAP_SLACK_MM = 50
+"""The caps are widened by 5 cm, more than the arcs' rounding can add up to, so a route at a
+cap stays feasible (a cap is often exactly the length of flying the objects alone)."""
 
 
 def cpsat_team(problem: TeamProblem, time_limit_s: float = 60.0, workers: int = 1):
@@ -66,7 +69,7 @@ def cpsat_team(problem: TeamProblem, time_limit_s: float = 60.0, workers: int = 
         model.Add(sum(lits) <= 1)
     for ids, cap in problem.caps():
         terms = [lit * c for i in ids for lit, c in lengths[i]]
-        model.Add(sum(terms) <= math.floor(cap * MM + 1e-6))
+        model.Add(sum(terms) <= math.floor(cap * MM) + CAP_SLACK_MM)
     model.Maximize(sum(lit * c for lit, c in objective))
     solver = cp_model.CpSolver()
     solver.parameters.max_time_in_seconds = time_limit_s
