@@ -93,7 +93,7 @@ class _Uav:
 
 class Sat2Planner:
     name = "sat"
-    version = "2.0.0"
+    version = "2.1.0"
     description = (
         "Ch. 5 search and track, improved and for several UAVs: search belief, team mPCTSP, "
         "trail + OCP per UAV"
@@ -125,9 +125,12 @@ class Sat2Planner:
         objects, p_ideal = self._object_nodes(snapshot, uavs, terms)
         sequences, due = self._traversal(snapshot, uavs, objects, terms)
         routes = self._mpctsp(snapshot, uavs, due, sequences, prizes, terms, deadline)
+        claimed = {i for u in uavs for i in u.order}
         for k, uav in enumerate(uavs):
             keys = routes.keys[k] if routes is not None else ()
-            self._fly(snapshot, uav, objects, due, keys, terms, deadline, uavs[:k])
+            free = [o for o in objects if o.target_id not in claimed]
+            self._fly(snapshot, uav, free, due, keys, terms, deadline, uavs[:k])
+            claimed |= set(uav.order)
         separation = self._separation(uavs)
         terms.append(("separation_m", separation))
         self._remember(snapshot, uavs)
@@ -375,9 +378,10 @@ class Sat2Planner:
         u_max = snapshot.platform.max_turn_rate_rps  # u_lim of (5.29c)
         t0 = time.perf_counter()
         seq = self._moving(keys, due) if keys else self._moving_objects(uav, due)
-        if not seq:  # nothing due and nothing to search: towards the next object due
+        if not seq:  # nothing due, nothing to search: towards the next object no UAV flies to
             soon = sorted(objects, key=lambda o: o.t_ideal_s)[:1]
             seq = self._moving(tuple(("object", o.target_id) for o in soon), soon)
+            uav.order = tuple(o.target_id for o in soon)
         if not seq:  # nothing at all: circle where it is
             seq = [MovingNode(("hold", 0), uav.state.position.copy(), np.zeros(2))]
         times, points = time_sequence(uav.state.position, seq, speed, snapshot.area, p.eta_m)
