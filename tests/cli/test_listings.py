@@ -21,13 +21,16 @@ def _cli(*args: str) -> str:
 
 
 def test_planners_json_lists_every_parameter() -> None:
-    rows = {row["name"]: row for row in json.loads(_cli("planners", "--json"))}
-    assert set(rows) == {info.name for info in registry.available()}
-    sat = {p["name"]: p for p in rows["sat"]["params"]}
+    listed = json.loads(_cli("planners", "--json"))
+    assert [(r["name"], r["version"]) for r in listed] == [
+        (i.name, i.version) for i in registry.available()
+    ]
+    rows = {f"{row['name']}@{row['version']}": row for row in listed}
+    sat = {p["name"]: p for p in rows["sat@1.0.0"]["params"]}
     assert set(sat["time_budget_s"]) >= FIELDS
     assert sat["time_budget_s"]["unit"] == "s" and sat["time_budget_s"]["default"] == 3.0
     assert sat["time_budget_s"]["valid"] == "in (0, 600] s"
-    solver = next(p for p in rows["visitation"]["params"] if p["name"] == "solver")
+    solver = next(p for p in rows["visitation@1.0.0"]["params"] if p["name"] == "solver")
     assert solver["choices"] == ["highs", "cbc"]
 
 
