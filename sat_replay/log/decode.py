@@ -20,6 +20,7 @@ from sat_replay.log.fix import GeoFix
 from sat_replay.log.pb import (
     detections_pb2,
     estimate_pb2,
+    mavlink_pb2,
     plan_pb2,
     trailer_pb2,
     truth_pb2,
@@ -30,6 +31,7 @@ from sat_replay.types import (
     Detection,
     DetectionSet,
     Event,
+    MavlinkRaw,
     NvpSet,
     NvpWindow,
     Plan,
@@ -269,6 +271,11 @@ def decode_event(data: bytes) -> Event:
     return Event(t_s, m.name, m.message, level)
 
 
+def decode_mavlink_raw(data: bytes) -> MavlinkRaw:
+    m = mavlink_pb2.MavlinkRaw.FromString(data)
+    return MavlinkRaw(m.t_s, m.system_id, m.component_id, m.message_id, m.data, m.bad, m.sent)
+
+
 _DECODERS: dict[TopicKind, Callable[[bytes], Any]] = {
     TopicKind.UAV_STATE: decode_uav_state,
     TopicKind.DETECTIONS: decode_detections,
@@ -279,6 +286,7 @@ _DECODERS: dict[TopicKind, Callable[[bytes], Any]] = {
     TopicKind.NVP: decode_nvp,
     TopicKind.PLAN: decode_plan,
     TopicKind.EVENTS: decode_event,
+    TopicKind.MAVLINK_RAW: decode_mavlink_raw,
 }
 
 

@@ -26,6 +26,7 @@ from sat_replay.log.fix import GeoFix, fix_fields
 from sat_replay.log.pb import (
     detections_pb2,
     estimate_pb2,
+    mavlink_pb2,
     plan_pb2,
     trailer_pb2,
     truth_pb2,
@@ -35,6 +36,7 @@ from sat_replay.log.topics import TopicKind
 from sat_replay.types import (
     DetectionSet,
     Event,
+    MavlinkRaw,
     NvpSet,
     Plan,
     ProbabilityGrid,
@@ -59,6 +61,7 @@ MESSAGE_CLASSES: dict[TopicKind, type[Message]] = {
     TopicKind.NVP: estimate_pb2.NvpSet,
     TopicKind.PLAN: plan_pb2.Plan,
     TopicKind.EVENTS: FoxLog,
+    TopicKind.MAVLINK_RAW: mavlink_pb2.MavlinkRaw,
 }
 """The protobuf message class (hence schema) of each topic kind."""
 
@@ -73,6 +76,7 @@ DOMAIN_TYPES: dict[TopicKind, type] = {
     TopicKind.NVP: NvpSet,
     TopicKind.PLAN: Plan,
     TopicKind.EVENTS: Event,
+    TopicKind.MAVLINK_RAW: MavlinkRaw,
 }
 """The domain type written to and read from each topic kind."""
 
@@ -162,6 +166,11 @@ class Encoder:
     def nvp(self, n: NvpSet) -> bytes:
         return wire.nvp_set(n.t_s, n.windows)
 
+    def mavlink_raw(self, r: MavlinkRaw) -> bytes:
+        return wire.mavlink_raw(
+            r.t_s, r.system_id, r.component_id, r.message_id, r.data, r.bad, r.sent
+        )
+
     def plan(self, p: Plan) -> bytes:
         m = plan_pb2.Plan(t_s=p.t_s, planner=p.planner, version=p.version)
         _stats_to_pb(p.stats, m.stats)
@@ -223,4 +232,5 @@ _ENCODERS: dict[TopicKind, Callable[[Encoder, Any], bytes]] = {
     TopicKind.NVP: Encoder.nvp,
     TopicKind.PLAN: Encoder.plan,
     TopicKind.EVENTS: Encoder.event,
+    TopicKind.MAVLINK_RAW: Encoder.mavlink_raw,
 }
