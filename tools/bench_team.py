@@ -8,8 +8,9 @@ radius of 200 m; 24: the ``sat`` 2 planner's search blocks) with prizes uniform 
 [0.01, 0.06] (map values near p0 of (5.6)); the vehicles at random points; ``--objects``
 objects split round-robin among them, each with a cap of U t for t uniform in [100, 300] s
 (raised to the straight distance where that is longer), every route capped at U 200 s = 4400 m
-(the ``sat`` 2 planner's routes: its due objects, typically 0-2, and 200 s of flight). Times: wall and CPU of this process (CP-SAT's search
-runs in its own threads: ``--cpsat-workers``, wall time only).
+(the ``sat`` 2 planner's routes: its due objects, typically 0-2, and 200 s of flight).
+Times: wall and CPU of this process (CP-SAT's search runs in its own threads:
+``--cpsat-workers``, wall time only).
 """
 
 from __future__ import annotations
