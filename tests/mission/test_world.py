@@ -24,7 +24,7 @@ def world() -> World:
     [
         ({"dt_s": 1e-9}, "at most 1000000 steps"),
         ({"dt_s": float("nan")}, "dt_s must be > 0"),
-        ({"duration_s": float("inf")}, "duration_s >= 0"),
+        ({"duration_s": -1.0}, "duration_s >= 0"),
         ({"fov_radius_m": 0.0}, "fov_radius_m must be a positive number"),
         ({"speed_mps": float("nan")}, "speed_mps"),
         ({"fov_radius_m": 0.5}, "cells (at most"),
