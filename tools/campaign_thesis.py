@@ -11,9 +11,9 @@ skips the campaign: it reads the folder and draws the figure itself.
 
 Lines printed: ``{"kind": "command"}``; ``{"kind": "summary"}`` per planner and grid value
 (mean, std, quartiles of H over the runs); ``{"kind": "gain"}`` per compared planner pair and
-grid value (SaT over each base case, SaT under the perfect-information case: ratio of means - 1
-and mean of the paired ratios - 1); ``{"kind": "campaign"}`` with the totals (runs, failures,
-mission wall time per planner).
+grid value (``--lead``, default ``sat``, over each base case and over ``sat@1``, and under the
+perfect-information case: ratio of means - 1 and mean of the paired ratios - 1);
+``{"kind": "campaign"}`` with the totals (runs, failures, mission wall time per planner).
 """
 
 from __future__ import annotations
@@ -74,11 +74,17 @@ def emit(kind: str, **fields: object) -> None:
     print(json.dumps({"kind": kind, **fields}), flush=True)
 
 
-def report(frame: pl.DataFrame, x: str) -> None:
+def compared(lead: str) -> list[str]:
+    """What ``lead`` is compared with: the base cases, the thesis's SaT (for a newer SaT) and
+    the perfect-information case."""
+    return [*BASE_CASES, *(["sat@1"] if lead == "sat" else []), "oracle"]
+
+
+def report(frame: pl.DataFrame, x: str, lead: str) -> None:
     for row in summarize(frame, x).iter_rows(named=True):
         emit("summary", **row)
     planners = set(frame["planner"].unique().to_list())
-    pairs = [("sat", b) for b in BASE_CASES] + [("sat", "oracle")]
+    pairs = [(lead, b) for b in compared(lead)]
     pairs += [("oracle", b) for b in BASE_CASES]
     for a, b in pairs:
         if a in planners and b in planners:
@@ -95,9 +101,9 @@ def report(frame: pl.DataFrame, x: str) -> None:
     emit("campaign", rows=frame.height, per_planner=walls.sort("planner").to_dicts())
 
 
-def markdown(frame: pl.DataFrame, x: str, order: list[str]) -> None:
+def markdown(frame: pl.DataFrame, x: str, order: list[str], lead: str) -> None:
     """The tables of docs/results.md: H per planner (in ``order``) and grid value, mean ± std
-    (runs), then SaT's gains."""
+    (runs), then the gains of ``lead``."""
     stats = summarize(frame, x)
     found = set(stats["planner"].to_list())
     planners = [p for p in order if p in found]
@@ -117,14 +123,10 @@ def markdown(frame: pl.DataFrame, x: str, order: list[str]) -> None:
         print(f"| {planner} | " + " | ".join(cells) + " |")
     print()
     names = set(planners)
-    pairs = [
-        (a, b)
-        for a, b in [("sat", c) for c in (*BASE_CASES, "oracle")]
-        if a in names and b in names
-    ]
+    pairs = [(lead, b) for b in compared(lead) if lead in names and b in names]
     if not pairs:
         return
-    print("| SaT against | " + " | ".join(f"{v:g}" for v in values) + " | all |")
+    print(f"| {lead} against | " + " | ".join(f"{v:g}" for v in values) + " | all |")
     print("|---|" + "---:|" * (len(values) + 1))
     for a, b in pairs:
         gain = paired_gain(frame, a, b, x)
@@ -152,6 +154,7 @@ def main() -> None:
     parser.add_argument("--fig", type=Path, help="default docs/img/fig_<figure>.png")
     parser.add_argument("--report-only", action="store_true", help="read --out, run nothing")
     parser.add_argument("--markdown", action="store_true", help="print the tables as markdown")
+    parser.add_argument("--lead", default="sat", help="the planner whose gains are printed")
     args = parser.parse_args()
     tag = args.figure.replace(".", "_")
     # paths relative to the repository, where the campaign runs
@@ -173,9 +176,9 @@ def main() -> None:
     if args.report_only:  # the campaign command draws the figure; here the script does
         plot_campaign(frame, REPO / fig, x)
     if args.markdown:
-        markdown(frame, x, args.planners.split(","))
+        markdown(frame, x, args.planners.split(","), args.lead)
     else:
-        report(frame, x)
+        report(frame, x, args.lead)
 
 
 if __name__ == "__main__":
