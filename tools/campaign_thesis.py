@@ -13,6 +13,8 @@ Lines printed: ``{"kind": "command"}``; ``{"kind": "summary"}`` per planner and 
 (mean, std, quartiles of H over the runs); ``{"kind": "gain"}`` per compared planner pair and
 grid value (``--lead``, default ``sat``, over each base case and over ``sat@1``, and under the
 perfect-information case: ratio of means - 1 and mean of the paired ratios - 1);
+``{"kind": "pooled"}`` per compared pair over every grid value (mean of the paired ratios - 1,
+its standard error, the pairs won);
 ``{"kind": "campaign"}`` with the totals (runs, failures, mission wall time per planner).
 """
 
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -80,6 +83,23 @@ def compared(lead: str) -> list[str]:
     return [*BASE_CASES, *(["sat@1"] if lead == "sat" else []), "oracle"]
 
 
+def pooled_gain(frame: pl.DataFrame, a: str, b: str) -> dict[str, float | int]:
+    """``a`` over ``b`` on every (setting, run) pair both flew: the mean of the per-pair ratios
+    - 1, its standard error, and the pairs ``a`` scored higher in."""
+    ok = frame.filter(pl.col("error").is_null())
+    pairs = ok.filter(pl.col("planner") == a).join(
+        ok.filter(pl.col("planner") == b), on=["setting", "run"]
+    )
+    ratio = (pairs["score_H"] / pairs["score_H_right"] - 1).to_numpy()
+    n = int(ratio.size)
+    return {
+        "pairs": n,
+        "mean_paired_gain": float(ratio.mean()) if n else float("nan"),
+        "standard_error": float(ratio.std(ddof=1) / math.sqrt(n)) if n > 1 else float("nan"),
+        "pairs_higher": int((ratio > 0).sum()),
+    }
+
+
 def report(frame: pl.DataFrame, x: str, lead: str) -> None:
     for row in summarize(frame, x).iter_rows(named=True):
         emit("summary", **row)
@@ -90,6 +110,9 @@ def report(frame: pl.DataFrame, x: str, lead: str) -> None:
         if a in planners and b in planners:
             for row in paired_gain(frame, a, b, x).iter_rows(named=True):
                 emit("gain", planner=a, baseline=b, **row)
+    for b in compared(lead):
+        if lead in planners and b in planners:
+            emit("pooled", planner=lead, baseline=b, **pooled_gain(frame, lead, b))
     walls = frame.group_by("planner").agg(
         pl.len().alias("runs"),
         pl.col("error").is_not_null().sum().alias("failed"),
