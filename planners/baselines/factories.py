@@ -8,14 +8,14 @@ from planners.baselines.params import LawnmowerParams, LoopParams, OracleParams,
 
 LAWNMOWER = LazyFactory(
     name="lawnmower",
-    version="1.0.0",
+    version="1.1.0",
     description="Straight-line patrol along parallel lanes (base case 1, Fig. 5.8)",
     Params=LawnmowerParams,
     planner="planners.baselines.lawnmower:LawnmowerPlanner",
 )
 LOOP = LazyFactory(
     name="loop",
-    version="1.0.0",
+    version="1.1.0",
     description="Looping patrol of paired lanes, racetrack after racetrack (base case 2, Fig. 5.9)",
     Params=LoopParams,
     planner="planners.baselines.loop:LoopPlanner",
@@ -29,7 +29,7 @@ RANDOM = LazyFactory(
 )
 ORACLE = LazyFactory(
     name="oracle",
-    version="1.0.0",
+    version="1.1.0",
     description="Perfect-information case (5.7.3): all visiting orders by (5.36), sees the truth",
     Params=OracleParams,
     planner="planners.baselines.oracle:OraclePlanner",

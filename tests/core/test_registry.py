@@ -1,11 +1,14 @@
-"""The planner registry: an entry point is named after its planner, `get` loads only the one
-asked for, listing loads no planner implementation, and a planner class named directly by an
-entry point (the way a third-party package may still do it) works the same."""
+"""The planner registry: an entry point is named after its planner (NAME-vSUFFIX for a further
+version), `get` loads only the ones of the name asked for, listing loads no planner
+implementation, a planner class named directly by an entry point (the way a third-party package
+may still do it) works the same; several installed versions of one name, NAME for the newest,
+NAME@VERSION for a given one (a prefix of whole components), every version listed."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import dataclass
 from importlib.metadata import EntryPoint
 
 import numpy as np
@@ -37,7 +40,13 @@ def test_get_loads_only_its_entry_point_and_not_the_planner() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     loaded = out.stdout.strip()
     assert loaded == str(
-        ["planners.base", "planners.sat", "planners.sat.factory", "planners.sat.params"]
+        [
+            "planners.base",
+            "planners.sat",
+            "planners.sat.factory",
+            "planners.sat.params",
+            "planners.sat.params2",
+        ]
     )
 
 
@@ -52,7 +61,7 @@ def test_installed_lists_light_factories() -> None:
 
 
 def test_a_lazy_factory_builds_its_planner() -> None:
-    info, factory = registry.get("lawnmower@1.0.0")
+    info, factory = registry.get("lawnmower@1.1")
     assert factory is LAWNMOWER and isinstance(factory, LazyFactory)
     planner = factory(factory.Params(), np.random.default_rng(0))
     assert isinstance(planner, LawnmowerPlanner) and isinstance(planner, Planner)
@@ -86,5 +95,83 @@ def test_an_entry_point_not_named_after_its_planner_is_refused(
 
 @pytest.mark.parametrize("ref", ["nope", "lawnmower@9.9.9"])
 def test_an_unknown_name_or_version_lists_what_is_installed(ref: str) -> None:
-    with pytest.raises(registry.UnknownPlannerError, match=r"installed: lawnmower@1\.0\.0, loop@"):
+    with pytest.raises(registry.UnknownPlannerError, match=r"installed: lawnmower@1\.1\.0, loop@"):
         registry.get(ref)
+
+
+# --- several versions of one name ----------------------------------------------------------
+@dataclass(frozen=True)
+class FakeEntryPoint:
+    name: str
+    value: str
+    factory: type
+
+    def load(self) -> type:
+        return self.factory
+
+
+def _factory(name: str, version: str) -> type:
+    fields = {"name": name, "version": version, "description": "", "oracle": False}
+    return type(f"Fake_{version}", (), fields)
+
+
+FACTORIES = {
+    "demo": _factory("demo", "2.0.0"),
+    "demo-v1": _factory("demo", "1.0.0"),
+    "demo-v1.2": _factory("demo", "1.2.0"),
+    "demo-v12": _factory("demo", "12.0.0rc"),
+    "other": _factory("other", "0.3.1"),
+}
+
+
+@pytest.fixture
+def fake_entry_points(monkeypatch: pytest.MonkeyPatch) -> None:
+    eps = [FakeEntryPoint(k, f"fake:{k}", f) for k, f in FACTORIES.items()]
+    monkeypatch.setattr(registry, "entry_points", lambda group: eps)
+
+
+@pytest.mark.parametrize(
+    ("ref", "version"),
+    [
+        ("demo", "12.0.0rc"),
+        ("demo@2", "2.0.0"),
+        ("demo@2.0.0", "2.0.0"),
+        ("demo@1", "1.2.0"),
+        ("demo@1.0", "1.0.0"),
+        ("demo@1.0.0", "1.0.0"),
+        ("demo@12", "12.0.0rc"),
+        ("other@0.3", "0.3.1"),
+    ],
+)
+@pytest.mark.usefixtures("fake_entry_points")
+def test_a_reference_picks_the_newest_matching_version(ref: str, version: str) -> None:
+    info, factory = registry.get(ref)
+    assert (info.name, info.version) == (ref.partition("@")[0], version)
+    assert factory.version == version
+
+
+@pytest.mark.parametrize("ref", ["demo@3", "demo@1.1", "demo@1.0.0.1", "nothing", "nothing@1"])
+@pytest.mark.usefixtures("fake_entry_points")
+def test_a_version_not_installed_is_refused_naming_what_is(ref: str) -> None:
+    with pytest.raises(registry.UnknownPlannerError) as err:
+        registry.get(ref)
+    message = str(err.value)
+    assert f"'{ref}' is not installed" in message
+    assert "demo@1.0.0, demo@1.2.0, demo@2.0.0, demo@12.0.0rc, other@0.3.1" in message
+
+
+@pytest.mark.usefixtures("fake_entry_points")
+def test_every_version_is_listed_in_order() -> None:
+    listed = [(i.name, i.version) for i in registry.available()]
+    assert listed == [
+        ("demo", "1.0.0"),
+        ("demo", "1.2.0"),
+        ("demo", "2.0.0"),
+        ("demo", "12.0.0rc"),
+        ("other", "0.3.1"),
+    ]
+
+
+def test_whole_components_match_and_12_is_not_1() -> None:
+    assert registry.matches("1.2.3", "1") and registry.matches("1.2.3", "1.2")
+    assert not registry.matches("12.0.0", "1") and not registry.matches("1.2", "1.2.3")
