@@ -20,6 +20,10 @@ import numpy as np
 
 Vec2 = tuple[float, float]
 
+NO_TARGET = -1
+"""The target id of a detection without identity (an unlabelled sensor, or a false alarm), and
+the origin of a false alarm on the truth side."""
+
 
 @dataclass(frozen=True)
 class UavState:
@@ -44,7 +48,8 @@ class UavState:
 
 @dataclass(frozen=True)
 class Detection:
-    """One measured target position (5.2), with the target's unique identity (5.3)."""
+    """One measured target position (5.2), with the target's unique identity (5.3), or
+    ``NO_TARGET`` when the sensor gives none (then the observers associate it)."""
 
     target_id: int
     x_m: float
@@ -121,8 +126,12 @@ class TrackEstimate:
 
 @dataclass(frozen=True)
 class TrackSet:
+    """The confirmed tracks (what planners and scores see) and, with unlabelled detections or
+    false alarms, the tentative ones (started, not yet confirmed by their M-of-N rule)."""
+
     t_s: float
     tracks: tuple[TrackEstimate, ...] = ()
+    tentative: tuple[TrackEstimate, ...] = ()
 
 
 @dataclass(frozen=True)

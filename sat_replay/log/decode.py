@@ -186,14 +186,12 @@ def decode_truth(data: bytes) -> TruthSet:
 
 def decode_tracks(data: bytes) -> TrackSet:
     m = estimate_pb2.TrackSet.FromString(data)
-    return TrackSet(
-        m.t_s,
-        tuple(
-            [
-                TrackEstimate(t.target_id, tuple(t.mean), tuple(t.covariance), t.age_s)
-                for t in m.tracks
-            ]
-        ),
+    return TrackSet(m.t_s, _track_estimates(m.tracks), _track_estimates(m.tentative))
+
+
+def _track_estimates(items: Any) -> tuple[TrackEstimate, ...]:
+    return tuple(
+        [TrackEstimate(t.target_id, tuple(t.mean), tuple(t.covariance), t.age_s) for t in items]
     )
 
 

@@ -152,7 +152,7 @@ class Encoder:
         return wire.truth_set(t.t_s, t.targets)
 
     def tracks(self, t: TrackSet) -> bytes:
-        return wire.track_set(t.t_s, t.tracks)
+        return wire.track_set(t.t_s, t.tracks, t.tentative)
 
     def grid(self, g: ProbabilityGrid) -> bytes:
         return wire.probability_grid(

@@ -7,6 +7,9 @@ topic                       protobuf schema                      domain type whe
 ``/uav/<id>/fix``           ``foxglove.LocationFix``             ``GeoFix`` (sat_replay.log.fix)
 ``/detections``             ``sat_replay.DetectionSet``          ``DetectionSet``
 ``/truth/targets``          ``sat_replay.TruthSet``              ``TruthSet`` (simulation only)
+``/truth/detections``       ``sat_replay.DetectionSet``          ``DetectionSet`` (simulation
+                                                                 with sensor errors: each
+                                                                 detection's true origin)
 ``/estimate/tracks``        ``sat_replay.TrackSet``              ``TrackSet``
 ``/estimate/grid``          ``sat_replay.ProbabilityGrid``       ``ProbabilityGrid``
 ``/estimate/grid/foxglove`` ``foxglove.Grid``                    ``ProbabilityGrid``
@@ -31,6 +34,7 @@ from enum import Enum
 
 DETECTIONS = "/detections"
 TRUTH = "/truth/targets"
+TRUTH_DETECTIONS = "/truth/detections"
 TRACKS = "/estimate/tracks"
 GRID = "/estimate/grid"
 GRID_FOXGLOVE = "/estimate/grid/foxglove"
@@ -76,6 +80,7 @@ class TopicKind(Enum):
 _FIXED_TOPICS = {
     DETECTIONS: TopicKind.DETECTIONS,
     TRUTH: TopicKind.TRUTH,
+    TRUTH_DETECTIONS: TopicKind.DETECTIONS,
     TRACKS: TopicKind.TRACKS,
     GRID: TopicKind.GRID,
     GRID_FOXGLOVE: TopicKind.GRID_FOXGLOVE,

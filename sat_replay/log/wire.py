@@ -338,9 +338,11 @@ def location_fix(
     )
 
 
-# TrackSet: t_s, tracks { target_id, mean[4] (packed), covariance[16] (packed), age_s }
+# TrackSet: t_s, tracks { target_id, mean[4] (packed), covariance[16] (packed), age_s },
+# tentative { the same }
 _TRACKS_T_KEY = _key(estimate_pb2.TrackSet, "t_s", FieldDescriptor.TYPE_DOUBLE)
 _TRACKS_ITEM = _key(estimate_pb2.TrackSet, "tracks", FieldDescriptor.TYPE_MESSAGE)
+_TENTATIVE_ITEM = _key(estimate_pb2.TrackSet, "tentative", FieldDescriptor.TYPE_MESSAGE)
 _TRACK_ID = _key(estimate_pb2.TrackEstimate, "target_id", FieldDescriptor.TYPE_SINT64)
 _TRACK_MEAN = _packed_key(estimate_pb2.TrackEstimate, "mean") + varint(4 * 8)
 _TRACK_COV = _packed_key(estimate_pb2.TrackEstimate, "covariance") + varint(16 * 8)
@@ -349,24 +351,26 @@ _TRACK_BODY = struct.Struct(f"<{len(_TRACK_MEAN)}s4d{len(_TRACK_COV)}s16d{len(_T
 
 
 @functools.lru_cache(maxsize=4096)
-def _track_head(target_id: int) -> bytes:
+def _track_head(target_id: int, item: bytes = _TRACKS_ITEM) -> bytes:
     """Key, length and target_id of a TrackEstimate item (see _detection_head)."""
     id_field = _TRACK_ID + sint64(target_id)
-    return _length_delimited(_TRACKS_ITEM, id_field + bytes(_TRACK_BODY.size))[: -_TRACK_BODY.size]
+    return _length_delimited(item, id_field + bytes(_TRACK_BODY.size))[: -_TRACK_BODY.size]
 
 
-def track_set(t_s: float, tracks: Any) -> bytes:
-    """``sat_replay.TrackSet`` bytes of TrackEstimate-like objects (4 means, 16 covariances)."""
+def track_set(t_s: float, tracks: Any, tentative: Any = ()) -> bytes:
+    """``sat_replay.TrackSet`` bytes of TrackEstimate-like objects (4 means, 16 covariances);
+    no tentative tracks write no bytes for them."""
     parts = [_TRACKS_T_KEY + struct.pack("<d", t_s)]
     pack = _TRACK_BODY.pack
-    for track in tracks:
-        mean, cov = track.mean, track.covariance
-        if len(mean) != 4 or len(cov) != 16:
-            raise ValueError(f"track {track.target_id}: mean needs 4 values and covariance 16")
-        parts.append(
-            _track_head(track.target_id)
-            + pack(_TRACK_MEAN, *mean, _TRACK_COV, *cov, _TRACK_AGE, track.age_s)
-        )
+    for item, group in ((_TRACKS_ITEM, tracks), (_TENTATIVE_ITEM, tentative)):
+        for track in group:
+            mean, cov = track.mean, track.covariance
+            if len(mean) != 4 or len(cov) != 16:
+                raise ValueError(f"track {track.target_id}: mean needs 4 values and covariance 16")
+            parts.append(
+                _track_head(track.target_id, item)
+                + pack(_TRACK_MEAN, *mean, _TRACK_COV, *cov, _TRACK_AGE, track.age_s)
+            )
     return b"".join(parts)
 
 

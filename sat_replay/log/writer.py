@@ -193,17 +193,18 @@ class MissionWriter:
         if self._write_fix:
             add(pair[1].id, t_ns, self._encoder.fix_of_state(state, self._projection), t_ns)
 
-    def write_detections(self, detections: DetectionSet) -> None:
+    def write_detections(self, detections: DetectionSet, topic: str = topics.DETECTIONS) -> None:
+        """A scan on ``topic``: /detections, or /truth/detections for its true origins."""
         t_s = detections.t_s
         if not 0.0 <= t_s < MAX_T_S:
-            raise self._time_error(topics.DETECTIONS, t_s)
+            raise self._time_error(topic, t_s)
         try:
             data = wire.detection_set(t_s, detections.uav_id, detections.detections)
         except _ENCODE_ERRORS as exc:
-            raise LogWriteError(self.path, f"{topics.DETECTIONS} at t={t_s!r} s: {exc}") from None
-        channel = self._channels.get(topics.DETECTIONS)
+            raise LogWriteError(self.path, f"{topic} at t={t_s!r} s: {exc}") from None
+        channel = self._channels.get(topic)
         if channel is None:
-            channel = self._add_channel(topics.DETECTIONS, TopicKind.DETECTIONS)
+            channel = self._add_channel(topic, TopicKind.DETECTIONS)
         t_ns = round(t_s * NS_PER_S)
         self._add_message(channel.id, t_ns, data, t_ns)
 

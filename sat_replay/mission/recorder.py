@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from sat_replay.log import topics
 from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
 from sat_replay.types import (
@@ -32,6 +33,9 @@ class McapSink:
 
     def scan(self, scan: DetectionSet) -> None:
         self.writer.write_detections(scan)
+
+    def truth_scan(self, scan: DetectionSet) -> None:
+        self.writer.write_detections(scan, topics.TRUTH_DETECTIONS)
 
     def truth(self, truth: TruthSet) -> None:
         self.writer.write_truth(truth)

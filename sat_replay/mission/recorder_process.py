@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from sat_replay.durable import fsync_file
+from sat_replay.log import topics
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
@@ -86,9 +87,15 @@ class RecordBatcher:
             self._send()
 
     def scan(self, scan: DetectionSet) -> None:
+        self._scan(scan, topics.DETECTIONS)
+
+    def truth_scan(self, scan: DetectionSet) -> None:
+        self._scan(scan, topics.TRUTH_DETECTIONS)
+
+    def _scan(self, scan: DetectionSet, topic: str) -> None:
         detections = scan.detections
         items = tuple([(d.target_id, d.x_m, d.y_m) for d in detections]) if detections else ()
-        self._batch.append((_SCAN, scan.t_s, scan.uav_id, items))
+        self._batch.append((_SCAN, scan.t_s, scan.uav_id, items, topic))
 
     def truth(self, truth: TruthSet) -> None:
         targets = [(g.target_id, g.x_m, g.y_m, g.vx_mps, g.vy_mps) for g in truth.targets]
@@ -98,6 +105,7 @@ class RecordBatcher:
         # Plain tuples pickle several times faster than the frozen dataclasses (the grid too:
         # pickled as a dataclass it was 8 % of the handover's instructions).
         track_items = [(e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tracks]
+        tentative = [(e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tentative]
         windows = [(w.target_id, w.nvp_s, w.deadline_s, w.probability) for w in nvp.windows]
         grid_item = None
         if grid is not None:
@@ -110,7 +118,9 @@ class RecordBatcher:
                 grid.ny,
                 grid.values,
             )
-        self._batch.append((_ESTIMATES, tracks.t_s, track_items, grid_item, nvp.t_s, windows))
+        self._batch.append(
+            (_ESTIMATES, tracks.t_s, track_items, tentative, grid_item, nvp.t_s, windows)
+        )
         self._estimates += 1
         if self._estimates % _SEND_EVERY_ESTIMATES == 0:
             self._send()
@@ -309,15 +319,18 @@ def _write_batch(writer: MissionWriter, batch: list[tuple[Any, ...]]) -> None:
         if kind == _STATE:
             writer.write_uav_state(UavState(*record[1:]))
         elif kind == _SCAN:
-            _, t_s, uav_id, items = record
+            _, t_s, uav_id, items, topic = record
             detections = tuple(Detection(*item) for item in items)
-            writer.write_detections(DetectionSet(t_s, uav_id, detections))
+            writer.write_detections(DetectionSet(t_s, uav_id, detections), topic)
         elif kind == _TRUTH:
             _, t_s, targets = record
             writer.write_truth(TruthSet(t_s, tuple(TargetTruth(*g) for g in targets)))
         elif kind == _ESTIMATES:
-            _, t_s, track_items, grid, nvp_t_s, windows = record
-            writer.write_tracks(TrackSet(t_s, tuple(TrackEstimate(*e) for e in track_items)))
+            _, t_s, track_items, tentative, grid, nvp_t_s, windows = record
+            confirmed = tuple(TrackEstimate(*e) for e in track_items)
+            writer.write_tracks(
+                TrackSet(t_s, confirmed, tuple(TrackEstimate(*e) for e in tentative))
+            )
             if grid is not None:
                 writer.write_grid(ProbabilityGrid(*grid))
             writer.write_nvp(NvpSet(nvp_t_s, tuple(NvpWindow(*w) for w in windows)))

@@ -50,6 +50,9 @@ class StepData:
     fixes: tuple[GeoFix, ...] = ()
     link_messages: tuple[MavlinkRaw, ...] = ()
     source_events: tuple[Event, ...] = ()
+    truth_scans: tuple[DetectionSet, ...] = ()
+    """The scans with each detection's true origin (a simulator whose sensor has errors),
+    recorded for scoring and never given to the observers."""
     _truth: TruthSet | None = field(default=None, init=False, repr=False)
 
     @property

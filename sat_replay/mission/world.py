@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sat_replay.errors import SatReplayError
+from sat_replay.models.sensor import SensorErrors
+from sat_replay.observers.tracker import TrackerSettings
 from sat_replay.types import Area, GeoOrigin, ObserverModel, ParamValue, Platform, SensorModel
 
 MAX_STEPS = 1_000_000
@@ -82,6 +84,10 @@ class World:
     UAV where it is then: its exponential-Euler step is exact for frozen coefficients, the UAV
     moves 11 m in 0.5 s against 200 m cells, and the map is 5x cheaper than at every dt."""
     nvp_probability: float = 0.85
+    sensor_errors: SensorErrors = field(default_factory=SensorErrors)
+    """Misses, false alarms, outliers and unlabelled detections (none: the thesis's sensor)."""
+    tracker: TrackerSettings = field(default_factory=TrackerSettings)
+    """Data association and track management for detections without identity."""
     estimate_rate_hz: float = 1.0
     loiter_radius_m: float = 130.0
     planner_params: Mapping[str, ParamValue] = field(default_factory=dict)
@@ -157,5 +163,13 @@ def _positive(x: float) -> bool:
 def rng_stream(seed: int, stream: str) -> np.random.Generator:
     """An independent generator per named stream, so the world's draws (targets, noise) never
     depend on what the planner draws, and vice versa."""
-    streams = {"world": 1, "target_noise": 2, "sensor_noise": 3, "planner": 4, "estimates": 5}
+    streams = {
+        "world": 1,
+        "target_noise": 2,
+        "sensor_noise": 3,
+        "planner": 4,
+        "estimates": 5,
+        "detection": 6,
+        "clutter": 7,
+    }
     return np.random.default_rng([seed, streams[stream]])

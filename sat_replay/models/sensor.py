@@ -1,5 +1,10 @@
-"""A circular field-of-view sensor (5.2)-(5.3): perfect detection inside the FOV, Gaussian
-measurement noise R, unique identities (no data association), at a set rate.
+"""A circular field-of-view sensor (5.2)-(5.3) at a set rate, with Gaussian measurement noise R.
+
+The thesis's sensor detects every target inside the FOV and reports its unique identity (no
+data association). :class:`SensorErrors` adds what a real sensor does (the thesis's future
+work, 3.9 and the final chapter): a probability of detection ``p_detect`` that may fall off
+towards the FOV edge, Poisson false alarms uniform in the FOV, outliers, and detections without
+identities. With the default errors (none) :meth:`FovSensor.measure` is the thesis's sensor.
 
 With a periodic area (5.7.1, Fig. 5.7) the sensor sees across the edges: a target counts as
 inside the FOV when its shortest periodic distance to the UAV is within the radius, and the
@@ -7,29 +12,103 @@ measurement is reported in the area (wrapped)."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from sat_replay.models.noise import BlockNoise
-from sat_replay.types import Area, Detection
+from sat_replay.types import NO_TARGET, Area, Detection
+
+
+@dataclass(frozen=True)
+class SensorErrors:
+    """What separates a real sensor from the thesis's: ``p_detect`` at the FOV centre, falling
+    to ``p_detect (1 - edge_falloff)`` at the edge, quadratically in the distance; on average
+    ``clutter_per_scan`` false alarms per scan, their number Poisson and their positions uniform
+    in the FOV; a detection is an outlier with ``outlier_probability``, its noise then
+    ``outlier_scale`` times the measurement noise; ``labelled=False`` reports no identities."""
+
+    p_detect: float = 1.0
+    edge_falloff: float = 0.0
+    clutter_per_scan: float = 0.0
+    outlier_probability: float = 0.0
+    outlier_scale: float = 10.0
+    labelled: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.p_detect <= 1.0:
+            raise ValueError(f"p_detect must be in (0, 1], got {self.p_detect!r}")
+        if not 0.0 <= self.edge_falloff < 1.0:
+            raise ValueError(f"edge_falloff must be in [0, 1), got {self.edge_falloff!r}")
+        if not (math.isfinite(self.clutter_per_scan) and self.clutter_per_scan >= 0.0):
+            raise ValueError(f"clutter_per_scan must be >= 0, got {self.clutter_per_scan!r}")
+        if not 0.0 <= self.outlier_probability <= 1.0:
+            raise ValueError(
+                f"outlier_probability must be in [0, 1], got {self.outlier_probability!r}"
+            )
+
+    @property
+    def ideal(self) -> bool:
+        """The thesis's sensor: every target in the FOV detected, no clutter, identities."""
+        return (
+            self.p_detect == 1.0
+            and self.edge_falloff == 0.0
+            and self.clutter_per_scan == 0.0
+            and self.outlier_probability == 0.0
+            and self.labelled
+        )
+
+    def detection_probability(self, d2_m2: np.ndarray, fov_radius_m: float) -> np.ndarray:
+        """P_D at squared distances ``d2_m2`` from the UAV (inside the FOV)."""
+        return self.p_detect * (1.0 - self.edge_falloff * d2_m2 / fov_radius_m**2)
+
+
+@dataclass(frozen=True)
+class Scan:
+    """One scan as the observers get it (``observed``: an unlabelled or false detection has
+    target id ``NO_TARGET``) and as the truth knows it (``origins``: the same detections in
+    the same order with the id of the target each came from, ``NO_TARGET`` for a false alarm)."""
+
+    observed: tuple[Detection, ...]
+    origins: tuple[Detection, ...]
 
 
 class FovSensor:
-    def __init__(self, fov_radius_m: float, r: np.ndarray, area: Area | None) -> None:
+    def __init__(
+        self,
+        fov_radius_m: float,
+        r: np.ndarray,
+        area: Area | None,
+        errors: SensorErrors | None = None,
+    ) -> None:
         self.fov_radius_m = float(fov_radius_m)
         self._noise = BlockNoise(np.linalg.cholesky(np.asarray(r, dtype=float)))
         self.area = area
+        self.errors = errors or SensorErrors()
         self._radius2 = self.fov_radius_m**2
         self._period: np.ndarray | None = None
         if area is not None and area.wrap:
             self._period = np.array([area.width_m, area.height_m])
             self._inverse_period = 1.0 / self._period
 
-    def visible(self, uav_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
-        """Boolean mask of targets within the FOV radius of one UAV."""
+    def _offsets(self, uav_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
         d = target_xy - uav_xy
         if self._period is not None:  # the shortest periodic difference
             d -= self._period * np.rint(d * self._inverse_period)
+        return d
+
+    def visible(self, uav_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
+        """Boolean mask of targets within the FOV radius of one UAV."""
+        d = self._offsets(uav_xy, target_xy)
         return np.einsum("ij,ij->i", d, d) <= self._radius2
+
+    def _wrapped(self, y: np.ndarray) -> np.ndarray:
+        area = self.area
+        if area is not None and area.wrap:
+            y[:, 0] = area.x_min_m + np.mod(y[:, 0] - area.x_min_m, area.width_m)
+            y[:, 1] = area.y_min_m + np.mod(y[:, 1] - area.y_min_m, area.height_m)
+        return y
 
     def measure(
         self,
@@ -46,13 +125,48 @@ class FovSensor:
         seen = self.visible(uav_xy, target_xy)
         if not seen.any():
             return ()
-        y = target_xy[seen] + noise[seen]
-        area = self.area
-        if area is not None and area.wrap:
-            y[:, 0] = area.x_min_m + np.mod(y[:, 0] - area.x_min_m, area.width_m)
-            y[:, 1] = area.y_min_m + np.mod(y[:, 1] - area.y_min_m, area.height_m)
+        y = self._wrapped(target_xy[seen] + noise[seen])
         ids = [tid for tid, s in zip(target_ids, seen.tolist(), strict=True) if s]
         return tuple(
             Detection(tid, float(px), float(py))
             for tid, (px, py) in zip(ids, y.tolist(), strict=True)
         )
+
+    def scan(
+        self,
+        uav_xy: np.ndarray,
+        target_ids: list[int],
+        target_xy: np.ndarray,
+        rngs: tuple[np.random.Generator, np.random.Generator, np.random.Generator],
+    ) -> Scan:
+        """:meth:`measure` with the sensor's errors; ``rngs`` are the noise, detection and
+        clutter streams. Each stream draws the same amount whatever the flight (the noise as in
+        :meth:`measure`; per target a detection and an outlier uniform; a Poisson count of
+        false alarms, their positions, and one ordering key per detection), so the world stays
+        the same across planners, and the noise is that of the ideal sensor for the same seed."""
+        noise_rng, detect_rng, clutter_rng = rngs
+        e = self.errors
+        n = len(target_ids)
+        noise = self._noise.draw(noise_rng, n)
+        u = detect_rng.random((n, 2))
+        k = int(clutter_rng.poisson(e.clutter_per_scan)) if e.clutter_per_scan > 0 else 0
+        polar = clutter_rng.random((k, 2))
+        keys = clutter_rng.random(n + k)
+        d = self._offsets(uav_xy, target_xy)
+        d2 = np.einsum("ij,ij->i", d, d)
+        seen = d2 <= self._radius2
+        seen &= u[:, 0] < e.detection_probability(d2, self.fov_radius_m)
+        scale = np.where(u[:, 1] < e.outlier_probability, e.outlier_scale, 1.0)[:, None]
+        y_targets = target_xy[seen] + scale[seen] * noise[seen]
+        radius = self.fov_radius_m * np.sqrt(polar[:, 0])  # uniform in the disc
+        angle = 2.0 * math.pi * polar[:, 1]
+        y_clutter = uav_xy + np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+        y = self._wrapped(np.concatenate([y_targets, y_clutter]))
+        truth_ids = [t for t, s in zip(target_ids, seen.tolist(), strict=True) if s]
+        truth_ids += [NO_TARGET] * k
+        order = np.argsort(keys[: len(truth_ids)]) if not e.labelled else range(len(truth_ids))
+        origins = tuple(Detection(truth_ids[i], float(y[i, 0]), float(y[i, 1])) for i in order)
+        if e.labelled:
+            return Scan(origins, origins)
+        observed = tuple(Detection(NO_TARGET, d.x_m, d.y_m) for d in origins)
+        return Scan(observed, origins)

@@ -259,6 +259,58 @@ class KalmanBank:
         self._revisions = self._revisions[keep]
         self._reindex()
 
+    def remove_many(self, target_ids: Iterable[int]) -> None:
+        """Stop tracking every id in ``target_ids`` (ids not tracked are ignored)."""
+        gone = np.fromiter((int(i) for i in target_ids), dtype=np.int64)
+        if not len(gone):
+            return
+        self._apply_predictions()
+        keep = ~np.isin(self._ids, gone)
+        self._ids = self._ids[keep]
+        self._rows = self._rows[keep]
+        self._last_update_s = self._last_update_s[keep]
+        self._revisions = self._revisions[keep]
+        self._reindex()
+
+    def update_pda(
+        self,
+        target_ids: list[int],
+        nu_mean: np.ndarray,
+        nu_second_moment: np.ndarray,
+        beta_miss: np.ndarray,
+    ) -> None:
+        """The probabilistic data association update of tracks at the bank's time, from their
+        weighted innovations nu_mean = sum_j beta_j nu_j (k, 2), second moments
+        sum_j beta_j nu_j nu_j^T (k, 2, 2) and missed-detection weights beta_0 (k,):
+
+            xi+ = xi- + K nu_mean                                                 (5.5b)
+            P+  = beta_0 P- + (1 - beta_0) P_c + K (M2 - nu_mean nu_mean^T) K^T,
+            M2  = sum_j beta_j nu_j nu_j^T
+
+        with K of (5.5a) and P_c the updated covariance of (5.5c) (Joseph form). This is the
+        moment-matched mixture of the missed-detection and the per-detection Kalman updates."""
+        self._apply_predictions()
+        rows = [self._row[i] for i in target_ids]
+        state = self._rows[rows]
+        x, P = state[:, :4], state[:, 4:20].reshape(-1, 4, 4)
+        S = P[:, :2, :2] + self._r
+        K = P[:, :, :2] @ _inverse_2x2(S)  # (5.5a)
+        x = x + (K @ nu_mean[:, :, None])[:, :, 0]  # (5.5b) with the weighted innovation
+        Kt = K.transpose(0, 2, 1)
+        M = P - K @ P[:, :2, :]
+        P_c = M - M[:, :, :2] @ Kt + K @ self._r @ Kt  # (5.5c), Joseph form
+        spread = nu_second_moment - nu_mean[:, :, None] * nu_mean[:, None, :]
+        b0 = beta_miss[:, None, None]
+        P = b0 * P + (1.0 - b0) * P_c + K @ spread @ Kt
+        if self._torus is not None:
+            x[:, :2] = self._torus.wrap(x[:, :2])
+        self._rows[rows, :4] = x
+        self._rows[rows, 4:20] = P.reshape(-1, 16)
+        updated = beta_miss < 1.0
+        idx = np.asarray(rows)[updated]
+        self._last_update_s[idx] = self._t_s
+        self._revisions[idx] = self._new_revisions(len(idx))
+
     def _steps_to(self, t_s: float) -> int:
         if self._t_s is None:
             return 0

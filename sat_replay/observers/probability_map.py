@@ -123,11 +123,36 @@ def _four_neighbours(
     return neighbours, weights
 
 
+@dataclass(frozen=True)
+class Detectability:
+    """The sensor's probability of detection P_D(d) = p_detect (1 - edge_falloff min(d^2 /
+    r_fov^2, 1)) at distance d, which thins the map's detection rate (module notes)."""
+
+    p_detect: float = 1.0
+    edge_falloff: float = 0.0
+    fov_radius_m: float = 1.0
+
+    @property
+    def perfect(self) -> bool:
+        return self.p_detect == 1.0 and self.edge_falloff == 0.0
+
+    def at(self, d2_m2: np.ndarray) -> np.ndarray:
+        ratio = np.minimum(d2_m2 / self.fov_radius_m**2, 1.0)
+        return self.p_detect * (1.0 - self.edge_falloff * ratio)
+
+
+PERFECT = Detectability()
+
+
 def detection_rates(
-    uav_positions_m: np.ndarray, geometry: GridGeometry, k0_per_m2: float = K0_PER_M2
+    uav_positions_m: np.ndarray,
+    geometry: GridGeometry,
+    k0_per_m2: float = K0_PER_M2,
+    detectability: Detectability = PERFECT,
 ) -> np.ndarray:
-    """(n_cell,) decay rates sum_u exp(-k0 d_{u,i}^2) of (5.7), per second, for UAV positions
-    (k, 2) in metres (k may be 0); d is periodic when the area wraps."""
+    """(n_cell,) decay rates sum_u P_D(d_{u,i}) exp(-k0 d_{u,i}^2) of (5.7), per second, for
+    UAV positions (k, 2) in metres (k may be 0); d is periodic when the area wraps; P_D is 1
+    for the thesis's sensor."""
     uavs = np.asarray(uav_positions_m, dtype=float).reshape(-1, 2)
     if len(uavs) == 0:
         return np.zeros(geometry.n_cell)
@@ -135,7 +160,9 @@ def detection_rates(
     if geometry.torus is not None:
         delta = geometry.torus.delta(delta)  # the distance across the edges (5.7.1)
     d2 = np.einsum("uij,uij->ui", delta, delta)  # d_i^2, (k, n_cell)
-    return np.exp(-k0_per_m2 * d2).sum(axis=0)
+    if detectability.perfect:
+        return np.exp(-k0_per_m2 * d2).sum(axis=0)
+    return (detectability.at(d2) * np.exp(-k0_per_m2 * d2)).sum(axis=0)  # thinned (5.7)
 
 
 def neighbour_average(p: np.ndarray, geometry: GridGeometry) -> np.ndarray:
@@ -172,13 +199,15 @@ def exponential_euler_step(
     p0: float,
     k0_per_m2: float = K0_PER_M2,
     q: float = Q_RATE_PER_S,
+    detectability: Detectability = PERFECT,
 ) -> np.ndarray:
     """One step of (5.7) with the neighbour mean and the branch of g_i frozen (module notes)."""
     p = np.asarray(p, dtype=float)
     p_avg = neighbour_average(p, geometry)
     first_branch = p_avg < p
     # (5.7) as dp_i/dt = -a_i p_i + q b_i over the step
-    a = detection_rates(uav_positions_m, geometry, k0_per_m2) + np.where(first_branch, q, 2.0 * q)
+    rates = detection_rates(uav_positions_m, geometry, k0_per_m2, detectability)
+    a = rates + np.where(first_branch, q, 2.0 * q)
     b = np.where(first_branch, p0, p0 + p_avg)
     relax = -np.expm1(-a * dt_s)  # 1 - exp(-a dt), in [0, 1)
     return p + (q * b / a - p) * relax
@@ -193,6 +222,8 @@ class ProbabilityMap:
         n_objects: number of objects in the area, all unknown at the start: p_i(0) = p_0 (5.6).
         k0_per_m2: k0 of (5.7), per square metre (5.30).
         q: q of (5.7), per second (5.31).
+        p_detect, edge_falloff: the sensor's probability of detection at the FOV centre and
+            its fall-off at the edge (:class:`Detectability`; 1 and 0 for the thesis's sensor).
     """
 
     def __init__(
@@ -202,12 +233,15 @@ class ProbabilityMap:
         n_objects: int,
         k0_per_m2: float = K0_PER_M2,
         q: float = Q_RATE_PER_S,
+        p_detect: float = 1.0,
+        edge_falloff: float = 0.0,
     ) -> None:
         if not (k0_per_m2 > 0.0 and q > 0.0):
             raise ValueError(f"k0_per_m2 and q must be positive, got {k0_per_m2} and {q}")
         self._geometry = GridGeometry.for_area(area, cell_size_m)
         self._k0 = float(k0_per_m2)
         self._q = float(q)
+        self._detectability = Detectability(p_detect, edge_falloff, float(cell_size_m))
         self._n_unknown = _check_count("n_objects", n_objects)
         self._p0 = default_probability(self._geometry.n_cell, self._n_unknown)
         self._p = np.full(self._geometry.n_cell, self._p0)  # (5.7) p_i(0) = p_0
@@ -251,7 +285,7 @@ class ProbabilityMap:
             self._n_unknown = _check_count("n_unknown", n_unknown)
             self._p0 = default_probability(self._geometry.n_cell, self._n_unknown)
         self._p = exponential_euler_step(
-            self._p, dt_s, uavs, self._geometry, self._p0, self._k0, self._q
+            self._p, dt_s, uavs, self._geometry, self._p0, self._k0, self._q, self._detectability
         )
 
     def rhs(self, uav_positions_m: np.ndarray) -> np.ndarray:
@@ -283,6 +317,7 @@ def _check_count(name: str, value: int) -> int:
 __all__ = [
     "K0_PER_M2",
     "Q_RATE_PER_S",
+    "Detectability",
     "GridGeometry",
     "ProbabilityMap",
     "coupling",

@@ -20,7 +20,7 @@ import numpy as np
 
 from sat_replay.mission.world import KnownTrack, UavStart, World
 from sat_replay.models.uav import turn_rate_limit
-from sat_replay.params import DIMENSIONLESS, Params, param
+from sat_replay.params import DIMENSIONLESS, param
 from sat_replay.scenarios import fields
 from sat_replay.scenarios.base import Scenario
 from sat_replay.types import Area, GeoOrigin
@@ -31,7 +31,7 @@ UAV_HEADINGS = (0.0, math.pi / 2, math.pi)
 
 
 @dataclass(frozen=True)
-class BoatScenarioParams(Params):
+class BoatScenarioParams(fields.PerceptionParams):
     owner = "scenario 'boat'"
 
     uavs: int = param(
@@ -60,6 +60,7 @@ class BoatScenarioParams(Params):
     longitude_deg: float = fields.longitude_deg(30.00)
 
     def validate(self) -> None:
+        super().validate()
         fields.check_time_steps(
             self, self.dt_s, self.sensor_period_s, self.duration_s, self.estimate_rate_hz
         )
@@ -89,7 +90,7 @@ def build(params: BoatScenarioParams, rng: np.random.Generator) -> World:
         sensor_period_s=p.sensor_period_s,
         r=R_TABLE_3_2,
         q_truth=Q_TABLE_3_2,
-        q_filter=Q_TABLE_3_2,
+        **fields.perception(p, Q_TABLE_3_2),
         v_range_mps=(-v_max, v_max),
         target_ids=tuple(range(n)),
         target_states=states,

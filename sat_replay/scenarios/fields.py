@@ -3,9 +3,15 @@ range written once, and the checks that join them."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from sat_replay.mission.world import MAX_STEPS
+from sat_replay.models.sensor import SensorErrors
+from sat_replay.observers.tracker import ASSOCIATIONS, TrackerSettings
 from sat_replay.params import DIMENSIONLESS, Params, param
 
 MAX_DURATION_S = 86400.0
@@ -111,3 +117,148 @@ def check_time_steps(
             "estimate_rate_hz",
             f"must be at most 1 / dt_s ({1.0 / dt_s:g} Hz), got {estimate_rate_hz:g}",
         )
+
+
+@dataclass(frozen=True)
+class PerceptionParams(Params):
+    """The sensor's errors, the tracker's rules and the filters' process noise, which every
+    scenario has: the defaults are the thesis's sensor (every target in the FOV detected, no
+    false alarms, identities known) and the scenario's own Q."""
+
+    p_detect: float = param(
+        1.0,
+        "probability of detecting a target at the FOV centre",
+        DIMENSIONLESS,
+        min=0.0,
+        min_open=True,
+        max=1.0,
+    )
+    detect_edge_falloff: float = param(
+        0.0,
+        "fraction of p_detect lost at the FOV edge (quadratic in the distance)",
+        DIMENSIONLESS,
+        min=0.0,
+        max=1.0,
+        max_open=True,
+    )
+    clutter_per_scan: float = param(
+        0.0,
+        "mean number of false alarms per scan (Poisson, uniform in the FOV)",
+        "1/scan",
+        min=0.0,
+        max=1000.0,
+    )
+    outlier_probability: float = param(
+        0.0, "probability that a detection is an outlier", DIMENSIONLESS, min=0.0, max=1.0
+    )
+    outlier_scale: float = param(
+        10.0,
+        "an outlier's noise, in multiples of the measurement noise",
+        DIMENSIONLESS,
+        min=1.0,
+        max=1000.0,
+    )
+    labelled: bool = param(True, "detections carry their target's identity (5.3)")
+    association: str = param(
+        "gnn", "data association of unlabelled detections", choices=ASSOCIATIONS
+    )
+    gate_probability: float = param(
+        0.99,
+        "chi-square gate: probability of keeping a true detection",
+        DIMENSIONLESS,
+        min=0.0,
+        min_open=True,
+        max=1.0,
+        max_open=True,
+    )
+    confirm_hits: int = param(
+        3, "M of the M-of-N rule: hits that confirm a track", DIMENSIONLESS, min=1, max=62
+    )
+    confirm_window: int = param(
+        5, "N of the M-of-N rule: scans a tentative track has", DIMENSIONLESS, min=1, max=62
+    )
+    delete_misses: int = param(
+        6,
+        "consecutive misses in the FOV that delete a confirmed track",
+        DIMENSIONLESS,
+        min=1,
+        max=100000,
+    )
+    delete_trace_m2: float = param(
+        1e6,
+        "position covariance trace that deletes a track (lost)",
+        "m^2",
+        min=0.0,
+        min_open=True,
+        allow_inf=True,
+    )
+    q_filter: str = param(
+        "", "the filters' process noise Q (5.1): 16 numbers, row-major; empty: the scenario's"
+    )
+    q_filter_scale: float = param(
+        1.0, "factor on the filters' Q", DIMENSIONLESS, min=0.0, min_open=True, max=1e6
+    )
+
+    def validate(self) -> None:
+        if self.confirm_hits > self.confirm_window:
+            self.fail(
+                "confirm_hits",
+                f"must be at most confirm_window ({self.confirm_window}), got {self.confirm_hits}",
+            )
+        if self.q_filter:
+            _parse_q(self, self.q_filter)
+
+
+def _parse_q(params: Params, text: str) -> np.ndarray:
+    try:
+        values = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
+    except ValueError:
+        params.fail("q_filter", f"must be 16 comma-separated numbers, got {text!r}")
+    if len(values) != 16 or not all(math.isfinite(v) for v in values):
+        params.fail("q_filter", f"must be 16 finite numbers (4x4, row-major), got {text!r}")
+    q = np.array(values).reshape(4, 4)
+    if not np.allclose(q, q.T, rtol=1e-9, atol=1e-12) or np.linalg.eigvalsh(
+        0.5 * (q + q.T)
+    ).min() < -1e-12 * max(1e-300, float(np.abs(q).max())):
+        params.fail("q_filter", "must be symmetric positive semi-definite")
+    return 0.5 * (q + q.T)
+
+
+def sensor_errors(p: PerceptionParams) -> SensorErrors:
+    return SensorErrors(
+        p_detect=p.p_detect,
+        edge_falloff=p.detect_edge_falloff,
+        clutter_per_scan=p.clutter_per_scan,
+        outlier_probability=p.outlier_probability,
+        outlier_scale=p.outlier_scale,
+        labelled=p.labelled,
+    )
+
+
+def tracker(p: PerceptionParams) -> TrackerSettings:
+    """The tracker's rules; it assumes the sensor's p_detect and clutter (JPDA's weights)."""
+    return TrackerSettings(
+        association=p.association,
+        gate_probability=p.gate_probability,
+        confirm_hits=p.confirm_hits,
+        confirm_window=p.confirm_window,
+        delete_misses=p.delete_misses,
+        delete_trace_m2=p.delete_trace_m2,
+        p_detect=p.p_detect,
+        clutter_per_scan=p.clutter_per_scan,
+    )
+
+
+def q_filter(p: PerceptionParams, scenario_q: np.ndarray) -> np.ndarray:
+    """The filters' Q: ``q_filter`` when given, else the scenario's, times ``q_filter_scale``."""
+    q = _parse_q(p, p.q_filter) if p.q_filter else np.asarray(scenario_q, dtype=float)
+    return q if p.q_filter_scale == 1.0 else p.q_filter_scale * q
+
+
+def perception(p: PerceptionParams, scenario_q: np.ndarray) -> dict[str, Any]:
+    """The World arguments the perception parameters set."""
+    return {
+        "sensor_errors": sensor_errors(p),
+        "tracker": tracker(p),
+        "q_filter": q_filter(p, scenario_q),
+    }

@@ -19,7 +19,7 @@ import numpy as np
 
 from sat_replay.mission.world import KnownTrack, LateTarget, UavStart, World
 from sat_replay.models.uav import turn_rate_limit
-from sat_replay.params import Params, param
+from sat_replay.params import param
 from sat_replay.scenarios import fields
 from sat_replay.scenarios.base import Scenario
 from sat_replay.types import Area, GeoOrigin
@@ -32,7 +32,7 @@ R = 5.0 * np.eye(2)
 
 
 @dataclass(frozen=True)
-class NyAlesundScenarioParams(Params):
+class NyAlesundScenarioParams(fields.PerceptionParams):
     owner = "scenario 'ny-alesund'"
 
     speed_mps: float = fields.speed_mps(22.0)
@@ -56,6 +56,7 @@ class NyAlesundScenarioParams(Params):
     longitude_deg: float = fields.longitude_deg(11.9090)
 
     def validate(self) -> None:
+        super().validate()
         fields.check_time_steps(
             self, self.dt_s, self.sensor_period_s, self.duration_s, self.estimate_rate_hz
         )
@@ -86,7 +87,7 @@ def build(params: NyAlesundScenarioParams, rng: np.random.Generator) -> World:
         sensor_period_s=p.sensor_period_s,
         r=R,
         q_truth=np.zeros((4, 4)),
-        q_filter=Q_FILTER,
+        **fields.perception(p, Q_FILTER),
         v_range_mps=(0.0, 0.0),
         target_ids=tuple(range(len(ICEBERGS))),
         target_states=states,

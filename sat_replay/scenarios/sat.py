@@ -14,7 +14,7 @@ import numpy as np
 
 from sat_replay.mission.world import UavStart, World
 from sat_replay.models.uav import turn_rate_limit
-from sat_replay.params import DIMENSIONLESS, Params, param
+from sat_replay.params import DIMENSIONLESS, param
 from sat_replay.scenarios import fields
 from sat_replay.scenarios.base import Scenario
 from sat_replay.types import Area, GeoOrigin
@@ -27,7 +27,7 @@ R_TABLE_5_1 = np.array([[5.0, 2.5], [2.5, 5.0]])
 
 
 @dataclass(frozen=True)
-class SatScenarioParams(Params):
+class SatScenarioParams(fields.PerceptionParams):
     owner = "scenario 'sat'"
 
     area_x: float = param(2000.0, "width X of the area (Table 5.1)", "m", min=1000.0, max=2200.0)
@@ -75,6 +75,7 @@ class SatScenarioParams(Params):
     longitude_deg: float = fields.longitude_deg(22.30)
 
     def validate(self) -> None:
+        super().validate()
         fields.check_time_steps(
             self, self.dt_s, self.sensor_period_s, self.duration_s, self.estimate_rate_hz
         )
@@ -112,7 +113,7 @@ def build(params: SatScenarioParams, rng: np.random.Generator) -> World:
         sensor_period_s=p.sensor_period_s,
         r=R_TABLE_5_1,
         q_truth=Q_TABLE_5_1,
-        q_filter=Q_TABLE_5_1,
+        **fields.perception(p, Q_TABLE_5_1),
         v_range_mps=(-p.v_max_mps, p.v_max_mps),
         target_ids=tuple(range(n)),
         target_states=states,

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sat_replay.mission.world import KnownTrack, UavStart, World
-from sat_replay.params import DIMENSIONLESS, Params, param
+from sat_replay.params import DIMENSIONLESS, param
 from sat_replay.scenarios import fields
 from sat_replay.scenarios.base import Scenario
 from sat_replay.types import Area, GeoOrigin
@@ -28,7 +28,7 @@ G_MPS2 = 9.81
 
 
 @dataclass(frozen=True)
-class TrackingOcpScenarioParams(Params):
+class TrackingOcpScenarioParams(fields.PerceptionParams):
     owner = "scenario 'tracking-ocp'"
 
     icebergs: int = param(5, "icebergs to track", DIMENSIONLESS, min=1, max=30)
@@ -86,6 +86,7 @@ class TrackingOcpScenarioParams(Params):
     longitude_deg: float = fields.longitude_deg(18.96)
 
     def validate(self) -> None:
+        super().validate()
         fields.check_time_steps(
             self, self.dt_s, self.sensor_period_s, self.duration_s, self.estimate_rate_hz
         )
@@ -127,7 +128,7 @@ def build(params: TrackingOcpScenarioParams, rng: np.random.Generator) -> World:
         sensor_period_s=p.sensor_period_s,
         r=p.r_m2 * np.eye(2),
         q_truth=q,
-        q_filter=q,
+        **fields.perception(p, q),
         v_range_mps=(-v_max, v_max),
         target_ids=tuple(range(n)),
         target_states=truth,

@@ -44,9 +44,15 @@ class SimulatedSource:
             )
             for i in range(len(self.uavs))
         ]
-        self.sensor = FovSensor(world.fov_radius_m, world.r, world.area)
+        self.sensor = FovSensor(world.fov_radius_m, world.r, world.area, world.sensor_errors)
         self._target_rng = rng_stream(seed, "target_noise")
         self._sensor_rng = rng_stream(seed, "sensor_noise")
+        self._ideal = world.sensor_errors.ideal
+        self._error_rngs = (
+            self._sensor_rng,
+            rng_stream(seed, "detection"),
+            rng_stream(seed, "clutter"),
+        )
         self._sensor_every = max(1, round(world.sensor_period_s / world.dt_s))
         self._pending = sorted(world.late_targets, key=lambda lt: lt.t_s)
         self._step = 0
@@ -76,18 +82,12 @@ class SimulatedSource:
             self.targets.add(late.target_id, late.state)
             new.append(late)
         scans: tuple[DetectionSet, ...] = ()
+        truth_scans: tuple[DetectionSet, ...] = ()
         if self._step % self._sensor_every == 0:
-            xy = self.targets.states[:, :2]
-            scans = tuple(
-                DetectionSet(
-                    t_s,
-                    uav.uav_id,
-                    self.sensor.measure(
-                        np.array([uav.x_m, uav.y_m]), self.targets.ids, xy, self._sensor_rng
-                    ),
-                )
-                for uav in self.uavs
-            )
+            if self._ideal:
+                scans = self._ideal_scans(t_s)
+            else:
+                scans, truth_scans = self._scans(t_s)
         return StepData(
             t_s,
             tuple(u.state(t_s) for u in self.uavs),
@@ -95,7 +95,34 @@ class SimulatedSource:
             self._truth_now(),
             events,
             tuple(new),
+            truth_scans=truth_scans,
         )
+
+    def _ideal_scans(self, t_s: float) -> tuple[DetectionSet, ...]:
+        """The thesis's sensor (5.2)-(5.3)."""
+        xy = self.targets.states[:, :2]
+        return tuple(
+            DetectionSet(
+                t_s,
+                uav.uav_id,
+                self.sensor.measure(
+                    np.array([uav.x_m, uav.y_m]), self.targets.ids, xy, self._sensor_rng
+                ),
+            )
+            for uav in self.uavs
+        )
+
+    def _scans(self, t_s: float) -> tuple[tuple[DetectionSet, ...], tuple[DetectionSet, ...]]:
+        """The sensor with errors: what the observers get, and the detections' origins."""
+        xy = self.targets.states[:, :2]
+        observed, origins = [], []
+        for uav in self.uavs:
+            scan = self.sensor.scan(
+                np.array([uav.x_m, uav.y_m]), self.targets.ids, xy, self._error_rngs
+            )
+            observed.append(DetectionSet(t_s, uav.uav_id, scan.observed))
+            origins.append(DetectionSet(t_s, uav.uav_id, scan.origins))
+        return tuple(observed), tuple(origins)
 
     def actuate(self, plan: Plan) -> None:
         for uav, pilot in zip(self.uavs, self.autopilots, strict=True):

@@ -24,7 +24,7 @@ _sym_db = _symbol_database.Default()
 
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x19sat_replay/estimate.proto\x12\nsat_replay\"S\n\rTrackEstimate\x12\x11\n\ttarget_id\x18\x01 \x01(\x12\x12\x0c\n\x04mean\x18\x02 \x03(\x01\x12\x12\n\ncovariance\x18\x03 \x03(\x01\x12\r\n\x05\x61ge_s\x18\x04 \x01(\x01\"B\n\x08TrackSet\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12)\n\x06tracks\x18\x02 \x03(\x0b\x32\x19.sat_replay.TrackEstimate\"V\n\tNvpWindow\x12\x11\n\ttarget_id\x18\x01 \x01(\x12\x12\r\n\x05nvp_s\x18\x02 \x01(\x01\x12\x12\n\ndeadline_s\x18\x03 \x01(\x01\x12\x13\n\x0bprobability\x18\x04 \x01(\x01\"=\n\x06NvpSet\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12&\n\x07windows\x18\x02 \x03(\x0b\x32\x15.sat_replay.NvpWindow\"\x83\x01\n\x0fProbabilityGrid\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12\x12\n\norigin_x_m\x18\x02 \x01(\x01\x12\x12\n\norigin_y_m\x18\x03 \x01(\x01\x12\x13\n\x0b\x63\x65ll_size_m\x18\x04 \x01(\x01\x12\n\n\x02nx\x18\x05 \x01(\r\x12\n\n\x02ny\x18\x06 \x01(\r\x12\x0e\n\x06values\x18\x07 \x03(\x01\x62\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x19sat_replay/estimate.proto\x12\nsat_replay\"S\n\rTrackEstimate\x12\x11\n\ttarget_id\x18\x01 \x01(\x12\x12\x0c\n\x04mean\x18\x02 \x03(\x01\x12\x12\n\ncovariance\x18\x03 \x03(\x01\x12\r\n\x05\x61ge_s\x18\x04 \x01(\x01\"p\n\x08TrackSet\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12)\n\x06tracks\x18\x02 \x03(\x0b\x32\x19.sat_replay.TrackEstimate\x12,\n\ttentative\x18\x03 \x03(\x0b\x32\x19.sat_replay.TrackEstimate\"V\n\tNvpWindow\x12\x11\n\ttarget_id\x18\x01 \x01(\x12\x12\r\n\x05nvp_s\x18\x02 \x01(\x01\x12\x12\n\ndeadline_s\x18\x03 \x01(\x01\x12\x13\n\x0bprobability\x18\x04 \x01(\x01\"=\n\x06NvpSet\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12&\n\x07windows\x18\x02 \x03(\x0b\x32\x15.sat_replay.NvpWindow\"\x83\x01\n\x0fProbabilityGrid\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12\x12\n\norigin_x_m\x18\x02 \x01(\x01\x12\x12\n\norigin_y_m\x18\x03 \x01(\x01\x12\x13\n\x0b\x63\x65ll_size_m\x18\x04 \x01(\x01\x12\n\n\x02nx\x18\x05 \x01(\r\x12\n\n\x02ny\x18\x06 \x01(\r\x12\x0e\n\x06values\x18\x07 \x03(\x01\x62\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -34,11 +34,11 @@ if not _descriptor._USE_C_DESCRIPTORS:
   _globals['_TRACKESTIMATE']._serialized_start=41
   _globals['_TRACKESTIMATE']._serialized_end=124
   _globals['_TRACKSET']._serialized_start=126
-  _globals['_TRACKSET']._serialized_end=192
-  _globals['_NVPWINDOW']._serialized_start=194
-  _globals['_NVPWINDOW']._serialized_end=280
-  _globals['_NVPSET']._serialized_start=282
-  _globals['_NVPSET']._serialized_end=343
-  _globals['_PROBABILITYGRID']._serialized_start=346
-  _globals['_PROBABILITYGRID']._serialized_end=477
+  _globals['_TRACKSET']._serialized_end=238
+  _globals['_NVPWINDOW']._serialized_start=240
+  _globals['_NVPWINDOW']._serialized_end=326
+  _globals['_NVPSET']._serialized_start=328
+  _globals['_NVPSET']._serialized_end=389
+  _globals['_PROBABILITYGRID']._serialized_start=392
+  _globals['_PROBABILITYGRID']._serialized_end=523
 # @@protoc_insertion_point(module_scope)

@@ -19,12 +19,14 @@ class TrackEstimate(_message.Message):
     def __init__(self, target_id: _Optional[int] = ..., mean: _Optional[_Iterable[float]] = ..., covariance: _Optional[_Iterable[float]] = ..., age_s: _Optional[float] = ...) -> None: ...
 
 class TrackSet(_message.Message):
-    __slots__ = ("t_s", "tracks")
+    __slots__ = ("t_s", "tracks", "tentative")
     T_S_FIELD_NUMBER: _ClassVar[int]
     TRACKS_FIELD_NUMBER: _ClassVar[int]
+    TENTATIVE_FIELD_NUMBER: _ClassVar[int]
     t_s: float
     tracks: _containers.RepeatedCompositeFieldContainer[TrackEstimate]
-    def __init__(self, t_s: _Optional[float] = ..., tracks: _Optional[_Iterable[_Union[TrackEstimate, _Mapping]]] = ...) -> None: ...
+    tentative: _containers.RepeatedCompositeFieldContainer[TrackEstimate]
+    def __init__(self, t_s: _Optional[float] = ..., tracks: _Optional[_Iterable[_Union[TrackEstimate, _Mapping]]] = ..., tentative: _Optional[_Iterable[_Union[TrackEstimate, _Mapping]]] = ...) -> None: ...
 
 class NvpWindow(_message.Message):
     __slots__ = ("target_id", "nvp_s", "deadline_s", "probability")
