@@ -1,10 +1,13 @@
-"""Mission metrics: the score H (5.35) and the mean position uncertainty tr(P_pos) (Fig. 3.6).
+"""Mission metrics: the score H (5.35), the mean position uncertainty tr(P_pos) (Fig. 3.6), and
+the tracking metrics of :mod:`sat_replay.gospa` (GOSPA and its parts, track purity, id switches,
+time to first detection).
 
 H counts, at each sample, the objects whose estimate error is inside the FOV radius; an object
-never detected (no track) counts 0 (5.35; ERRATA). Samples are the times at which both truth and
-tracks are known: every estimate time of the mission (1 Hz by default, ``estimate_rate_hz``; set
-it to 1/dt for the thesis's every-step count). The error uses the periodic distance when the
-area wraps (5.7.1).
+never detected (no track) counts 0 (5.35). With labelled detections a target's estimate is the
+track of its id; without (tracks numbered by the tracker), it is the track GOSPA's optimal
+assignment gives it. Samples are the times at which both truth and tracks are known: every
+estimate time of the mission (1 Hz by default, ``estimate_rate_hz``; set it to 1/dt for the
+thesis's every-step count). The error uses the periodic distance when the area wraps (5.7.1).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import polars as pl
 
+from sat_replay.gospa import TrackScore, gospa_sample
 from sat_replay.types import Area, TrackSet, TruthSet
 
 
@@ -44,39 +48,83 @@ def mean_position_uncertainty_m2(tracks: TrackSet) -> float:
 
 @dataclass
 class MetricsAccumulator:
-    """Collects one row per sample; :meth:`frame` gives the per-sample polars frame."""
+    """Collects one row per sample; :meth:`frame` gives the per-sample polars frame and
+    :meth:`tracking` the mission's track purity, id switches and first detections.
+    ``labelled``: tracks carry their targets' ids (H by id; else by GOSPA's assignment)."""
 
     fov_radius_m: float
     area: Area | None
+    labelled: bool = True
 
     def __post_init__(self) -> None:
         self._t: list[float] = []
         self._observed: list[int] = []
         self._objects: list[int] = []
         self._uncertainty: list[float] = []
+        self._gospa: list[tuple[float, float, int, int]] = []
+        self._score = TrackScore()
 
     def add(self, truth: TruthSet, tracks: TrackSet) -> None:
-        flags = observed_flags(truth, tracks, self.fov_radius_m, self.area)
+        sample = gospa_sample(truth, tracks, self.fov_radius_m, self.area)
+        if self.labelled:
+            observed = int(observed_flags(truth, tracks, self.fov_radius_m, self.area).sum())
+        else:
+            observed = len(sample.pairs)
         self._t.append(tracks.t_s)
-        self._observed.append(int(flags.sum()))
+        self._observed.append(observed)
         self._objects.append(len(truth.targets))
         self._uncertainty.append(mean_position_uncertainty_m2(tracks))
+        self._gospa.append((sample.distance_m, sample.localisation_m2, sample.missed, sample.false))
+        self._score.add(tracks.t_s, [g.target_id for g in truth.targets], sample.pairs)
+
+    def tracking(self) -> dict[str, float | int]:
+        return self._score.summary()
 
     def frame(self) -> pl.DataFrame:
+        g = list(zip(*self._gospa, strict=True)) if self._gospa else [[], [], [], []]
         return pl.DataFrame(
             {
                 "t_s": self._t,
                 "observed": self._observed,
                 "objects": self._objects,
                 "mean_position_uncertainty_m2": self._uncertainty,
+                "gospa_m": list(g[0]),
+                "gospa_localisation_m2": list(g[1]),
+                "gospa_missed": list(g[2]),
+                "gospa_false": list(g[3]),
             },
             schema={
                 "t_s": pl.Float64,
                 "observed": pl.Int64,
                 "objects": pl.Int64,
                 "mean_position_uncertainty_m2": pl.Float64,
+                "gospa_m": pl.Float64,
+                "gospa_localisation_m2": pl.Float64,
+                "gospa_missed": pl.Int64,
+                "gospa_false": pl.Int64,
             },
         )
+
+
+def gospa_summary(samples: pl.DataFrame) -> dict[str, float]:
+    """The time-averages of GOSPA and its parts over the samples (nan without samples)."""
+    if not samples.height:
+        return dict.fromkeys(GOSPA_COLUMNS, math.nan)
+    return {
+        "gospa_m": float(samples["gospa_m"].mean()),  # type: ignore[arg-type]
+        "gospa_localisation_m2": float(samples["gospa_localisation_m2"].mean()),  # type: ignore[arg-type]
+        "gospa_missed": float(samples["gospa_missed"].mean()),  # type: ignore[arg-type]
+        "gospa_false": float(samples["gospa_false"].mean()),  # type: ignore[arg-type]
+    }
+
+
+GOSPA_COLUMNS = ("gospa_m", "gospa_localisation_m2", "gospa_missed", "gospa_false")
+TRACKING_COLUMNS = (
+    "track_purity",
+    "id_switches",
+    "time_to_first_detection_s",
+    "targets_never_detected",
+)
 
 
 def score_h(samples: pl.DataFrame) -> float:
@@ -108,9 +156,21 @@ def quantile(values: Iterable[float], q: float) -> float:
 
 
 def metrics_from_pairs(
-    pairs: Iterable[tuple[TruthSet, TrackSet]], fov_radius_m: float, area: Area | None
+    pairs: Iterable[tuple[TruthSet, TrackSet]],
+    fov_radius_m: float,
+    area: Area | None,
+    labelled: bool = True,
 ) -> pl.DataFrame:
-    acc = MetricsAccumulator(fov_radius_m, area)
+    return accumulate(pairs, fov_radius_m, area, labelled).frame()
+
+
+def accumulate(
+    pairs: Iterable[tuple[TruthSet, TrackSet]],
+    fov_radius_m: float,
+    area: Area | None,
+    labelled: bool = True,
+) -> MetricsAccumulator:
+    acc = MetricsAccumulator(fov_radius_m, area, labelled)
     for truth, tracks in pairs:
         acc.add(truth, tracks)
-    return acc.frame()
+    return acc

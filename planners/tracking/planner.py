@@ -15,10 +15,15 @@ Choice of p0: the OCP's scalar p is the variance per axis of an isotropic positi
 (Q = q I, R = r I in 4.4). A track's 2 x 2 position covariance is mapped to the isotropic one
 with the same trace, p0 = (P_xx + P_yy) / 2, the mean of the two position variances: it keeps
 the expected squared position error E|e|^2 = tr P, which is what the tracking objective weighs.
+
+Lost tracks: a track whose uncertainty tr(P_pos) passes ``lost_trace_m2`` or whose last update
+is older than ``lost_age_s`` is left out of the OCP, as the thesis's SaT leaves out a track
+unlikely to be found (5.6.1); both limits are off (infinite) by default, as in Ch. 4.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -34,6 +39,7 @@ from planners.ocp.result import OcpSolution
 from planners.ocp.solve import STRATEGIES, solve
 from planners.tracking.params import TrackingOcpParams
 from sat_replay.angles import wrap_pi
+from sat_replay.observers.tracker import tracks_in_reach
 from sat_replay.types import (
     Area,
     Plan,
@@ -117,6 +123,10 @@ class TrackingOcpPlanner:
 
     def plan(self, snapshot: WorldSnapshot) -> Plan:
         t_start = time.perf_counter()
+        # lost tracks (uncertainty or age past the limits) are left out, as SaT leaves them
+        reach = tracks_in_reach(snapshot.tracks, self.params.lost_trace_m2, self.params.lost_age_s)
+        if len(reach) != len(snapshot.tracks):
+            snapshot = dataclasses.replace(snapshot, tracks=reach)
         if not snapshot.uavs:
             return self._plan(
                 snapshot, (), SolverStats("fallback", message="no UAV in the snapshot")

@@ -3,6 +3,7 @@ listing reads them without loading the MILP solvers."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from planners.base import DIMENSIONLESS, PlannerParams, param
@@ -40,6 +41,22 @@ class VisitationParams(PlannerParams):
         5.0, "the MILP solver's time limit", "s", min=0.0, min_open=True, max=600.0
     )
     solver: str = param("highs", "MILP solver", choices=SOLVERS)
+    lost_trace_m2: float = param(
+        math.inf,
+        "a track whose position uncertainty tr(P_pos) passes this is lost: left out",
+        "m^2",
+        min=0.0,
+        min_open=True,
+        allow_inf=True,
+    )
+    lost_age_s: float = param(
+        math.inf,
+        "a track not updated for longer than this is lost: left out",
+        "s",
+        min=0.0,
+        min_open=True,
+        allow_inf=True,
+    )
     formulation: str = param(
         "position", "MILP formulation: arcs by position, or MTZ (3.14)-(3.19)", choices=FORMULATIONS
     )

@@ -9,10 +9,16 @@ as stationary at their current estimate over the plan (assumption 2 of 3.5.1).
 Replanning is sample-based every ``replan_period_s`` (5 s in Table 3.2) or, with
 ``event_based``, at every loiter start (3.7.2: the ground station re-optimises while the UAV
 circles an iceberg for ``loiter_s``).
+
+Lost tracks: a track whose uncertainty tr(P_pos) passes ``lost_trace_m2`` or whose last update
+is older than ``lost_age_s`` is left out of the problem, as the thesis's SaT leaves out a track
+unlikely to be found (5.6.1); both limits are off (infinite) by default, the thesis's Ch. 3
+setting, where the icebergs are known and revisited.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import ClassVar
@@ -27,6 +33,7 @@ from planners.visitation.milp import (
     solve_visitation,
 )
 from planners.visitation.params import VisitationParams
+from sat_replay.observers.tracker import tracks_in_reach
 from sat_replay.types import (
     Plan,
     SolverStats,
@@ -62,6 +69,10 @@ class VisitationPlanner:
 
     def plan(self, snapshot: WorldSnapshot) -> Plan:
         started = time.perf_counter()
+        # lost tracks (uncertainty or age past the limits) are left out, as SaT leaves them
+        reach = tracks_in_reach(snapshot.tracks, self.params.lost_trace_m2, self.params.lost_age_s)
+        if len(reach) != len(snapshot.tracks):
+            snapshot = dataclasses.replace(snapshot, tracks=reach)
         radius = snapshot.platform.turn_radius_m
         icebergs = kept_icebergs(snapshot.tracks, self.params.exclude_fraction)
         if not icebergs:

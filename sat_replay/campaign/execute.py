@@ -23,6 +23,14 @@ METRIC_COLUMNS = (
     "fallbacks",
     "planner_wall_s_median",
     "planner_wall_s_p95",
+    "gospa_m",
+    "gospa_localisation_m2",
+    "gospa_missed",
+    "gospa_false",
+    "track_purity",
+    "id_switches",
+    "time_to_first_detection_s",
+    "targets_never_detected",
 )
 """The columns taken from :meth:`MissionResult.summary`."""
 

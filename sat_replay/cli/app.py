@@ -23,6 +23,7 @@ def _register_commands() -> None:
     # Imported for their side effect of adding commands to `app`.
     from sat_replay.cli import (  # noqa: F401
         campaign_commands,
+        estimate_commands,
         import_commands,
         log_commands,
         planner_commands,

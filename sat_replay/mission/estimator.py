@@ -87,7 +87,7 @@ class Estimator:
         if unlabelled:
             detections = [d for d in detections if d.target_id != NO_TARGET]
         self.bank.step(t_s, detections)
-        if unlabelled or (scans and len(self.manager)):
+        if unlabelled or (scans and self.manager.active):
             xy = np.array([[u.x_m, u.y_m] for u in uavs]).reshape(-1, 2)
             z = np.array([(d.x_m, d.y_m) for d in unlabelled]).reshape(-1, 2)
             self.manager.scan(t_s, xy, z)

@@ -16,7 +16,13 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from sat_replay.log.fix import GeoFix
-from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, quantile, score_h
+from sat_replay.metrics import (
+    MetricsAccumulator,
+    gospa_summary,
+    mean_uncertainty,
+    quantile,
+    score_h,
+)
 from sat_replay.mission.estimator import Estimator
 from sat_replay.mission.source import Source, StepData
 from sat_replay.mission.world import World
@@ -90,6 +96,8 @@ class MissionResult:
     score_h: float
     mean_position_uncertainty_m2: float
     plans: list[Plan] = field(default_factory=list)
+    tracking: dict[str, float | int] = field(default_factory=dict)
+    """Track purity, id switches, time to first detection (:mod:`sat_replay.gospa`)."""
 
     def summary(self) -> dict[str, Any]:
         """The headline figures; the planner's wall times are those its plans record (what
@@ -103,6 +111,8 @@ class MissionResult:
             "fallbacks": self.fallbacks,
             "planner_wall_s_median": quantile(walls, 0.5),
             "planner_wall_s_p95": quantile(walls, 0.95),
+            **gospa_summary(self.samples),
+            **self.tracking,
         }
 
 
@@ -129,7 +139,9 @@ class MissionLoop:
         """Without a planner, ``_replan`` is never called."""
         n_objects = len(world.target_ids) + len(world.late_targets)
         self.estimator = Estimator(world, n_objects)
-        self.metrics = MetricsAccumulator(world.fov_radius_m, world.area)
+        self.metrics = MetricsAccumulator(
+            world.fov_radius_m, world.area, world.sensor_errors.labelled
+        )
         self._platform = world.platform
         self._sensor = world.sensor
         self._observer = world.observer_model(self.estimator.n_objects)
@@ -279,4 +291,5 @@ class MissionLoop:
             score_h=score_h(samples),
             mean_position_uncertainty_m2=mean_uncertainty(samples),
             plans=self._plans,
+            tracking=self.metrics.tracking(),
         )

@@ -93,6 +93,11 @@ def gnn(d2: np.ndarray, gamma: float) -> list[tuple[int, int]]:
     if n_tracks == 0 or n_detections == 0:
         return []
     gated = d2 <= gamma
+    t_rows, d_cols = np.nonzero(gated)
+    if len(t_rows) <= 1 or (
+        len(np.unique(t_rows)) == len(t_rows) and len(np.unique(d_cols)) == len(d_cols)
+    ):  # no track or detection in two gates: the assignment is the gated pairs
+        return list(zip(t_rows.tolist(), d_cols.tolist(), strict=True))
     cost = np.full((n_tracks, n_detections + n_tracks), _NOT_GATED)
     cost[:, :n_detections] = np.where(gated, np.sqrt(np.where(gated, d2, 0.0)), _NOT_GATED)
     cost[np.arange(n_tracks), n_detections + np.arange(n_tracks)] = math.sqrt(gamma)

@@ -148,6 +148,11 @@ class KalmanBank:
         return tuple(int(i) for i in self._ids)
 
     @property
+    def process_noise_step(self) -> np.ndarray:
+        """Q_k = dt Q of (5.4b) (a copy)."""
+        return self._q_k.copy()
+
+    @property
     def initial_covariance(self) -> np.ndarray:
         """P_0 of (5.4b) (a copy)."""
         return self._p0.copy()
@@ -258,6 +263,35 @@ class KalmanBank:
         self._last_update_s = self._last_update_s[keep]
         self._revisions = self._revisions[keep]
         self._reindex()
+
+    def start_predicted(self, target_ids: list[int], z_first: np.ndarray, steps_ago: int) -> None:
+        """Start filters at first detections z_first (k, 2) made ``steps_ago`` steps before the
+        bank's time: (5.4a)-(5.4b) at the detection, then predicted to now (5.4). The ids must
+        be larger than every tracked one."""
+        if self._p0_problem is not None:
+            raise ValueError(self._p0_problem)
+        self._apply_predictions()
+        rows = np.zeros((len(target_ids), _ROW))
+        rows[:, :2] = z_first  # (5.4a) xi_0 = [y_0, 0, 0]
+        rows[:, 4:20] = self._p0.ravel()  # (5.4b) P_0
+        rows[:, 20] = 1.0
+        if steps_ago > 0:
+            rows = rows @ self._transition_power(steps_ago)
+        if self._torus is not None:
+            rows[:, :2] = self._torus.wrap(rows[:, :2])
+        self._ids = np.concatenate([self._ids, np.asarray(target_ids, dtype=np.int64)])
+        self._rows = np.concatenate([self._rows, rows])
+        t_first = (self._t_s or 0.0) - steps_ago * self._dt_s
+        self._last_update_s = np.concatenate(
+            [self._last_update_s, np.full(len(target_ids), t_first)]
+        )
+        self._revisions = np.concatenate([self._revisions, self._new_revisions(len(target_ids))])
+        self._reindex()
+
+    def position_traces(self) -> np.ndarray:
+        """(m,) tr(P_pos) of every filter (3.11), in m^2."""
+        self._apply_predictions()
+        return self._rows[:, 4] + self._rows[:, 9]
 
     def remove_many(self, target_ids: Iterable[int]) -> None:
         """Stop tracking every id in ``target_ids`` (ids not tracked are ignored)."""

@@ -10,17 +10,22 @@ whose ids it allocates itself, and at every scan:
 2. associates them, by global nearest neighbour or JPDA (``TrackerSettings.association``), and
    updates the tracks (5.5), or, for JPDA, by the probabilistic data association update
    (:meth:`~sat_replay.observers.kalman.KalmanBank.update_pda`);
-3. starts a tentative track (5.4a)-(5.4b) at each detection no track explains (GNN: not
-   assigned; JPDA: in no gate);
+3. matches the detections no track explains (GNN: not assigned; JPDA: in no gate) to the
+   previous scan's unexplained ones, the *candidates*: a candidate is the filter (5.4a)-(5.4b)
+   started at its detection and predicted to now, and a detection in its chi-square gate makes
+   it a tentative track with two hits (two-point initiation, by GNN between candidates and
+   detections). The detections left over are the next scan's candidates. A false alarm,
+   uniform in the FOV, rarely falls in a gate of the previous scan's (a few metres wide), so
+   clutter seldom becomes even a tentative track;
 4. scores each track's scan as a hit or a miss when its predicted position is in a UAV's FOV
    (or it was hit): a tentative track is confirmed after ``confirm_hits`` hits in its last
-   ``confirm_window`` such scans (M of N) and deleted when it can no longer be (``confirm_window``
-   scans without being confirmed) or when ``tentative_max_age_s`` pass without a hit; a
-   confirmed track is deleted after ``delete_misses`` consecutive misses, or when the trace of
-   its position covariance passes ``delete_trace_m2`` (the target is lost: its estimate no
-   longer says where to look).
+   ``confirm_window`` such scans (M of N, the initiating pair counting two) and deleted when it
+   can no longer be (``confirm_window`` scans without being confirmed) or when
+   ``tentative_max_age_s`` pass without a hit; a confirmed track is deleted after
+   ``delete_misses`` consecutive misses, or when the trace of its position covariance passes
+   ``delete_trace_m2`` (the target is lost: its estimate no longer says where to look).
 
-Every step costs a fixed handful of numpy calls on (tracks x detections) arrays; the births and
+Every scan costs a fixed handful of numpy calls on (tracks x detections) arrays; the births and
 deaths of a scan are one bank call each.
 """
 
@@ -38,7 +43,7 @@ from sat_replay.observers.association import (
     jpda_weights,
     likelihood_ratios,
 )
-from sat_replay.observers.kalman import KalmanBank
+from sat_replay.observers.kalman import KalmanBank, ncv_transition
 from sat_replay.observers.wrap import Torus, is_periodic
 from sat_replay.types import Area, Detection, TrackEstimate
 
@@ -66,9 +71,9 @@ class TrackerSettings:
     def __post_init__(self) -> None:
         if self.association not in ASSOCIATIONS:
             raise ValueError(f"association must be one of {ASSOCIATIONS}, got {self.association!r}")
-        if not 1 <= self.confirm_hits <= self.confirm_window <= 62:
+        if not 2 <= self.confirm_hits <= self.confirm_window <= 62:
             raise ValueError(
-                "confirm_hits (M) and confirm_window (N) need 1 <= M <= N <= 62, got "
+                "confirm_hits (M) and confirm_window (N) need 2 <= M <= N <= 62, got "
                 f"{self.confirm_hits} and {self.confirm_window}"
             )
         gate_threshold(self.gate_probability)  # raises on a bad probability
@@ -94,9 +99,10 @@ class _Book:
         self.scanned, self.misses = self.scanned[mask], self.misses[mask]
 
     def born(self, n: int, confirmed: bool) -> None:
+        """n tracks started from two hits."""
         self.confirmed = np.concatenate([self.confirmed, np.full(n, confirmed)])
-        self.window = np.concatenate([self.window, np.ones(n, np.int64)])
-        self.scanned = np.concatenate([self.scanned, np.ones(n, np.int64)])
+        self.window = np.concatenate([self.window, np.full(n, 3, np.int64)])
+        self.scanned = np.concatenate([self.scanned, np.full(n, 2, np.int64)])
         self.misses = np.concatenate([self.misses, np.zeros(n, np.int64)])
 
 
@@ -124,6 +130,7 @@ class TrackManager:
     ) -> None:
         self.settings = settings
         self.bank = KalmanBank(q_continuous, r, dt_s, v_range_mps, area)
+        self._dt_s = float(dt_s)
         self._r = np.asarray(r, dtype=float)
         self._torus = Torus.from_area(area) if area is not None and is_periodic(area) else None
         self._fov2 = float(fov_radius_m) ** 2
@@ -134,18 +141,29 @@ class TrackManager:
         self._window_mask = (1 << settings.confirm_window) - 1
         self._next_id = int(first_track_id)
         self._book = _Book.empty()
+        self._candidates = np.empty((0, 2))
+        self._candidates_t_s = 0.0
+        self._candidate_gates: dict[int, np.ndarray] = {}  # steps -> S^-1 of a candidate
 
     def __len__(self) -> int:
         return len(self.bank)
 
     @property
+    def active(self) -> bool:
+        """Whether a scan without detections still has work (tracks or candidates)."""
+        return len(self.bank) > 0 or len(self._candidates) > 0
+
+    @property
     def n_confirmed(self) -> int:
         return int(self._book.confirmed.sum())
 
-    @property
-    def confirmed_mask(self) -> np.ndarray:
-        """(m,) bool in the bank's row order: which tracks are confirmed (a copy)."""
-        return self._book.confirmed.copy()
+    def add_track(self, mean: np.ndarray, covariance: np.ndarray, t_s: float) -> int:
+        """Start a confirmed track from a known estimate; returns its id."""
+        track_id = self._next_id
+        self._next_id += 1
+        self.bank.add_track(track_id, mean, covariance, t_s)
+        self._book.born(1, confirmed=True)
+        return track_id
 
     def predict(self, t_s: float) -> None:
         """Advance to ``t_s`` without a scan (5.4)."""
@@ -156,23 +174,24 @@ class TrackManager:
         detections z (d, 2)."""
         bank = self.bank
         bank.step(t_s)
-        hit = np.zeros(len(bank), dtype=bool)
-        explained = np.zeros(len(z), dtype=bool)
-        if len(bank) and len(z):
-            hit, explained = self._associate(z)
-        in_fov = self._in_fov(uav_xy) if len(bank) else hit
-        self._score(hit, in_fov | hit, bank.ages_s())
-        self._start(z[~explained])
+        if len(bank):
+            hit = np.zeros(len(bank), dtype=bool)
+            explained = np.zeros(len(z), dtype=bool)
+            if len(z):
+                hit, explained = self._associate(z)
+            self._score(hit, self._in_fov(uav_xy) | hit)
+            z = z[~explained]
+        self._initiate(t_s, z)
 
     def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Update the tracks from z; (hit per track, explained per detection)."""
         bank = self.bank
         means, covs = bank.means(), bank.covariances()
         inn = innovations(means[:, :2], covs[:, :2, :2], self._r, z, self._torus)
-        hit = np.zeros(len(means), dtype=bool)
-        explained = np.zeros(len(z), dtype=bool)
         ids = bank.target_ids
         if self.settings.association == "gnn":
+            hit = np.zeros(len(means), dtype=bool)
+            explained = np.zeros(len(z), dtype=bool)
             pairs = gnn(inn.d2, self._gamma)
             if pairs:
                 t_rows, d_rows = zip(*pairs, strict=True)
@@ -204,39 +223,68 @@ class TrackManager:
             d = self._torus.delta(d)
         return (np.einsum("uti,uti->ut", d, d) <= self._fov2).any(axis=0)
 
-    def _score(self, hit: np.ndarray, scanned: np.ndarray, ages_s: np.ndarray) -> None:
+    def _score(self, hit: np.ndarray, scanned: np.ndarray) -> None:
         """M-of-N confirmation and deletion (module notes)."""
         s, b = self.settings, self._book
-        if not len(b.confirmed):
-            return
         b.window = np.where(scanned, ((b.window << 1) | hit) & self._window_mask, b.window)
         b.scanned = b.scanned + scanned
         b.misses = np.where(hit, 0, b.misses + (scanned & ~hit))
-        hits = _popcount(b.window)
-        b.confirmed = b.confirmed | (hits >= s.confirm_hits)
-        covs = self.bank.covariances()
-        trace = covs[:, 0, 0] + covs[:, 1, 1]
+        b.confirmed = b.confirmed | (np.bitwise_count(b.window) >= s.confirm_hits)
         tentative_dead = ~b.confirmed & (
-            (b.scanned >= s.confirm_window) | (ages_s > s.tentative_max_age_s)
+            (b.scanned >= s.confirm_window) | (self.bank.ages_s() > s.tentative_max_age_s)
         )
-        confirmed_dead = b.confirmed & ((b.misses >= s.delete_misses) | (trace > s.delete_trace_m2))
+        lost = self.bank.position_traces() > s.delete_trace_m2
+        confirmed_dead = b.confirmed & ((b.misses >= s.delete_misses) | lost)
         dead = tentative_dead | confirmed_dead
         if dead.any():
             ids = np.asarray(self.bank.target_ids)
             self.bank.remove_many(ids[dead].tolist())
             b.keep(~dead)
 
-    def _start(self, z: np.ndarray) -> None:
-        """Tentative tracks at unexplained detections (5.4a)-(5.4b)."""
-        if not len(z):
+    def _initiate(self, t_s: float, z: np.ndarray) -> None:
+        """Two-point initiation (module notes): candidates gated against z become tentative
+        tracks; the detections left over become the candidates."""
+        previous = self._candidates
+        steps = round((t_s - self._candidates_t_s) / self._dt_s)
+        self._candidates, self._candidates_t_s = z, t_s
+        if not (len(previous) and len(z)) or steps <= 0:
             return
-        ids = range(self._next_id, self._next_id + len(z))
-        self._next_id += len(z)
+        nu = z[None, :, :] - previous[:, None, :]
+        if self._torus is not None:
+            nu = self._torus.delta(nu)
+        d2 = np.einsum("cdi,ij,cdj->cd", nu, self._candidate_gate(steps), nu)
+        pairs = gnn(d2, self._gamma)
+        if not pairs:
+            return
+        first = previous[[c for c, _ in pairs]]
+        ids = list(range(self._next_id, self._next_id + len(pairs)))
+        self._next_id += len(pairs)
+        self.bank.start_predicted(ids, first, steps)  # (5.4a)-(5.4b), predicted (5.4)
         self.bank.step(
-            self.bank.t_s or 0.0,
-            [Detection(i, float(x), float(y)) for i, (x, y) in zip(ids, z.tolist(), strict=True)],
+            t_s,
+            [
+                Detection(i, float(z[j, 0]), float(z[j, 1]))
+                for i, (_, j) in zip(ids, pairs, strict=True)
+            ],
         )
-        self._book.born(len(z), confirmed=self.settings.confirm_hits <= 1)
+        self._book.born(len(pairs), confirmed=self.settings.confirm_hits <= 2)
+        used = np.ones(len(z), dtype=bool)
+        used[[j for _, j in pairs]] = False
+        self._candidates = z[used]
+
+    def _candidate_gate(self, steps: int) -> np.ndarray:
+        """S^-1 of a candidate ``steps`` steps after its detection: P_0 (5.4b) predicted
+        (5.4), plus R; the same for every candidate."""
+        s_inv = self._candidate_gates.get(steps)
+        if s_inv is None:
+            A, q_k = ncv_transition(self._dt_s), self.bank.process_noise_step
+            P = self.bank.initial_covariance
+            for _ in range(steps):
+                P = A @ P @ A.T + q_k  # (5.4b)
+            s_inv = np.linalg.inv(P[:2, :2] + self._r)
+            if len(self._candidate_gates) < 64:
+                self._candidate_gates[steps] = s_inv
+        return s_inv
 
     def tracks(self) -> tuple[tuple[TrackEstimate, ...], tuple[TrackEstimate, ...]]:
         """(confirmed, tentative) tracks, each in increasing id."""
@@ -248,11 +296,14 @@ class TrackManager:
         )
 
 
-def _popcount(x: np.ndarray) -> np.ndarray:
-    """Set bits of non-negative int64 values (windows of at most 62 bits)."""
-    count = np.zeros_like(x)
-    v = x.copy()
-    while v.any():
-        count += v & 1
-        v >>= 1
-    return count
+def tracks_in_reach(
+    tracks: tuple[TrackEstimate, ...], max_trace_m2: float, max_age_s: float
+) -> tuple[TrackEstimate, ...]:
+    """The tracks a planner still plans for: those whose position uncertainty tr(P_pos) (3.11)
+    is at most ``max_trace_m2`` and whose last update is at most ``max_age_s`` old. The others
+    are lost, as the thesis's SaT treats a track unlikely to be found in the FOV (5.6.1):
+    visiting its estimate is unlikely to find it, so it is left out of the problem (the
+    probability map searches for it again as an unknown object once the observers drop it)."""
+    return tuple(
+        t for t in tracks if t.position_uncertainty_m2 <= max_trace_m2 and t.age_s <= max_age_s
+    )

@@ -4,7 +4,7 @@ mission (a replay and its original, or two replays of one log)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +15,7 @@ from sat_replay.errors import ParameterError
 from sat_replay.log import topics
 from sat_replay.log.errors import LogContentError
 from sat_replay.log.reader import MissionReader
-from sat_replay.metrics import mean_uncertainty, metrics_from_pairs, quantile, score_h
+from sat_replay.metrics import accumulate, gospa_summary, mean_uncertainty, quantile, score_h
 from sat_replay.replay.contents import ContentFilter
 from sat_replay.replay.divergence import first_point, order_agreement
 from sat_replay.replay.flight_world import flight_params
@@ -32,6 +32,7 @@ class RecordedRun:
     plans: list[Plan]
     samples: pl.DataFrame
     skipped: int = 0
+    tracking: dict[str, float | int] = field(default_factory=dict)
     note: str = ""
     """The one-line note on what was skipped ("" when nothing was)."""
 
@@ -57,9 +58,10 @@ def read_mission(path: Path) -> RecordedRun:
                 plans.append(obj)
     pairs = [(truth[k], t) for t in tracks if (k := round(t.t_s * 1e6)) in truth]
     fov, area = _fov_and_area(path, config)
-    samples = metrics_from_pairs(pairs, fov, area)
+    labelled = str(config.params.get("labelled", True)).lower() not in ("false", "0")
+    acc = accumulate(pairs, fov, area, labelled)
     note = f"{path.name}: {contents.note()}" if contents.skipped else ""
-    return RecordedRun(config, plans, samples, contents.skipped_count, note)
+    return RecordedRun(config, plans, acc.frame(), contents.skipped_count, note, acc.tracking())
 
 
 def _fov_and_area(path: Path, config: MissionConfig) -> tuple[float, Any]:
@@ -94,6 +96,8 @@ def mission_row(path: Path, notes: list[str] | None = None) -> dict[str, Any]:
         "planner_wall_s_p95": quantile(walls, 0.95),
         "plan_divergence_m_mean": float(np.nanmean(deviations)) if deviations else math.nan,
         "skipped_messages": run.skipped,
+        **gospa_summary(samples),
+        **run.tracking,
     }
 
 

@@ -172,7 +172,7 @@ class PerceptionParams(Params):
         max_open=True,
     )
     confirm_hits: int = param(
-        3, "M of the M-of-N rule: hits that confirm a track", DIMENSIONLESS, min=1, max=62
+        3, "M of the M-of-N rule: hits that confirm a track", DIMENSIONLESS, min=2, max=62
     )
     confirm_window: int = param(
         5, "N of the M-of-N rule: scans a tentative track has", DIMENSIONLESS, min=1, max=62
