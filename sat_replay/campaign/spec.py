@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from sat_replay.errors import ParameterError, PlannerError
 from sat_replay.planning import registry
 from sat_replay.scenarios import get_scenario
+from sat_replay.scenarios.fields import PerceptionParams
 from sat_replay.types import ParamValue
 
 Setting = tuple[tuple[str, ParamValue], ...]
@@ -30,10 +31,18 @@ def setting_label(setting: Setting) -> str:
     return ",".join(f"{key}={value!r}" for key, value in setting)
 
 
+SENSOR_KEYS = frozenset(spec.name for spec in PerceptionParams.specs())
+"""The sensor's and the observers' parameters: they change neither the targets nor the sensor's
+noise (the sensor's errors draw from streams of their own), so they are left out of the seed
+and a run flies the same world at every sensor setting (paired, like the planners)."""
+
+
 def derive_seed(campaign_seed: int, setting: Setting, run: int) -> int:
     """The world seed of run ``run`` in ``setting``: BLAKE2b of the campaign seed, the canonical
-    setting text and the run index, cut to 63 bits. The planner is deliberately not an input."""
-    text = f"sat_replay.campaign|{campaign_seed}|{setting_label(setting)}|{run}"
+    setting text without the :data:`SENSOR_KEYS` and the run index, cut to 63 bits. The planner
+    is deliberately not an input."""
+    world = tuple((key, value) for key, value in setting if key not in SENSOR_KEYS)
+    text = f"sat_replay.campaign|{campaign_seed}|{setting_label(world)}|{run}"
     digest = hashlib.blake2b(text.encode(), digest_size=8).digest()
     return int.from_bytes(digest, "big") >> (64 - SEED_BITS)
 
