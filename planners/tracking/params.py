@@ -3,7 +3,6 @@ planner listing reads them without loading CasADi."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from planners.base import DIMENSIONLESS, PlannerParams, param
@@ -28,20 +27,18 @@ class TrackingOcpParams(PlannerParams):
     owner = "planner 'tracking-ocp'"
 
     lost_trace_m2: float = param(
-        math.inf,
-        "a track whose position uncertainty tr(P_pos) passes this is lost: left out",
+        0.0,
+        "a track whose position uncertainty tr(P_pos) passes this is lost, left out; 0: never",
         "m^2",
         min=0.0,
-        min_open=True,
-        allow_inf=True,
+        max=1e12,
     )
     lost_age_s: float = param(
-        math.inf,
-        "a track not updated for longer than this is lost: left out",
+        0.0,
+        "a track not updated for longer than this is lost, left out; 0: never",
         "s",
         min=0.0,
-        min_open=True,
-        allow_inf=True,
+        max=86400.0,
     )
     mu1: float = param(1e-4, "weight mu1 of (4.7) (Table 4.1)", DIMENSIONLESS, min=0.0, max=1e6)
     mu2: float = param(1e-6, "weight mu2 of (4.7) (Table 4.1)", DIMENSIONLESS, min=0.0, max=1e6)

@@ -18,7 +18,7 @@ the expected squared position error E|e|^2 = tr P, which is what the tracking ob
 
 Lost tracks: a track whose uncertainty tr(P_pos) passes ``lost_trace_m2`` or whose last update
 is older than ``lost_age_s`` is left out of the OCP, as the thesis's SaT leaves out a track
-unlikely to be found (5.6.1); both limits are off (infinite) by default, as in Ch. 4.
+unlikely to be found (5.6.1); both limits are off (0) by default, as in Ch. 4.
 """
 
 from __future__ import annotations

@@ -3,7 +3,6 @@ listing reads them without loading the MILP solvers."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from planners.base import DIMENSIONLESS, PlannerParams, param
@@ -42,20 +41,18 @@ class VisitationParams(PlannerParams):
     )
     solver: str = param("highs", "MILP solver", choices=SOLVERS)
     lost_trace_m2: float = param(
-        math.inf,
-        "a track whose position uncertainty tr(P_pos) passes this is lost: left out",
+        0.0,
+        "a track whose position uncertainty tr(P_pos) passes this is lost, left out; 0: never",
         "m^2",
         min=0.0,
-        min_open=True,
-        allow_inf=True,
+        max=1e12,
     )
     lost_age_s: float = param(
-        math.inf,
-        "a track not updated for longer than this is lost: left out",
+        0.0,
+        "a track not updated for longer than this is lost, left out; 0: never",
         "s",
         min=0.0,
-        min_open=True,
-        allow_inf=True,
+        max=86400.0,
     )
     formulation: str = param(
         "position", "MILP formulation: arcs by position, or MTZ (3.14)-(3.19)", choices=FORMULATIONS

@@ -12,7 +12,7 @@ circles an iceberg for ``loiter_s``).
 
 Lost tracks: a track whose uncertainty tr(P_pos) passes ``lost_trace_m2`` or whose last update
 is older than ``lost_age_s`` is left out of the problem, as the thesis's SaT leaves out a track
-unlikely to be found (5.6.1); both limits are off (infinite) by default, the thesis's Ch. 3
+unlikely to be found (5.6.1); both limits are off (0) by default, the thesis's Ch. 3
 setting, where the icebergs are known and revisited.
 """
 

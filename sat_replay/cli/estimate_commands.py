@@ -5,8 +5,8 @@ The measurements are the logs' detections with identities (or, for a log whose s
 their true origins on /truth/detections), one per target and grid point of ``--step``, cut
 into segments at gaps longer than ``--max-gap``. On a wrapping area each segment is unwrapped
 across the edges (5.7.1). The fitted Q is printed as the continuous Q of the logs' filters
-(Q_k = dt Q, (5.4b)), and as the ``--set q_filter=...`` that makes a mission's filters and
-planners use it. Heavy modules are imported inside the command.
+(Q_k = dt Q, (5.4b)), and as the ``--set q_source=params --set q_xx=...`` assignments that
+make a mission's filters and planners use it (``--out`` writes them one a line). Heavy modules are imported inside the command.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def estimate_q_command(
     as_json: bool = typer.Option(False, "--json", help="Print the fit as JSON."),
 ) -> None:
     """Fit the NCV process noise Q and the measurement noise R to the tracks of LOGS by EM;
-    print them with their standard errors and the --set q_filter=... line."""
+    print them with their standard errors and the --set assignments that use them."""
     from sat_replay.cli.json_output import json_text
     from sat_replay.errors import ParameterError
 
@@ -39,7 +39,7 @@ def estimate_q_command(
         )
     result = estimate_q(logs, step, max_gap, iterations)
     if out is not None:
-        out.write_text(result["set"] + "\n", encoding="utf-8")
+        out.write_text("".join(f"{a}\n" for a in result["set"]), encoding="utf-8")
     if as_json:
         typer.echo(json_text(result))
         return
@@ -54,6 +54,7 @@ def estimate_q(
 
     from sat_replay.errors import ParameterError
     from sat_replay.observers import q_fit
+    from sat_replay.scenarios.fields import q_assignments
 
     segments: list[np.ndarray] = []
     dt_values = set()
@@ -75,7 +76,7 @@ def estimate_q(
     fit = q_fit.fit_noise(data, q0, r0, iterations=iterations)
     q = q_fit.continuous_q(fit.q_step, step_s, dt_s)
     q_se = q_fit.continuous_q_se(fit.q_step_se, step_s, dt_s)
-    numbers = ",".join(f"{v:.6g}" for v in q.ravel())
+    assignments = q_assignments(q)
     return {
         "logs": [str(p) for p in logs],
         "segments": len(segments),
@@ -89,7 +90,7 @@ def estimate_q(
         "q_se": q_se.tolist(),
         "r": fit.r.tolist(),
         "r_se": fit.r_se.tolist(),
-        "set": f"q_filter={numbers}",
+        "set": assignments,
     }
 
 
@@ -167,4 +168,4 @@ def _print(result: dict[str, Any]) -> None:
             console.print(
                 "  " + "  ".join(f"{v:11.4g} ±{s:9.2g}" for v, s in zip(row, se, strict=True))
             )
-    console.print(f"--set {result['set']}")
+    console.print(" ".join(f"--set {a}" for a in result["set"]))

@@ -300,10 +300,12 @@ def tracks_in_reach(
     tracks: tuple[TrackEstimate, ...], max_trace_m2: float, max_age_s: float
 ) -> tuple[TrackEstimate, ...]:
     """The tracks a planner still plans for: those whose position uncertainty tr(P_pos) (3.11)
-    is at most ``max_trace_m2`` and whose last update is at most ``max_age_s`` old. The others
-    are lost, as the thesis's SaT treats a track unlikely to be found in the FOV (5.6.1):
-    visiting its estimate is unlikely to find it, so it is left out of the problem (the
-    probability map searches for it again as an unknown object once the observers drop it)."""
+    is at most ``max_trace_m2`` and whose last update is at most ``max_age_s`` old (0: no
+    limit). The others are lost, as the thesis's SaT treats a track unlikely to be found in
+    the FOV (5.6.1): visiting its estimate is unlikely to find it, so it is left out of the
+    problem (the probability map searches for it again once the observers drop it)."""
+    trace_limit = max_trace_m2 if max_trace_m2 > 0 else math.inf
+    age_limit = max_age_s if max_age_s > 0 else math.inf
     return tuple(
-        t for t in tracks if t.position_uncertainty_m2 <= max_trace_m2 and t.age_s <= max_age_s
+        t for t in tracks if t.position_uncertainty_m2 <= trace_limit and t.age_s <= age_limit
     )

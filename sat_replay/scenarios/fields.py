@@ -3,7 +3,6 @@ range written once, and the checks that join them."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -119,6 +118,19 @@ def check_time_steps(
         )
 
 
+Q_SOURCES = ("scenario", "params")
+
+
+def _q_entry(entry: str, unit: str, diagonal: bool = False) -> Any:
+    return param(
+        0.0,
+        f"entry ({entry}) of the filters' Q when q_source=params",
+        unit,
+        min=0.0 if diagonal else -100.0,
+        max=100.0,
+    )
+
+
 @dataclass(frozen=True)
 class PerceptionParams(Params):
     """The sensor's errors, the tracker's rules and the filters' process noise, which every
@@ -190,11 +202,23 @@ class PerceptionParams(Params):
         "m^2",
         min=0.0,
         min_open=True,
-        allow_inf=True,
+        max=1e12,
     )
-    q_filter: str = param(
-        "", "the filters' process noise Q (5.1): 16 numbers, row-major; empty: the scenario's"
+    q_source: str = param(
+        "scenario",
+        "the filters' process noise Q (5.1): the scenario's, or the q_* parameters",
+        choices=Q_SOURCES,
     )
+    q_xx: float = _q_entry("x, x", "m^2/s", diagonal=True)
+    q_xy: float = _q_entry("x, y", "m^2/s")
+    q_xvx: float = _q_entry("x, vx", "m^2/s^2")
+    q_xvy: float = _q_entry("x, vy", "m^2/s^2")
+    q_yy: float = _q_entry("y, y", "m^2/s", diagonal=True)
+    q_yvx: float = _q_entry("y, vx", "m^2/s^2")
+    q_yvy: float = _q_entry("y, vy", "m^2/s^2")
+    q_vxvx: float = _q_entry("vx, vx", "m^2/s^3", diagonal=True)
+    q_vxvy: float = _q_entry("vx, vy", "m^2/s^3")
+    q_vyvy: float = _q_entry("vy, vy", "m^2/s^3", diagonal=True)
     q_filter_scale: float = param(
         1.0, "factor on the filters' Q", DIMENSIONLESS, min=0.0, min_open=True, max=1e6
     )
@@ -205,23 +229,35 @@ class PerceptionParams(Params):
                 "confirm_hits",
                 f"must be at most confirm_window ({self.confirm_window}), got {self.confirm_hits}",
             )
-        if self.q_filter:
-            _parse_q(self, self.q_filter)
+        if self.q_source == "params":
+            q = q_of_entries(self)
+            if np.linalg.eigvalsh(q).min() < -1e-12 * max(1e-300, float(np.abs(q).max())):
+                self.fail("q_xx", "and the other q_* must make a positive semi-definite Q")
 
 
-def _parse_q(params: Params, text: str) -> np.ndarray:
-    try:
-        values = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
-    except ValueError:
-        params.fail("q_filter", f"must be 16 comma-separated numbers, got {text!r}")
-    if len(values) != 16 or not all(math.isfinite(v) for v in values):
-        params.fail("q_filter", f"must be 16 finite numbers (4x4, row-major), got {text!r}")
-    q = np.array(values).reshape(4, 4)
-    if not np.allclose(q, q.T, rtol=1e-9, atol=1e-12) or np.linalg.eigvalsh(
-        0.5 * (q + q.T)
-    ).min() < -1e-12 * max(1e-300, float(np.abs(q).max())):
-        params.fail("q_filter", "must be symmetric positive semi-definite")
-    return 0.5 * (q + q.T)
+Q_KEYS = (
+    ("q_xx", "q_xy", "q_xvx", "q_xvy"),
+    ("q_xy", "q_yy", "q_yvx", "q_yvy"),
+    ("q_xvx", "q_yvx", "q_vxvx", "q_vxvy"),
+    ("q_xvy", "q_yvy", "q_vxvy", "q_vyvy"),
+)
+"""The keys of Q's entries, row by row (Q is symmetric: each off-diagonal key twice)."""
+
+
+def q_of_entries(p: PerceptionParams) -> np.ndarray:
+    return np.array([[float(getattr(p, key)) for key in row] for row in Q_KEYS])
+
+
+def q_assignments(q: np.ndarray) -> list[str]:
+    """The ``--set`` assignments that make the filters use ``q``."""
+    out = ["q_source=params"]
+    seen = set()
+    for i, row in enumerate(Q_KEYS):
+        for j, key in enumerate(row):
+            if key not in seen:
+                seen.add(key)
+                out.append(f"{key}={0.5 * (q[i, j] + q[j, i]):.6g}")
+    return out
 
 
 def sensor_errors(p: PerceptionParams) -> SensorErrors:
@@ -250,8 +286,8 @@ def tracker(p: PerceptionParams) -> TrackerSettings:
 
 
 def q_filter(p: PerceptionParams, scenario_q: np.ndarray) -> np.ndarray:
-    """The filters' Q: ``q_filter`` when given, else the scenario's, times ``q_filter_scale``."""
-    q = _parse_q(p, p.q_filter) if p.q_filter else np.asarray(scenario_q, dtype=float)
+    """The filters' Q: the q_* entries or the scenario's, times ``q_filter_scale``."""
+    q = q_of_entries(p) if p.q_source == "params" else np.asarray(scenario_q, dtype=float)
     return q if p.q_filter_scale == 1.0 else p.q_filter_scale * q
 
 

@@ -90,4 +90,18 @@ def test_a_known_q_is_recovered_from_an_1800_s_mission(tmp_path) -> None:
     assert r[0, 1] == pytest.approx(R_TABLE_5_1[0, 1], rel=0.05)
     np.testing.assert_allclose(np.diag(q)[2:], np.diag(Q_TABLE_5_1)[2:], rtol=0.15)
     np.testing.assert_allclose(np.diag(q)[:2], np.diag(Q_TABLE_5_1)[:2], rtol=0.6)
-    assert fit["set"].startswith("q_filter=") and len(fit["set"].split(",")) == 16
+    assert fit["set"][0] == "q_source=params" and len(fit["set"]) == 11
+
+
+def test_the_fits_assignments_set_the_filters_q() -> None:
+    from sat_replay.mission.run import prepare
+    from sat_replay.scenarios.base import parse_assignments
+    from sat_replay.scenarios.fields import q_assignments
+
+    q = Q_TABLE_5_1 * 1.7
+    sets = parse_assignments(q_assignments(q))
+    mission = prepare("sat", "lawnmower", 0, sets, {}, 10.0)
+    np.testing.assert_allclose(mission.world.q_filter, q, rtol=1e-5)
+    np.testing.assert_allclose(
+        np.array(mission.world.observer_model(5).q).reshape(4, 4), q, rtol=1e-5
+    )
