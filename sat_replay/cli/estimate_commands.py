@@ -6,7 +6,8 @@ their true origins on /truth/detections), one per target and grid point of ``--s
 into segments at gaps longer than ``--max-gap``. On a wrapping area each segment is unwrapped
 across the edges (5.7.1). The fitted Q is printed as the continuous Q of the logs' filters
 (Q_k = dt Q, (5.4b)), and as the ``--set q_source=params --set q_xx=...`` assignments that
-make a mission's filters and planners use it (``--out`` writes them one a line). Heavy modules are imported inside the command.
+make a mission's filters and planners use it (``--out`` writes them one a line). Heavy
+modules are imported inside the command.
 """
 
 from __future__ import annotations
