@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import polars as pl
@@ -81,7 +82,9 @@ class MetricsAccumulator:
         return self._score.summary()
 
     def frame(self) -> pl.DataFrame:
-        g = list(zip(*self._gospa, strict=True)) if self._gospa else [[], [], [], []]
+        g: list[tuple[Any, ...]] = (
+            list(zip(*self._gospa, strict=True)) if self._gospa else [(), (), (), ()]
+        )
         return pl.DataFrame(
             {
                 "t_s": self._t,

@@ -155,17 +155,24 @@ class FovSensor:
         d = self._offsets(uav_xy, target_xy)
         d2 = np.einsum("ij,ij->i", d, d)
         seen = d2 <= self._radius2
-        seen &= u[:, 0] < e.detection_probability(d2, self.fov_radius_m)
-        scale = np.where(u[:, 1] < e.outlier_probability, e.outlier_scale, 1.0)[:, None]
-        y_targets = target_xy[seen] + scale[seen] * noise[seen]
-        radius = self.fov_radius_m * np.sqrt(polar[:, 0])  # uniform in the disc
-        angle = 2.0 * math.pi * polar[:, 1]
-        y_clutter = uav_xy + np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
-        y = self._wrapped(np.concatenate([y_targets, y_clutter]))
+        if e.edge_falloff:
+            seen &= u[:, 0] < e.detection_probability(d2, self.fov_radius_m)
+        else:  # the same test without the fall-off's arithmetic
+            seen &= u[:, 0] < e.p_detect
+        y_targets = target_xy[seen] + noise[seen]
+        if e.outlier_probability:
+            outlier = u[seen, 1] < e.outlier_probability
+            y_targets[outlier] += (e.outlier_scale - 1.0) * noise[seen][outlier]
+        if k:
+            radius = self.fov_radius_m * np.sqrt(polar[:, 0])  # uniform in the disc
+            angle = 2.0 * math.pi * polar[:, 1]
+            y_clutter = uav_xy + radius[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
+            y_targets = np.concatenate([y_targets, y_clutter])
+        y = self._wrapped(y_targets).tolist()
         truth_ids = [t for t, s in zip(target_ids, seen.tolist(), strict=True) if s]
         truth_ids += [NO_TARGET] * k
-        order = np.argsort(keys[: len(truth_ids)]) if not e.labelled else range(len(truth_ids))
-        origins = tuple(Detection(truth_ids[i], float(y[i, 0]), float(y[i, 1])) for i in order)
+        order = np.argsort(keys[: len(truth_ids)]).tolist() if not e.labelled else range(len(y))
+        origins = tuple(Detection(truth_ids[i], y[i][0], y[i][1]) for i in order)
         if e.labelled:
             return Scan(origins, origins)
         observed = tuple(Detection(NO_TARGET, d.x_m, d.y_m) for d in origins)

@@ -33,6 +33,7 @@ from typing import Any
 
 from sat_replay.mission.world import MAX_MAP_CELLS, World
 from sat_replay.types import (
+    NO_TARGET,
     Area,
     DetectionSet,
     Event,
@@ -52,6 +53,10 @@ FLIGHT_RANGE_M = 10_000.0
 :data:`MAX_SPEED_MPS`, of the local frame's origin (its home or first fix)."""
 MAX_PLAN_POINTS = 100_000
 """Waypoints or path points of one UAV's plan, or of one stage, at most."""
+MAX_FALSE_PER_SCAN = 2000
+"""Detections without identity (false alarms, an unlabelled sensor's targets) in one scan, and
+tracks the observers started from them, at most beyond the mission's targets: the scenarios'
+``clutter_per_scan`` is at most 1000, and its Poisson count stays far below this."""
 TIME_TOL_S = 1e-6
 """How far a message's ``t_s`` may be from its log time (ns), and past the mission's end."""
 
@@ -69,6 +74,9 @@ class Bounds:
     target_ids: frozenset[int] | None
     """The targets of the mission (None: any ids, at most ``max_targets`` distinct ones)."""
     max_targets: int
+    perception: bool = False
+    """The sensor misses, reports false alarms or gives no identities: a scan may hold more
+    detections than targets, and the tracks carry the tracker's own ids."""
 
     @classmethod
     def of_world(cls, world: World, end_s: float) -> Bounds:
@@ -83,6 +91,7 @@ class Bounds:
             frozenset(range(len(world.uavs))),
             frozenset(ids),
             len(ids),
+            not world.sensor_errors.ideal,
         )
 
     @classmethod
@@ -187,11 +196,16 @@ class ContentFilter:
             return "a UAV the mission does not have"
         if not d.detections:
             return ""
-        if len(d.detections) > max(self.bounds.max_targets, 1):
+        if len(d.detections) > self._most():
             return "more detections than targets"
         if not self._inside((z.x_m, z.y_m) for z in d.detections):
             return "position not finite or out of the mission's bounds"
-        return self._targets([z.target_id for z in d.detections])
+        return self._targets([z.target_id for z in d.detections if z.target_id != NO_TARGET])
+
+    def _most(self) -> int:
+        """How many detections or tracks a message may hold."""
+        most = max(self.bounds.max_targets, 1)
+        return most + MAX_FALSE_PER_SCAN if self.bounds.perception else most
 
     def _truth(self, t: TruthSet) -> str:
         if len(t.targets) > max(self.bounds.max_targets, 1):
@@ -203,7 +217,7 @@ class ContentFilter:
         return self._targets([g.target_id for g in t.targets])
 
     def _tracks(self, ts: TrackSet) -> str:
-        if len(ts.tracks) > max(self.bounds.max_targets, 1):
+        if len(ts.tracks) + len(ts.tentative) > self._most():
             return "more tracks than targets"
         if not self._inside((tr.mean[0], tr.mean[1]) for tr in ts.tracks):
             return "position not finite or out of the mission's bounds"
@@ -218,6 +232,10 @@ class ContentFilter:
                 and 0 <= tr.age_s <= self.bounds.end_s + TIME_TOL_S
             ):
                 return "velocity, covariance or age not finite or not physical"
+        if self.bounds.perception:  # the tracker's own ids
+            return (
+                "" if len({tr.target_id for tr in ts.tracks}) == len(ts.tracks) else "a track twice"
+            )
         return self._targets([tr.target_id for tr in ts.tracks])
 
     def _grid(self, g: ProbabilityGrid) -> str:

@@ -3,6 +3,7 @@ and the columnar helpers (times, flattened truth) computed once."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache, cached_property
 from itertools import chain
@@ -13,7 +14,7 @@ import pyarrow as pa
 import rerun as rr
 from numpy.typing import ArrayLike
 
-from sat_replay.types import Area, TrackEstimate
+from sat_replay.types import Area, TrackEstimate, TrackSet
 from sat_replay.views.entities import TIMELINE, MissionPaths
 from sat_replay.views.mission_data import MissionData, fov_radius_m, uav_speed_mps
 from sat_replay.views.visits import planned_visits
@@ -68,6 +69,22 @@ class FlatSets:
     rows: np.ndarray
     ids: np.ndarray
     values: np.ndarray
+
+
+def _flat_tracks(
+    sets: list[TrackSet], group: Callable[[TrackSet], tuple[TrackEstimate, ...]]
+) -> FlatSets:
+    """One group of every track set (confirmed or tentative), flattened; ``values`` (m, 20)."""
+    counts = np.fromiter((len(group(s)) for s in sets), np.int64, len(sets))
+    tracks = [t for s in sets for t in group(s)]
+    values = np.array([m + c for m, c in map(_TRACK_FIELDS, tracks)], dtype=float)
+    return FlatSets(
+        np.fromiter((s.t_s for s in sets), float, len(sets)),
+        counts,
+        np.repeat(np.arange(len(sets)), counts),
+        np.fromiter(map(_ID, tracks), np.int64, len(tracks)),
+        values.reshape(-1, 20),
+    )
 
 
 @dataclass
@@ -127,18 +144,13 @@ class LogContext:
 
     @cached_property
     def tracks(self) -> FlatSets:
-        """Track estimates, ``values`` (m, 20): the mean (4) then the covariance (16)."""
-        sets = self.data.tracks
-        counts = np.fromiter((len(s.tracks) for s in sets), np.int64, len(sets))
-        tracks = [t for s in sets for t in s.tracks]
-        values = np.array([m + c for m, c in map(_TRACK_FIELDS, tracks)], dtype=float)
-        return FlatSets(
-            np.fromiter((s.t_s for s in sets), float, len(sets)),
-            counts,
-            np.repeat(np.arange(len(sets)), counts),
-            np.fromiter(map(_ID, tracks), np.int64, len(tracks)),
-            values.reshape(-1, 20),
-        )
+        """Confirmed track estimates, ``values`` (m, 20): the mean (4) then the covariance (16)."""
+        return _flat_tracks(self.data.tracks, attrgetter("tracks"))
+
+    @cached_property
+    def tentative(self) -> FlatSets:
+        """Tentative track estimates, as :attr:`tracks`."""
+        return _flat_tracks(self.data.tracks, attrgetter("tentative"))
 
     @cached_property
     def target_ids(self) -> list[int]:

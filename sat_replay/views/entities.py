@@ -91,7 +91,8 @@ class MissionPaths:
         return f"{self.world}/truth/trails"
 
     def uav(self, uav_id: int, part: str) -> str:
-        """``world/uav/<id>/<part>``, part in position, heading, fov, trail, detections."""
+        """``world/uav/<id>/<part>``, part in position, heading, fov, trail, detections,
+        false_alarms."""
         return f"{self.world}/uav/{uav_id}/{part}"
 
     @property
@@ -109,6 +110,11 @@ class MissionPaths:
     @property
     def track_error(self) -> str:
         return f"{self.world}/tracks/error"
+
+    @property
+    def track_tentative(self) -> str:
+        """Tracks started from unlabelled detections and not yet confirmed."""
+        return f"{self.world}/tracks/tentative"
 
     def plan_path(self, uav_id: int) -> str:
         return f"{self.world}/plan/uav/{uav_id}/path"

@@ -2,7 +2,9 @@
 its 95 % covariance ellipse, velocity and a line to the truth where the truth is known.
 
 Track sets are batches (one entity, all tracks of a time), so a dropped track disappears at
-the next track set; colours and labels come from the annotation class of the target id.
+the next track set; colours and labels come from the annotation class of the target id. The
+tentative tracks (unlabelled detections, not yet confirmed) are drawn apart: small grey points
+with their ellipses, without labels, under ``tracks/tentative``.
 """
 
 from __future__ import annotations
@@ -96,6 +98,42 @@ def log_tracks(ctx: LogContext) -> None:
         ).partition(flat.counts),
     )
     _log_errors(ctx)
+    _log_tentative(ctx)
+
+
+def _log_tentative(ctx: LogContext) -> None:
+    flat = ctx.tentative
+    if not len(flat.ids):
+        return
+    path = ctx.paths.track_tentative
+    xy = flat.values[:, :2]
+    ctx.static(
+        f"{path}/points",
+        rr.Points2D.from_fields(
+            radii=style.TENTATIVE_RADIUS_M,
+            colors=style.TENTATIVE_COLOUR,
+            show_labels=False,
+            draw_order=style.DRAW_TRACKS,
+        ),
+    )
+    ctx.columns(
+        f"{path}/points", flat.t_s, rr.Points2D.columns(positions=xy).partition(flat.counts)
+    )
+    ellipses = geo.covariance_ellipses(xy, flat.values[:, 4:].reshape(-1, 4, 4)[:, :2, :2])
+    ctx.static(
+        f"{path}/ellipses",
+        rr.LineStrips2D.from_fields(
+            radii=style.THIN_LINE_M / 2,
+            colors=style.TENTATIVE_COLOUR,
+            show_labels=False,
+            draw_order=style.DRAW_TRACKS,
+        ),
+    )
+    ctx.columns(
+        f"{path}/ellipses",
+        flat.t_s,
+        rr.LineStrips2D.columns(strips=strips_array(ellipses)).partition(flat.counts),
+    )
 
 
 def _static_lines(ctx: LogContext, path: str, radius_m: float) -> None:

@@ -1,12 +1,13 @@
-"""The UAVs: position, heading arrow, FOV circle, recent path, detections, and the geodetic fix
-on the map. One ``send_columns`` per entity over all of a UAV's states."""
+"""The UAVs: position, heading arrow, FOV circle, recent path, detections, false alarms (from the
+truth side of a simulation), and the geodetic fix on the map. One ``send_columns`` per entity
+over all of a UAV's states."""
 
 from __future__ import annotations
 
 import numpy as np
 import rerun as rr
 
-from sat_replay.types import DetectionSet
+from sat_replay.types import NO_TARGET, DetectionSet
 from sat_replay.views import geometry as geo
 from sat_replay.views import style
 from sat_replay.views.context import LogContext, strips_array
@@ -29,6 +30,7 @@ def log_uavs(ctx: LogContext) -> None:
             positions = np.column_stack([lat, lon])
             ctx.columns(path, series.t_s, rr.GeoPoints.columns(positions=positions))
     _log_detections(ctx)
+    _log_false_alarms(ctx)
 
 
 def _log_pose(ctx: LogContext, s: UavSeries) -> None:
@@ -113,3 +115,29 @@ def _log_detections(ctx: LogContext) -> None:
         )
         t_s = np.fromiter((s.t_s for s in scans), float, len(scans))
         ctx.columns(path, t_s, rr.Points2D.columns(positions=xy, class_ids=ids).partition(counts))
+
+
+def _log_false_alarms(ctx: LogContext) -> None:
+    """The scans' false alarms (origin NO_TARGET on /truth/detections, a simulated sensor
+    with clutter), red points per UAV; the observers never see this topic."""
+    by_uav: dict[int, list[DetectionSet]] = {}
+    for scan in ctx.data.truth_detections:
+        by_uav.setdefault(scan.uav_id, []).append(scan)
+    for uav_id, scans in by_uav.items():
+        false = [[d for d in s.detections if d.target_id == NO_TARGET] for s in scans]
+        if not any(false):
+            continue
+        path = ctx.paths.uav(uav_id, "false_alarms")
+        counts = np.fromiter(map(len, false), np.int64, len(false))
+        xy = np.array([(d.x_m, d.y_m) for f in false for d in f], dtype=float).reshape(-1, 2)
+        ctx.static(
+            path,
+            rr.Points2D.from_fields(
+                radii=style.FALSE_ALARM_RADIUS_M,
+                colors=style.FALSE_ALARM_COLOUR,
+                show_labels=False,
+                draw_order=style.DRAW_DETECTIONS,
+            ),
+        )
+        t_s = np.fromiter((s.t_s for s in scans), float, len(scans))
+        ctx.columns(path, t_s, rr.Points2D.columns(positions=xy).partition(counts))

@@ -70,6 +70,8 @@ class MissionData:
     uavs: dict[int, UavSeries] = field(default_factory=dict)
     truth: list[TruthSet] = field(default_factory=list)
     detections: list[DetectionSet] = field(default_factory=list)
+    truth_detections: list[DetectionSet] = field(default_factory=list)
+    """The scans' true origins (a simulated sensor with errors): false alarms have NO_TARGET."""
     tracks: list[TrackSet] = field(default_factory=list)
     grids: list[ProbabilityGrid] = field(default_factory=list)
     nvp: list[NvpSet] = field(default_factory=list)
@@ -97,6 +99,7 @@ def load_mission(path: str | Path) -> MissionData:
         lists: dict[str, list] = {
             mtopics.TRUTH: data.truth,
             mtopics.DETECTIONS: data.detections,
+            mtopics.TRUTH_DETECTIONS: data.truth_detections,
             mtopics.TRACKS: data.tracks,
             mtopics.GRID: data.grids,
             mtopics.NVP: data.nvp,

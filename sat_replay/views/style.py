@@ -29,6 +29,9 @@ AREA_COLOUR: Rgb = (200, 200, 200)
 CELL_COLOUR: Rgb = (90, 90, 90)
 FOV_COLOUR: Rgb = (255, 255, 140)
 WAYPOINT_COLOUR: Rgb = (170, 170, 170)
+TENTATIVE_COLOUR: Rgb = (150, 150, 150)
+"""Tentative tracks: grey, unlabelled, apart from the confirmed tracks' class colours."""
+FALSE_ALARM_COLOUR: Rgb = (255, 40, 40)
 STAGE_COLOURS: dict[str, Rgb] = {
     "mpctsp": (255, 120, 220),
     "traversal": (120, 200, 255),
@@ -57,6 +60,8 @@ UAV_RADIUS_M = 18.0
 TARGET_RADIUS_M = 12.0
 TRACK_RADIUS_M = 9.0
 DETECTION_RADIUS_M = 4.0
+FALSE_ALARM_RADIUS_M = 6.0
+TENTATIVE_RADIUS_M = 6.0
 WAYPOINT_RADIUS_M = 10.0
 ARROW_LENGTH_M = 120.0
 

@@ -127,3 +127,22 @@ def test_replay_cli_json_and_unknown_version(recorded: Path, tmp_path: Path) -> 
         text=True,
     )
     assert bad.returncode == 2 and "loop@0.0.1" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_a_log_without_ids_replays_with_association(tmp_path: Path) -> None:
+    """Unlabelled detections with clutter: the open-loop replay associates the recorded scans
+    again and gives the recorded tracks (confirmed and tentative), none skipped."""
+    from sat_replay.types import NO_TARGET
+
+    rec = tmp_path / "unlabelled.mcap"
+    sets = {"labelled": "false", "clutter_per_scan": "2", "p_detect": "0.8", "area_x": "1000"}
+    run_prepared(prepare("sat", "random", 12, sets, {}, 120.0), rec)
+    scans = [m[2] for m in messages(rec, [topics.DETECTIONS])]
+    assert any(s.detections for s in scans)
+    assert all(d.target_id == NO_TARGET for s in scans for d in s.detections)
+    out = tmp_path / "open.mcap"
+    result = replay(rec, "random", out, mode="open")
+    assert result.diverged_at_s is None
+    tracks = messages(rec, [topics.TRACKS])
+    assert any(m[2].tracks for m in tracks) and any(m[2].tentative for m in tracks)
+    assert messages(out, [topics.TRACKS]) == tracks

@@ -581,3 +581,34 @@ def test_a_simulated_mission_converts(tmp_path) -> None:
     assert _rows(entities, "/world/tracks/ellipses", "LineStrips2D:strips") == n_tracks
     assert _rows(entities, "/world/grid", "Image:buffer") == len(messages["/estimate/grid"])
     assert _rows(entities, "/metrics/score/h_so_far", SCALARS) > 0
+
+
+def test_false_alarms_and_tentative_tracks_are_drawn_apart(tmp_path: Path) -> None:
+    from sat_replay.mission.run import prepare, run_prepared
+    from sat_replay.scenarios.base import parse_assignments
+    from sat_replay.types import NO_TARGET
+
+    log = tmp_path / "clutter.mcap"
+    sets = parse_assignments(["clutter_per_scan=3", "labelled=false", "p_detect=0.9"])
+    run_prepared(prepare("sat", "lawnmower", 4, sets, {}, 60.0), log)
+    rrd = tmp_path / "clutter.rrd"
+    write_recording([log], rrd)
+    entities = read_rrd(rrd)
+    messages = _log_messages(log)
+    false_alarms = [
+        (d.x_m, d.y_m)
+        for scan in messages["/truth/detections"]
+        for d in scan.detections
+        if d.target_id == NO_TARGET
+    ]
+    drawn = entities["/world/uav/0/false_alarms"].values("Points2D:positions")
+    assert false_alarms and sum(len(v) for v in drawn) == len(false_alarms)
+    np.testing.assert_allclose(
+        np.array([p for v in drawn for p in v]), np.array(false_alarms), atol=1e-3
+    )
+    tentative = sum(len(s.tentative) for s in messages["/estimate/tracks"])
+    points = entities["/world/tracks/tentative/points"].values("Points2D:positions")
+    assert tentative and sum(len(v) for v in points) == tentative
+    confirmed = {t.target_id for s in messages["/estimate/tracks"] for t in s.tracks}
+    assert confirmed  # the confirmed tracks keep their own entity
+    assert "Points2D:colors" in entities["/world/tracks/tentative/points"].static
