@@ -129,6 +129,48 @@ def test_simulate_cli_json_summary(tmp_path: Path) -> None:
             "planner 'random' has no parameter 'renew_s' (known: give_up_s)",
         ),
         (["simulate", "sat", "--planner", "lawnmower@9.9", "--out", "x.mcap"], "lawnmower@9.9"),
+        (
+            ["simulate", "sat", "--set", "p_detect=0", "--out", "x.mcap"],
+            "scenario 'sat': parameter 'p_detect' must be in (0, 1], got '0'",
+        ),
+        (
+            ["simulate", "boat", "--set", "p_detect=1.5", "--out", "x.mcap"],
+            "scenario 'boat': parameter 'p_detect' must be in (0, 1], got '1.5'",
+        ),
+        (
+            ["simulate", "sat", "--set", "clutter_per_scan=-1", "--out", "x.mcap"],
+            "scenario 'sat': parameter 'clutter_per_scan' must be in [0, 1000] 1/scan, got '-1'",
+        ),
+        (
+            [
+                "simulate",
+                "sat",
+                "--set",
+                "confirm_hits=5",
+                "--set",
+                "confirm_window=3",
+                "--out",
+                "x.mcap",
+            ],
+            "parameter 'confirm_hits' must be at most confirm_window (3), got 5",
+        ),
+        (
+            [
+                "simulate",
+                "sat",
+                "--set",
+                "q_source=params",
+                "--set",
+                "q_xx=1",
+                "--set",
+                "q_xy=5",
+                "--set",
+                "q_yy=1",
+                "--out",
+                "x.mcap",
+            ],
+            "parameter 'q_xx' and the other q_* must make a positive semi-definite Q",
+        ),
     ],
 )
 def test_simulate_cli_errors_are_one_line(tmp_path: Path, args: list[str], message: str) -> None:
