@@ -204,8 +204,8 @@ class TrackManager:
             return hit, explained
         ratios = likelihood_ratios(inn, self._gamma, self.settings.p_detect, self._clutter_density)
         gated = ratios > 0.0
-        hit = gated.any(axis=1)
-        explained = gated.any(axis=0)
+        hit = np.asarray(gated.any(axis=1))
+        explained = np.asarray(gated.any(axis=0))
         if hit.any():
             beta = jpda_weights(ratios[hit], self._miss_weight)
             nu = inn.nu[hit]

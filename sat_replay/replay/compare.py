@@ -61,7 +61,9 @@ def read_mission(path: Path) -> RecordedRun:
     labelled = str(config.params.get("labelled", True)).lower() not in ("false", "0")
     acc = accumulate(pairs, fov, area, labelled)
     note = f"{path.name}: {contents.note()}" if contents.skipped else ""
-    return RecordedRun(config, plans, acc.frame(), contents.skipped_count, note, acc.tracking())
+    return RecordedRun(
+        config, plans, acc.frame(), contents.skipped_count, tracking=acc.tracking(), note=note
+    )
 
 
 def _fov_and_area(path: Path, config: MissionConfig) -> tuple[float, Any]:
