@@ -158,7 +158,7 @@ class LogContext:
         ids = set(np.unique(self.truth.ids).tolist()) | set(np.unique(self.tracks.ids).tolist())
         ids.update(map(_ID, chain.from_iterable(s.detections for s in self.data.detections)))
         ids.update(map(_ID, chain.from_iterable(n.windows for n in self.data.nvp)))
-        return sorted(ids)
+        return sorted(i for i in ids if i >= 0)  # NO_TARGET (-1): a detection without identity
 
     def truth_rows_at(self, t_s: np.ndarray) -> np.ndarray:
         """For each time, the truth row to compare with (-1: no truth within TRUTH_MATCH_S)."""

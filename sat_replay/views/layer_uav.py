@@ -13,6 +13,9 @@ from sat_replay.views import style
 from sat_replay.views.context import LogContext, strips_array
 from sat_replay.views.mission_data import UavSeries, geodetic_projection
 
+UNLABELLED_CLASS = 65535
+"""The class id of a detection without identity: none of the targets' annotation classes."""
+
 
 def log_uavs(ctx: LogContext) -> None:
     projection = geodetic_projection(ctx.data)
@@ -104,6 +107,7 @@ def _log_detections(ctx: LogContext) -> None:
         found = [d for s in scans for d in s.detections]
         counts = np.fromiter((len(s.detections) for s in scans), np.int64, len(scans))
         ids = np.fromiter((d.target_id for d in found), np.int64, len(found))
+        ids[ids < 0] = UNLABELLED_CLASS  # no identity: no annotation class, the default colour
         xy = np.array([(d.x_m, d.y_m) for d in found], dtype=float).reshape(-1, 2)
         ctx.static(
             path,

@@ -589,7 +589,10 @@ def test_false_alarms_and_tentative_tracks_are_drawn_apart(tmp_path: Path) -> No
     from sat_replay.types import NO_TARGET
 
     log = tmp_path / "clutter.mcap"
-    sets = parse_assignments(["clutter_per_scan=3", "labelled=false", "p_detect=0.9"])
+    # estimates at every scan: a tentative track lives a few scans, a 1 Hz sample rarely holds one
+    sets = parse_assignments(
+        ["clutter_per_scan=3", "labelled=false", "p_detect=0.9", "estimate_rate_hz=10"]
+    )
     run_prepared(prepare("sat", "lawnmower", 4, sets, {}, 60.0), log)
     rrd = tmp_path / "clutter.rrd"
     write_recording([log], rrd)
@@ -609,6 +612,8 @@ def test_false_alarms_and_tentative_tracks_are_drawn_apart(tmp_path: Path) -> No
     tentative = sum(len(s.tentative) for s in messages["/estimate/tracks"])
     points = entities["/world/tracks/tentative/points"].values("Points2D:positions")
     assert tentative and sum(len(v) for v in points) == tentative
-    confirmed = {t.target_id for s in messages["/estimate/tracks"] for t in s.tracks}
-    assert confirmed  # the confirmed tracks keep their own entity
+    confirmed = sum(len(s.tracks) for s in messages["/estimate/tracks"])
+    estimates = entities.get("/world/tracks/estimates")
+    drawn_confirmed = estimates.values("Points2D:positions") if estimates else []
+    assert sum(len(v) for v in drawn_confirmed) == confirmed  # no tentative track among them
     assert "Points2D:colors" in entities["/world/tracks/tentative/points"].static
