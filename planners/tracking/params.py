@@ -26,6 +26,20 @@ STRATEGY_NAMES = (
 class TrackingOcpParams(PlannerParams):
     owner = "planner 'tracking-ocp'"
 
+    lost_trace_m2: float = param(
+        0.0,
+        "a track whose position uncertainty tr(P_pos) passes this is lost, left out; 0: never",
+        "m^2",
+        min=0.0,
+        max=1e12,
+    )
+    lost_age_s: float = param(
+        0.0,
+        "a track not updated for longer than this is lost, left out; 0: never",
+        "s",
+        min=0.0,
+        max=86400.0,
+    )
     mu1: float = param(1e-4, "weight mu1 of (4.7) (Table 4.1)", DIMENSIONLESS, min=0.0, max=1e6)
     mu2: float = param(1e-6, "weight mu2 of (4.7) (Table 4.1)", DIMENSIONLESS, min=0.0, max=1e6)
     mu3: float = param(1e-3, "weight mu3 of (4.7) (Table 4.1)", DIMENSIONLESS, min=0.0, max=1e6)

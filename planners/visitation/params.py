@@ -40,6 +40,20 @@ class VisitationParams(PlannerParams):
         5.0, "the MILP solver's time limit", "s", min=0.0, min_open=True, max=600.0
     )
     solver: str = param("highs", "MILP solver", choices=SOLVERS)
+    lost_trace_m2: float = param(
+        0.0,
+        "a track whose position uncertainty tr(P_pos) passes this is lost, left out; 0: never",
+        "m^2",
+        min=0.0,
+        max=1e12,
+    )
+    lost_age_s: float = param(
+        0.0,
+        "a track not updated for longer than this is lost, left out; 0: never",
+        "s",
+        min=0.0,
+        max=86400.0,
+    )
     formulation: str = param(
         "position", "MILP formulation: arcs by position, or MTZ (3.14)-(3.19)", choices=FORMULATIONS
     )

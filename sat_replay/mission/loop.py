@@ -23,7 +23,13 @@ from typing import Any, Protocol
 
 from sat_replay import stop
 from sat_replay.log.fix import GeoFix
-from sat_replay.metrics import MetricsAccumulator, mean_uncertainty, quantile, score_h
+from sat_replay.metrics import (
+    MetricsAccumulator,
+    gospa_summary,
+    mean_uncertainty,
+    quantile,
+    score_h,
+)
 from sat_replay.mission.estimator import Estimator
 from sat_replay.mission.source import Source, StepData
 from sat_replay.mission.world import World
@@ -79,6 +85,7 @@ class Sink(Protocol):
 
     def uav_state(self, state: UavState) -> None: ...
     def scan(self, scan: DetectionSet) -> None: ...
+    def truth_scan(self, scan: DetectionSet) -> None: ...
     def truth(self, truth: TruthSet) -> None: ...
     def estimates(self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet) -> None: ...
     def plan(self, plan: Plan) -> None: ...
@@ -99,6 +106,8 @@ class MissionResult:
     plans: list[Plan] = field(default_factory=list)
     end: MissionEnd | None = None
     """How the mission ended (None: not told, as by a loop of another making)."""
+    tracking: dict[str, float | int] = field(default_factory=dict)
+    """Track purity, id switches, time to first detection (:mod:`sat_replay.gospa`)."""
 
     @property
     def cut_short(self) -> bool:
@@ -117,6 +126,8 @@ class MissionResult:
             "planner_wall_s_median": quantile(walls, 0.5),
             "planner_wall_s_p95": quantile(walls, 0.95),
             "cut_short": self.cut_short,
+            **gospa_summary(self.samples),
+            **self.tracking,
         }
 
 
@@ -143,7 +154,9 @@ class MissionLoop:
         """Without a planner, ``_replan`` is never called."""
         n_objects = len(world.target_ids) + len(world.late_targets)
         self.estimator = Estimator(world, n_objects)
-        self.metrics = MetricsAccumulator(world.fov_radius_m, world.area)
+        self.metrics = MetricsAccumulator(
+            world.fov_radius_m, world.area, world.sensor_errors.labelled
+        )
         self._platform = world.platform
         self._sensor = world.sensor
         self._observer = world.observer_model(self.estimator.n_objects)
@@ -172,6 +185,8 @@ class MissionLoop:
                 sink.mavlink_raw(raw)
             for scan in data.scans:
                 sink.scan(scan)
+            for scan in data.truth_scans:
+                sink.truth_scan(scan)
         for event in data.source_events:
             self._emit(event)
 
@@ -315,4 +330,5 @@ class MissionLoop:
             mean_position_uncertainty_m2=mean_uncertainty(samples),
             plans=self._plans,
             end=self.end,
+            tracking=self.metrics.tracking(),
         )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
+from sat_replay.log import topics
 from sat_replay.log.errors import LogWriteError
 from sat_replay.log.fix import GeoFix
 from sat_replay.log.writer import MissionWriter
@@ -46,6 +47,9 @@ class McapSink:
 
     def scan(self, scan: DetectionSet) -> None:
         self.writer.write_detections(scan)
+
+    def truth_scan(self, scan: DetectionSet) -> None:
+        self.writer.write_detections(scan, topics.TRUTH_DETECTIONS)
 
     def truth(self, truth: TruthSet) -> None:
         self.writer.write_truth(truth)

@@ -4,9 +4,17 @@ range written once, and the checks that join them."""
 from __future__ import annotations
 
 import math
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from sat_replay.mission.limits import MAX_STEPS
+from sat_replay.types import ASSOCIATIONS
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from sat_replay.models.sensor import SensorErrors
+    from sat_replay.observers.tracker import TrackerSettings
 from sat_replay.params import DIMENSIONLESS, Params, param
 
 MAX_DURATION_S = 86400.0
@@ -112,3 +120,195 @@ def check_time_steps(
             "estimate_rate_hz",
             f"must be at most 1 / dt_s ({1.0 / dt_s:g} Hz), got {estimate_rate_hz:g}",
         )
+
+
+Q_SOURCES = ("scenario", "params")
+
+
+def _q_entry(entry: str, unit: str, diagonal: bool = False) -> Any:
+    return param(
+        0.0,
+        f"entry ({entry}) of the filters' Q when q_source=params",
+        unit,
+        min=0.0 if diagonal else -100.0,
+        max=100.0,
+    )
+
+
+@dataclass(frozen=True)
+class PerceptionParams(Params):
+    """The sensor's errors, the tracker's rules and the filters' process noise, which every
+    scenario has: the defaults are the thesis's sensor (every target in the FOV detected, no
+    false alarms, identities known) and the scenario's own Q."""
+
+    p_detect: float = param(
+        1.0,
+        "probability of detecting a target at the FOV centre",
+        DIMENSIONLESS,
+        min=0.0,
+        min_open=True,
+        max=1.0,
+    )
+    detect_edge_falloff: float = param(
+        0.0,
+        "fraction of p_detect lost at the FOV edge (quadratic in the distance)",
+        DIMENSIONLESS,
+        min=0.0,
+        max=1.0,
+        max_open=True,
+    )
+    clutter_per_scan: float = param(
+        0.0,
+        "mean number of false alarms per scan (Poisson, uniform in the FOV)",
+        "1/scan",
+        min=0.0,
+        max=1000.0,
+    )
+    outlier_probability: float = param(
+        0.0, "probability that a detection is an outlier", DIMENSIONLESS, min=0.0, max=1.0
+    )
+    outlier_scale: float = param(
+        10.0,
+        "an outlier's noise, in multiples of the measurement noise",
+        DIMENSIONLESS,
+        min=1.0,
+        max=1000.0,
+    )
+    labelled: bool = param(True, "detections carry their target's identity (5.3)")
+    association: str = param(
+        "gnn", "data association of unlabelled detections", choices=ASSOCIATIONS
+    )
+    gate_probability: float = param(
+        0.99,
+        "chi-square gate: probability of keeping a true detection",
+        DIMENSIONLESS,
+        min=0.0,
+        min_open=True,
+        max=1.0,
+        max_open=True,
+    )
+    confirm_hits: int = param(
+        3, "M of the M-of-N rule: hits that confirm a track", DIMENSIONLESS, min=2, max=62
+    )
+    confirm_window: int = param(
+        5, "N of the M-of-N rule: scans a tentative track has", DIMENSIONLESS, min=1, max=62
+    )
+    delete_misses: int = param(
+        6,
+        "consecutive misses in the FOV that delete a confirmed track",
+        DIMENSIONLESS,
+        min=1,
+        max=100000,
+    )
+    delete_trace_m2: float = param(
+        1e6,
+        "position covariance trace that deletes a track (lost)",
+        "m^2",
+        min=0.0,
+        min_open=True,
+        max=1e12,
+    )
+    q_source: str = param(
+        "scenario",
+        "the filters' process noise Q (5.1): the scenario's, or the q_* parameters",
+        choices=Q_SOURCES,
+    )
+    q_xx: float = _q_entry("x, x", "m^2/s", diagonal=True)
+    q_xy: float = _q_entry("x, y", "m^2/s")
+    q_xvx: float = _q_entry("x, vx", "m^2/s^2")
+    q_xvy: float = _q_entry("x, vy", "m^2/s^2")
+    q_yy: float = _q_entry("y, y", "m^2/s", diagonal=True)
+    q_yvx: float = _q_entry("y, vx", "m^2/s^2")
+    q_yvy: float = _q_entry("y, vy", "m^2/s^2")
+    q_vxvx: float = _q_entry("vx, vx", "m^2/s^3", diagonal=True)
+    q_vxvy: float = _q_entry("vx, vy", "m^2/s^3")
+    q_vyvy: float = _q_entry("vy, vy", "m^2/s^3", diagonal=True)
+    q_filter_scale: float = param(
+        1.0, "factor on the filters' Q", DIMENSIONLESS, min=0.0, min_open=True, max=1e6
+    )
+
+    def validate(self) -> None:
+        if self.confirm_hits > self.confirm_window:
+            self.fail(
+                "confirm_hits",
+                f"must be at most confirm_window ({self.confirm_window}), got {self.confirm_hits}",
+            )
+        if self.q_source == "params":
+            import numpy as np
+
+            q = q_of_entries(self)
+            if np.linalg.eigvalsh(q).min() < -1e-12 * max(1e-300, float(np.abs(q).max())):
+                self.fail("q_xx", "and the other q_* must make a positive semi-definite Q")
+
+
+Q_KEYS = (
+    ("q_xx", "q_xy", "q_xvx", "q_xvy"),
+    ("q_xy", "q_yy", "q_yvx", "q_yvy"),
+    ("q_xvx", "q_yvx", "q_vxvx", "q_vxvy"),
+    ("q_xvy", "q_yvy", "q_vxvy", "q_vyvy"),
+)
+"""The keys of Q's entries, row by row (Q is symmetric: each off-diagonal key twice)."""
+
+
+def q_of_entries(p: PerceptionParams) -> np.ndarray:
+    import numpy as np
+
+    return np.array([[float(getattr(p, key)) for key in row] for row in Q_KEYS])
+
+
+def q_assignments(q: np.ndarray) -> list[str]:
+    """The ``--set`` assignments that make the filters use ``q``."""
+    out = ["q_source=params"]
+    seen = set()
+    for i, row in enumerate(Q_KEYS):
+        for j, key in enumerate(row):
+            if key not in seen:
+                seen.add(key)
+                out.append(f"{key}={0.5 * (q[i, j] + q[j, i]):.6g}")
+    return out
+
+
+def sensor_errors(p: PerceptionParams) -> SensorErrors:
+    from sat_replay.models.sensor import SensorErrors
+
+    return SensorErrors(
+        p_detect=p.p_detect,
+        edge_falloff=p.detect_edge_falloff,
+        clutter_per_scan=p.clutter_per_scan,
+        outlier_probability=p.outlier_probability,
+        outlier_scale=p.outlier_scale,
+        labelled=p.labelled,
+    )
+
+
+def tracker(p: PerceptionParams) -> TrackerSettings:
+    """The tracker's rules; it assumes the sensor's p_detect and clutter (JPDA's weights)."""
+    from sat_replay.observers.tracker import TrackerSettings
+
+    return TrackerSettings(
+        association=p.association,
+        gate_probability=p.gate_probability,
+        confirm_hits=p.confirm_hits,
+        confirm_window=p.confirm_window,
+        delete_misses=p.delete_misses,
+        delete_trace_m2=p.delete_trace_m2,
+        p_detect=p.p_detect,
+        clutter_per_scan=p.clutter_per_scan,
+    )
+
+
+def q_filter(p: PerceptionParams, scenario_q: np.ndarray) -> np.ndarray:
+    """The filters' Q: the q_* entries or the scenario's, times ``q_filter_scale``."""
+    import numpy as np
+
+    q = q_of_entries(p) if p.q_source == "params" else np.asarray(scenario_q, dtype=float)
+    return q if p.q_filter_scale == 1.0 else p.q_filter_scale * q
+
+
+def perception(p: PerceptionParams, scenario_q: np.ndarray) -> dict[str, Any]:
+    """The World arguments the perception parameters set."""
+    return {
+        "sensor_errors": sensor_errors(p),
+        "tracker": tracker(p),
+        "q_filter": q_filter(p, scenario_q),
+    }
