@@ -19,3 +19,11 @@ class ScenarioError(SatReplayError):
 
 class PlannerError(SatReplayError):
     """An unknown planner or planner version."""
+
+
+class OptionError(SatReplayError):
+    """A bad command-line option: the message starts with the option's name."""
+
+    def __init__(self, option: str, detail: str) -> None:
+        self.option = option
+        super().__init__(f"{option}: {detail}")

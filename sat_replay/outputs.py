@@ -84,8 +84,8 @@ def _writable(folder: Path) -> bool:
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return os.path.samefile(a, b)  # same device and inode: symlinks and hard links too
-    except OSError:
-        return False
+    except OSError:  # one is not there yet (two outputs of one command): the same name
+        return a.resolve() == b.resolve()
 
 
 def publish(partial: Path, path: Path) -> None:

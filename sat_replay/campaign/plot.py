@@ -12,9 +12,10 @@ from pathlib import Path
 
 import polars as pl
 
+from sat_replay.campaign.spec import SPREADS
 from sat_replay.errors import ParameterError
+from sat_replay.outputs import atomic_output
 
-SPREADS = ("std", "iqr")
 _LABELS = {
     "area_x": "area size X (m), Y = 1600 m",
     "objects": "number of objects",
@@ -144,9 +145,11 @@ def plot_campaign(
     n_text = f"{lo_n}" if lo_n == hi_n else f"{lo_n}–{hi_n}"
     fig.suptitle(title or f"Score H against {_LABELS.get(x, x)}: {n_text} runs per point")
     fig.tight_layout()
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_path, dpi=120)
-    plt.close(fig)
+    try:
+        with atomic_output(out_path, what="--plot") as partial:
+            fig.savefig(partial, dpi=120, format=out_path.suffix.lstrip(".").lower() or "png")
+    finally:
+        plt.close(fig)
     return out_path
 
 

@@ -18,6 +18,11 @@ from sat_replay.planning import registry
 from sat_replay.scenarios import get_scenario
 from sat_replay.types import ParamValue
 
+SPREADS = ("std", "iqr")
+"""The plot's bars: mean +- one standard deviation, or the median and the quartiles."""
+PLOT_FORMATS = ("png", "pdf", "svg", "eps", "ps", "jpg", "jpeg", "tif", "tiff")
+"""The plot's file formats, told by the name's suffix (what matplotlib's Agg backend writes)."""
+
 Setting = tuple[tuple[str, ParamValue], ...]
 """One grid point: (key, typed value) pairs in the order the axes were given."""
 

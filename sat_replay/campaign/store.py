@@ -1,19 +1,25 @@
 """Campaign results on disk: a Parquet dataset folder that grows one part file at a time.
 
-Layout of ``OUT`` (e.g. ``results.parquet/``)::
+Layout of ``OUT`` (e.g. ``results.parquet/``) and what sits beside it::
 
-    campaign.json                      what the campaign is (scenario, seed, axes, ...)
-    part-000001-3f2a9c1e.parquet       finished runs, one row each
-    part-000002-77b0d4aa.parquet
-    ...
+    results.parquet/                   nothing but finished parts, one row per run
+        part-000001-3f2a9c1e.parquet
+        part-000002-77b0d4aa.parquet
+        ...
+    results.parquet.manifest.json      what the campaign is (scenario, seed, axes, ...)
+
+The folder holds Parquet parts only, so every reader takes it as it is:
+``polars.read_parquet("OUT")``, ``pyarrow.parquet.read_table("OUT")``, ``pandas.read_parquet``
+(polars refuses a folder with any other file in it, hidden or not). The manifest and the parts
+being written sit beside the folder.
 
 Why a folder of parts: Parquet has its footer at the end, so a single file cannot be appended
 to safely; a process killed while rewriting it would lose every finished run. Here each batch of
-finished runs is written to a hidden temporary file, flushed to disk and then renamed into place
-(``os.replace``, atomic on POSIX), so a part is either complete or absent, and an interrupted
-campaign keeps every part it renamed. ``polars.read_parquet("OUT/part-*.parquet")`` and
-``pyarrow.dataset.dataset("OUT")`` read the folder directly; :func:`load_results` also removes
-rows superseded by a ``--retry-failed`` resume.
+finished runs is written to a hidden partial file beside ``OUT``, flushed to disk and then
+renamed into ``OUT`` (``os.replace``, atomic on POSIX), so a part is either complete or absent,
+and an interrupted campaign keeps every part it renamed. :func:`load_results` also removes
+rows superseded by a ``--retry-failed`` resume. A folder made with the manifest inside it
+(``OUT/campaign.json``) is still read, and ``--resume`` moves its manifest beside it.
 """
 
 from __future__ import annotations
@@ -32,9 +38,11 @@ from sat_replay.campaign.execute import COMMON_PARAMS, METRIC_COLUMNS
 from sat_replay.campaign.spec import CampaignSpec
 from sat_replay.durable import fsync_dir, fsync_file
 from sat_replay.errors import ParameterError, SatReplayError
+from sat_replay.outputs import write_error
 from sat_replay.scenarios import get_scenario
 
-MANIFEST = "campaign.json"
+MANIFEST_SUFFIX = ".manifest.json"
+LEGACY_MANIFEST = "campaign.json"
 FORMAT = "sat_replay.campaign/1"
 KEY = ("planner", "setting", "run")
 """A run's identity: planner, canonical setting text, run index."""
@@ -96,8 +104,8 @@ def check_store(out: Path, spec: CampaignSpec, resume: bool) -> bool:
     wanted = manifest_of(spec)
     if out.exists() and not out.is_dir():
         raise CampaignStoreError(f"--out {out} is a file; a campaign writes a folder of parts")
-    path = out / MANIFEST
-    if not path.exists():
+    path = _found_manifest(out)
+    if path is None:
         if out.exists() and any(out.iterdir()):
             raise CampaignStoreError(f"--out {out} exists and is not a campaign folder")
         return False
@@ -123,7 +131,27 @@ def open_store(out: Path, spec: CampaignSpec, resume: bool) -> None:
     """:func:`check_store`, then create ``out`` and its manifest if it does not hold them."""
     if not check_store(out, spec, resume):
         out.mkdir(parents=True, exist_ok=True)
-        _write_atomic(out / MANIFEST, json.dumps(manifest_of(spec), indent=2).encode())
+        _write_atomic(manifest_path(out), json.dumps(manifest_of(spec), indent=2).encode())
+    elif (out / LEGACY_MANIFEST).exists():
+        os.replace(out / LEGACY_MANIFEST, manifest_path(out))  # the folder: parts only
+        fsync_dir(out)
+
+
+def manifest_path(out: Path) -> Path:
+    """Where the campaign in ``out`` is described: ``OUT.manifest.json`` beside the folder."""
+    return out.with_name(out.name + MANIFEST_SUFFIX)
+
+
+def _found_manifest(out: Path) -> Path | None:
+    for path in (manifest_path(out), out / LEGACY_MANIFEST):
+        if path.is_file():
+            return path
+    return None
+
+
+def part_partial(out: Path, name: str) -> Path:
+    """Where the part ``name`` of ``out`` is written until complete: hidden, beside ``out``."""
+    return out.with_name(f".{out.name}.{name}.partial")
 
 
 def part_files(out: Path) -> list[Path]:
@@ -137,8 +165,10 @@ def load_results(out: Path) -> pl.DataFrame:
     failed one, and among equals the latest part wins."""
     parts = part_files(out)
     if not parts:
-        if not (out / MANIFEST).exists():
-            raise CampaignStoreError(f"{out} is not a campaign folder (no {MANIFEST})")
+        if _found_manifest(out) is None:
+            raise CampaignStoreError(
+                f"{out} is not a campaign folder (no {manifest_path(out).name} beside it)"
+            )
         return pl.DataFrame()
     frames = [
         pl.read_parquet(p).with_columns(pl.lit(i).alias("_part")) for i, p in enumerate(parts)
@@ -211,10 +241,14 @@ class PartWriter:
             return None
         frame = pl.from_dicts(self._rows, schema=self.schema, strict=False)
         name = f"part-{self._next:06d}-{uuid.uuid4().hex[:8]}.parquet"
-        tmp = self.out / f".{name}.tmp"
-        frame.write_parquet(tmp, compression="zstd")
-        fsync_file(tmp)
-        os.replace(tmp, self.out / name)
+        tmp = part_partial(self.out, name)
+        try:
+            frame.write_parquet(tmp, compression="zstd")
+            fsync_file(tmp)
+            os.replace(tmp, self.out / name)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise write_error(self.out / name, exc, "campaign part") from None
         fsync_dir(self.out)
         self._next += 1
         self.rows_written += len(self._rows)

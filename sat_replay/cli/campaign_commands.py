@@ -65,7 +65,9 @@ def campaign_command(
     as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
     """Fly every (planner, setting, run) of a grid through Dask and stream one row per run to
-    a Parquet folder; the same world seed for every planner in a (setting, run) pair."""
+    a Parquet folder; the same world seed for every planner in a (setting, run) pair. Exits 1
+    when any run of the campaign failed (naming them)."""
+    _check_options(out, plot, logs, scheduler, runs, batch, workers, seed, duration, spread)
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -96,6 +98,7 @@ def campaign_command(
         duration_s=duration,
         planner_params=parse_planner_params(planner_param or [], names),
     )
+    _check_plot_x(plot_x, spec)
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -134,6 +137,66 @@ def campaign_command(
     if report.interrupted:
         err_console.print(f"interrupted: finished runs are kept in {out}; continue with --resume")
         raise typer.Exit(130)
+    failed = _failed_runs(frame)
+    if failed:
+        shown = "; ".join(failed[:FAILED_SHOWN]) + "; ..." * (len(failed) > FAILED_SHOWN)
+        print(f"sat-replay: {len(failed)} run(s) failed: {shown}", file=sys.stderr)
+        raise typer.Exit(1)
+
+
+FAILED_SHOWN = 5
+"""Failed runs named on stderr; the rest are in the results' ``error`` column."""
+
+
+def _check_options(
+    out: Path,
+    plot: Path | None,
+    logs: Path | None,
+    scheduler: str | None,
+    runs: int,
+    batch: int,
+    workers: int | None,
+    seed: int,
+    duration: float | None,
+    spread: str,
+) -> None:
+    """Every option that needs no scenario, before any work."""
+    from sat_replay.campaign.spec import PLOT_FORMATS
+    from sat_replay.cli.options import check_campaign_options, check_scheduler
+    from sat_replay.errors import OptionError
+    from sat_replay.outputs import check_output, check_output_dir
+
+    check_campaign_options(runs, batch, workers, seed, duration, spread)
+    if scheduler is not None:
+        check_scheduler(scheduler)
+    check_output_dir(out, what="--out")
+    if logs is not None:
+        check_output_dir(logs, what="--logs")
+    if plot is not None:
+        if plot.suffix.lstrip(".").lower() not in PLOT_FORMATS:
+            raise OptionError(
+                "--plot", f"{plot}: the suffix must be one of {', '.join(PLOT_FORMATS)}"
+            )
+        check_output(plot, what="--plot")
+
+
+def _check_plot_x(plot_x: str | None, spec: CampaignSpec) -> None:
+    """``--plot-x``: a grid axis, or a scenario parameter every row carries."""
+    from sat_replay.campaign.execute import COMMON_PARAMS
+    from sat_replay.errors import OptionError
+
+    known = list(dict.fromkeys((*spec.axis_keys, *COMMON_PARAMS)))
+    if plot_x is not None and plot_x not in known:
+        raise OptionError("--plot-x", f"must be one of {', '.join(known)}, got {plot_x!r}")
+
+
+def _failed_runs(frame: Any) -> list[str]:
+    if frame.is_empty():
+        return []
+    import polars as pl
+
+    rows = frame.filter(pl.col("error").is_not_null()).select("planner", "setting", "run", "error")
+    return [f"{p} {s or '-'} run {r} ({e})" for p, s, r, e in rows.iter_rows()]
 
 
 def _default_x(frame: Any, spec: CampaignSpec) -> str:

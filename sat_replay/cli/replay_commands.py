@@ -12,6 +12,7 @@ import typer
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
+from sat_replay.errors import OptionError
 
 if TYPE_CHECKING:
     import polars as pl
@@ -66,6 +67,13 @@ def replay_command(
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
     """Replay a recorded mission with another planner (open or closed loop)."""
+    from sat_replay.outputs import atomic_output, check_output
+    from sat_replay.views.rrd_path import check_rrd_path
+
+    check_output(out, [log], what="--out")
+    if rrd is not None:
+        check_rrd_path(rrd, [log, out])
+
     from rich.console import Console
     from rich.table import Table
 
@@ -73,12 +81,12 @@ def replay_command(
     from sat_replay.replay.engine import replay
     from sat_replay.scenarios.base import parse_assignments
 
-    with mission_progress(quiet=as_json) as progress:
+    with mission_progress(quiet=as_json) as progress, atomic_output(out, [log], "--out") as partial:
         task = progress.add_task(f"replay {log.name} / {planner}", total=0.0)
         result = replay(
             log,
             planner,
-            out,
+            partial,
             mode,
             parse_assignments(set_),
             replan,
@@ -146,19 +154,28 @@ def compare_command(
 def check_command(
     baseline: Path = typer.Option(..., "--baseline", help="Folder of recorded mission logs."),
     candidate: str = typer.Option(..., "--candidate", help="Candidate planner NAME[@VERSION]."),
-    tolerance: float = typer.Option(0.02, "--tolerance", help="Allowed drop in H (0..1)."),
+    tolerance: float = typer.Option(
+        0.02, "--tolerance", help="Allowed drop in the score H, in [0, 1]."
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print JSON."),
 ) -> None:
     """Regression gate: exit 1 when the candidate scores worse than the recorded planner by more
     than the tolerance on any log."""
+    from sat_replay.cli.options import CheckOptions
+
+    CheckOptions(tolerance=tolerance)
+
     from rich.console import Console
     from rich.table import Table
 
-    from sat_replay.replay.check import check_baseline
+    from sat_replay.planning.registry import UnknownPlannerError, get
+    from sat_replay.replay.check import baseline_logs, check_baseline
 
-    if not baseline.is_dir():
-        print(f"sat-replay: error: {baseline}: not a folder of mission logs", file=sys.stderr)
-        raise typer.Exit(2)
+    baseline_logs(baseline)
+    try:
+        get(candidate)
+    except UnknownPlannerError as exc:
+        raise OptionError("--candidate", str(exc)) from None
     rows = check_baseline(baseline, candidate, tolerance)
     if as_json:
         typer.echo(json_text([asdict(r) for r in rows], default=lambda v: None))

@@ -80,7 +80,17 @@ def simulate_command(
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Fly a simulated mission with a planner and record it to an MCAP mission log."""
+    from sat_replay.cli.options import check_mission_options
+    from sat_replay.outputs import check_output
+    from sat_replay.views.rrd_path import check_rrd_path
+
+    check_mission_options(seed, duration)
+    check_output(out, what="--out")
+    if rrd is not None:
+        check_rrd_path(rrd, [out])
+
     from sat_replay.mission.run import prepare
+    from sat_replay.outputs import atomic_output
     from sat_replay.scenarios.base import parse_assignments
 
     mission = prepare(
@@ -91,7 +101,9 @@ def simulate_command(
         parse_assignments(planner_param),
         duration,
     )
-    summary = run_with_progress(mission, out, quiet=as_json)
+    with atomic_output(out, what="--out") as partial:
+        summary = run_with_progress(mission, partial, quiet=as_json)
+    summary["log"] = str(out)
     if rrd is not None:
         from sat_replay.views.recording import write_recording
 
@@ -116,27 +128,49 @@ def demo_command(
     """The main job on embedded defaults: fly a ``sat`` mission (Table 5.1) with the lawnmower
     base case, replay it closed-loop with the search-and-track planner on the same world, print
     the comparison and write a Rerun recording of both side by side."""
+    from sat_replay.cli.options import check_mission_options
+    from sat_replay.outputs import check_output_dir
+
+    check_mission_options(1, duration)
+    check_output_dir(out_dir, what="--out-dir")
+    name = _installed_planner(candidate)
+
     from rich.console import Console
 
     from sat_replay.cli.replay_commands import transposed_table
     from sat_replay.mission.run import prepare
+    from sat_replay.outputs import atomic_output
     from sat_replay.replay.compare import compare_missions
     from sat_replay.replay.engine import replay
     from sat_replay.views.recording import write_recording
 
     out_dir.mkdir(parents=True, exist_ok=True)
     recorded = out_dir / f"demo-{DEMO_RECORDED}.mcap"
-    replayed = out_dir / f"demo-{candidate.partition('@')[0]}.mcap"
+    replayed = out_dir / f"demo-{name}{'-replayed' * (name == DEMO_RECORDED)}.mcap"
     rrd = out_dir / "demo.rrd"
     mission = prepare("sat", DEMO_RECORDED, 1, {}, {}, duration)
+    with atomic_output(recorded, what="--out-dir") as partial:
+        summary = run_with_progress(mission, partial, False)
     print_summary(
-        f"1. simulated: sat mission with {DEMO_RECORDED}",
-        run_with_progress(mission, recorded, False),
+        f"1. simulated: sat mission with {DEMO_RECORDED}", {**summary, "log": str(recorded)}
     )
-    result = replay(recorded, candidate, replayed, mode="closed")
+    with atomic_output(replayed, [recorded], what="--out-dir") as partial:
+        result = replay(recorded, candidate, partial, mode="closed")
     print_summary(f"2. closed-loop replay of the same world with {candidate}", result.summary())
     frame = compare_missions([recorded, replayed])
     Console().print(transposed_table("3. comparison", frame))
-    write_recording([recorded, replayed], rrd, names=[DEMO_RECORDED, candidate.partition("@")[0]])
+    write_recording([recorded, replayed], rrd, names=[DEMO_RECORDED, name])
     typer.echo(f"logs: {recorded}, {replayed}; inspect with: sat-replay info {recorded}")
     typer.echo(f"Rerun recording of both side by side: {rrd}; open it with: rerun {rrd}")
+
+
+def _installed_planner(ref: str) -> str:
+    """The name of the installed planner ``ref`` (NAME[@VERSION]); PlannerError when none."""
+    from sat_replay.errors import PlannerError
+    from sat_replay.planning import registry
+
+    try:
+        info, _ = registry.get(ref)
+    except registry.UnknownPlannerError as exc:
+        raise PlannerError(f"--candidate: {exc}") from None
+    return info.name

@@ -25,6 +25,7 @@ from pathlib import Path
 import rerun as rr
 
 from sat_replay.errors import SatReplayError
+from sat_replay.outputs import atomic_output
 from sat_replay.views.blueprint import MissionLayout, build_blueprint
 from sat_replay.views.compare import comparison_notes, mission_roots
 from sat_replay.views.context import LogContext
@@ -41,6 +42,7 @@ from sat_replay.views.mission_data import (
     load_mission,
     mission_area,
 )
+from sat_replay.views.rrd_path import check_rrd_path
 
 APPLICATION_ID = "sat_replay"
 
@@ -115,15 +117,6 @@ class RecordingResult:
         return self.read_s + self.log_s
 
 
-def _check_output(rrd: Path) -> None:
-    if rrd.suffix != ".rrd":
-        raise RecordingError(f"{rrd}: the recording must be an .rrd file")
-    if not rrd.parent.is_dir():
-        raise RecordingError(f"{rrd}: directory {rrd.parent} does not exist; create it first")
-    if rrd.is_dir():
-        raise RecordingError(f"{rrd} is a directory")
-
-
 def write_recording(
     logs: Sequence[str | Path],
     rrd_path: str | Path,
@@ -143,7 +136,7 @@ def write_recording(
     if not logs:
         raise RecordingError("no mission log given")
     rrd = Path(rrd_path)
-    _check_output(rrd)
+    check_rrd_path(rrd, [Path(p) for p in logs])
     roots = mission_roots(len(logs), names)
     started = time.perf_counter()
     missions = [load_mission(path) for path in logs]
@@ -155,16 +148,17 @@ def write_recording(
     for data, root in zip(missions, roots, strict=True):
         paths = MissionPaths(root)
         contexts.append(LogContext(rec, data, paths, mission_area(data)))
-    try:
-        rec.save(rrd, default_blueprint=build_blueprint([_layout(c) for c in contexts]))
-    except (OSError, RuntimeError) as exc:
-        raise RecordingError(f"{rrd}: cannot write the recording ({exc})") from None
-    rec.send_recording_name(" vs ".join(Path(p).stem for p in logs))
-    for ctx in contexts:
-        for layer in LAYERS:
-            layer(ctx)
-    rec.flush()
-    rec.disconnect()
+    with atomic_output(rrd, [Path(p) for p in logs], what="--rrd") as partial:
+        try:
+            rec.save(partial, default_blueprint=build_blueprint([_layout(c) for c in contexts]))
+        except (OSError, RuntimeError) as exc:
+            raise RecordingError(f"{rrd}: cannot write the recording ({exc})") from None
+        rec.send_recording_name(" vs ".join(Path(p).stem for p in logs))
+        for ctx in contexts:
+            for layer in LAYERS:
+                layer(ctx)
+        rec.flush()
+        rec.disconnect()
     log_s = time.perf_counter() - started - read_s
     if spawn:
         spawn_viewer(rrd)

@@ -27,6 +27,7 @@ from sat_replay.campaign.store import (
     finished_keys,
     load_results,
     open_store,
+    part_partial,
     result_schema,
 )
 from sat_replay.errors import ParameterError, PlannerError
@@ -182,7 +183,7 @@ def test_parts_round_trip_and_a_torn_write_is_ignored(tmp_path: Path) -> None:
         writer.add(row)
     writer.close()
     assert len(list(out.glob("part-*.parquet"))) == math.ceil(len(rows) / 3)
-    (out / ".part-000009-deadbeef.parquet.tmp").write_bytes(b"PAR1 half a file")
+    part_partial(out, "part-000009-deadbeef.parquet").write_bytes(b"PAR1 half a file")
     frame = load_results(out)
     assert frame.height == len(rows)
     assert frame["score_H"].to_list() == pytest.approx([r["score_H"] for r in rows])
