@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -78,6 +79,53 @@ class LiveParams(Params):
     estimate_rate_hz: float = fields.estimate_rate_hz(1.0)
 
 
+MAX_EXTENT_M = 1.0e7
+"""How far a live log's local coordinates may reach from its origin: a quarter of the Earth's
+circumference (a local frame is only meaningful much closer in)."""
+
+
+def _coordinate_m(default: float, doc: str) -> Any:
+    return param(default, doc, "m", min=-MAX_EXTENT_M, max=MAX_EXTENT_M)
+
+
+@dataclass(frozen=True)
+class LiveLogParams(LiveParams):
+    """A live log's configuration as the world reads it: :class:`LiveParams` and the placement
+    of the targets and the operating area the recorder wrote, each checked as strictly as
+    ``--set`` (a log is input like any other)."""
+
+    owner = "live log"
+
+    targets_scale: float = param(
+        1.0,
+        "scale of the virtual targets' placement",
+        DIMENSIONLESS,
+        min=0.0,
+        min_open=True,
+        max=1000.0,
+    )
+    targets_offset_x_m: float = _coordinate_m(0.0, "east offset of the targets' placement")
+    targets_offset_y_m: float = _coordinate_m(0.0, "north offset of the targets' placement")
+    targets_set_centre_x_m: float = _coordinate_m(0.0, "east centre of the target set")
+    targets_set_centre_y_m: float = _coordinate_m(0.0, "north centre of the target set")
+    area_x_min_m: float = _coordinate_m(-1000.0, "west edge of the operating area")
+    area_y_min_m: float = _coordinate_m(-1000.0, "south edge of the operating area")
+    area_x_max_m: float = _coordinate_m(1000.0, "east edge of the operating area")
+    area_y_max_m: float = _coordinate_m(1000.0, "north edge of the operating area")
+
+    def validate(self) -> None:
+        if not self.area_x_max_m > self.area_x_min_m:
+            self.fail("area_x_max_m", f"must be above area_x_min_m ({self.area_x_min_m:g} m)")
+        if not self.area_y_max_m > self.area_y_min_m:
+            self.fail("area_y_max_m", f"must be above area_y_min_m ({self.area_y_min_m:g} m)")
+
+
+def check_live_params(params: Mapping[str, ParamValue]) -> None:
+    """Refuse a live log's configuration with a number out of its range (ParameterError naming
+    the parameter); keys the world does not read are left to their readers."""
+    LiveLogParams.parse({k: v for k, v in params.items() if LiveLogParams.spec(k) is not None})
+
+
 def resolve(overrides: Mapping[str, str | ParamValue]) -> tuple[dict[str, ParamValue], set[str]]:
     """The defaults with ``overrides`` parsed and checked, and the keys that were set."""
     return LiveParams.parse(overrides).as_dict(), set(overrides)
@@ -102,6 +150,7 @@ def scenario_area(name: str, placement: tuple[float, tuple[float, float], tuple[
 def live_world(config: MissionConfig) -> World:
     """The world of a live recording from its configuration (see the module docstring)."""
     params = config.params
+    check_live_params(params)
     name = params.get("targets_scenario")
     if isinstance(name, str) and name in SCENARIOS:
         return _scenario_world(config, name)
