@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from sat_replay.errors import ParameterError, PlannerError, SatReplayError
+from sat_replay.errors import OptionError, ParameterError, PlannerError, SatReplayError
 from sat_replay.geodesy import LocalProjection
 from sat_replay.importers.virtual_targets import TargetSetup, VirtualTargets, resolve_targets
 from sat_replay.live import world as live_world_module
@@ -41,8 +41,9 @@ from sat_replay.mission.recorder_process import open_recorder
 from sat_replay.mission.run import prepare_planner, software_versions
 from sat_replay.mission.world import World, rng_stream
 from sat_replay.outputs import atomic_output, check_output
+from sat_replay.params import Params, param
 from sat_replay.planning import registry
-from sat_replay.scenarios import SCENARIOS
+from sat_replay.scenarios import SCENARIOS, fields
 from sat_replay.types import Area, Event, GeoOrigin, MissionConfig, ParamValue
 
 
@@ -125,8 +126,54 @@ class RecordResult:
         }
 
 
+RECORD_OPTION_OF = {
+    "seed": "--seed",
+    "fov_radius_m": "--fov",
+    "baud": "--baud",
+    "min_alt_m": "--min-alt",
+    "fence_radius_m": "--fence-radius",
+    "request_streams_hz": "--request-streams",
+}
+
+
+@dataclass(frozen=True)
+class RecordNumbers(Params):
+    """The numbers of ``record`` that have a range of their own (the others: below)."""
+
+    owner = "record"
+
+    seed: int = fields.seed()
+    fov_radius_m: float = fields.fov_radius_m(150.0)
+    baud: int = param(57600, "serial baud rate", "bit/s", min=50, max=20_000_000)
+    min_alt_m: float = param(
+        0.0, "lowest height above home a plan may fly", "m", min=0.0, max=10_000.0
+    )
+    fence_radius_m: float = param(
+        1000.0,
+        "radius of the operating area about home",
+        "m",
+        min=0.0,
+        min_open=True,
+        max=100_000.0,
+    )
+    request_streams_hz: float = param(
+        0.0, "telemetry rate asked of each vehicle; 0: none", "Hz", min=0.0, max=100.0
+    )
+
+    def fail(self, key: str, why: str) -> None:
+        raise OptionError(RECORD_OPTION_OF[key], why)
+
+
 def check_options(options: RecordOptions) -> None:
     """Refuse bad options before the link is opened (one line each, exit 2)."""
+    RecordNumbers(
+        seed=options.seed,
+        fov_radius_m=150.0 if options.fov_radius_m is None else options.fov_radius_m,
+        baud=options.baud,
+        min_alt_m=options.min_alt_m,
+        fence_radius_m=1000.0 if options.fence_radius_m is None else options.fence_radius_m,
+        request_streams_hz=options.request_streams_hz,
+    )
     if options.position_source not in POSITION_SOURCES:
         raise ParameterError(f"--position must be one of {', '.join(POSITION_SOURCES)}")
     if options.guide_by not in METHODS:
