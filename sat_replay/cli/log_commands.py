@@ -84,8 +84,13 @@ def recover_command(
 ) -> None:
     """Write a complete log with every message that can still be read from IN."""
     from sat_replay.log.recovery import recover
+    from sat_replay.outputs import check_output, write_error
 
-    report = recover(input_log, output_log, overwrite=force)
+    check_output(output_log, [input_log], what="OUT")
+    try:
+        report = recover(input_log, output_log, overwrite=force)
+    except OSError as exc:  # a full disk while writing: the old OUT is kept as it was
+        raise write_error(output_log, exc, "OUT") from None
     last = "-" if report.last_good_t_s is None else f"{report.last_good_t_s:.3f} s"
     salvaged = f" ({report.messages_salvaged} from a chunk cut short)" * bool(
         report.messages_salvaged
