@@ -325,3 +325,20 @@ def test_select_campaign_keeps_only_the_asked_runs(tmp_path: Path) -> None:
         ("random", "area_x=1400.0", 0),
         ("random", "area_x=1400.0", 1),
     ]
+
+
+def test_the_local_cluster_and_its_http_server_listen_on_loopback_only() -> None:
+    from urllib.parse import urlsplit
+
+    from sat_replay.campaign.runner import dask_client
+
+    with dask_client(None, 1) as client:
+        info = client.scheduler_info()
+        addresses = [info["address"], *info["workers"]]
+        http = client.run_on_scheduler(
+            lambda dask_scheduler: [
+                sock.getsockname()[0] for sock in dask_scheduler.http_server._sockets.values()
+            ]
+        )
+    assert {urlsplit(a).hostname for a in addresses} == {"127.0.0.1"}
+    assert http and set(http) == {"127.0.0.1"}
