@@ -7,11 +7,16 @@ Layout of ``OUT`` (e.g. ``results.parquet/``) and what sits beside it::
         part-000002-77b0d4aa.parquet
         ...
     results.parquet.manifest.json      what the campaign is (scenario, seed, axes, ...)
+    results.parquet.lock               held (fcntl.flock) by the campaign writing OUT
 
 The folder holds Parquet parts only, so every reader takes it as it is:
 ``polars.read_parquet("OUT")``, ``pyarrow.parquet.read_table("OUT")``, ``pandas.read_parquet``
 (polars refuses a folder with any other file in it, hidden or not). The manifest and the parts
 being written sit beside the folder.
+
+One campaign writes a folder at a time: :func:`locked_store` holds ``OUT.lock`` from before it
+reads which runs are done until its last part is written, and a second campaign on the same
+folder (a second ``--resume``, say) is refused at once, so no run is flown twice.
 
 Why a folder of parts: Parquet has its footer at the end, so a single file cannot be appended
 to safely; a process killed while rewriting it would lose every finished run. Here each batch of
@@ -24,11 +29,14 @@ rows superseded by a ``--retry-failed`` resume. A folder made with the manifest 
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import time
 import uuid
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +60,67 @@ _INT_METRICS = ("replans", "fallbacks")
 
 class CampaignStoreError(SatReplayError):
     """The output folder is not a campaign, or is another campaign than the one asked for."""
+
+
+class CampaignLockedError(CampaignStoreError):
+    """Another campaign is writing the output folder."""
+
+
+LOCK_SUFFIX = ".lock"
+
+
+def lock_path(out: Path) -> Path:
+    """The campaign lock of ``out``: ``OUT.lock`` beside the folder, which holds parts only."""
+    return out.with_name(out.name + LOCK_SUFFIX)
+
+
+@contextmanager
+def locked_store(out: Path) -> Iterator[bool]:
+    """Hold the campaign lock of ``out`` (made if missing) for the block; yields whether this
+    call made the folder. Raises :class:`CampaignLockedError` at once when another process
+    holds it. A folder made here and left empty (a campaign that failed before its first
+    write) is removed again."""
+    made = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CampaignStoreError(f"--out {out}: cannot make the folder ({exc.strerror})") from None
+    fd = _lock(lock_path(out), out)
+    try:
+        yield made
+    finally:
+        if made and not any(out.iterdir()):
+            with contextlib.suppress(OSError):
+                lock_path(out).unlink()
+                out.rmdir()
+        os.close(fd)  # releases the lock
+
+
+def _lock(path: Path, out: Path) -> int:
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise CampaignStoreError(f"--out {out}: cannot lock it ({exc.strerror})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            os.close(fd)
+            by = f" (process {holder})" if holder.isdigit() else ""
+            raise CampaignLockedError(
+                f"--out {out} is being written by another campaign{by}; wait for it to end "
+                "or choose another --out"
+            ) from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:  # not removed by a campaign that just gave the folder up
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            return fd
+        os.close(fd)
 
 
 def _dtype(value: Any) -> pl.DataType:

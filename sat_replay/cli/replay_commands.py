@@ -67,7 +67,7 @@ def replay_command(
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
     """Replay a recorded mission with another planner (open or closed loop)."""
-    from sat_replay.outputs import atomic_output, check_output
+    from sat_replay.outputs import check_output
     from sat_replay.views.rrd_path import check_rrd_path
 
     check_output(out, [log], what="--out")
@@ -81,12 +81,12 @@ def replay_command(
     from sat_replay.replay.engine import replay
     from sat_replay.scenarios.base import parse_assignments
 
-    with mission_progress(quiet=as_json) as progress, atomic_output(out, [log], "--out") as partial:
+    with mission_progress(quiet=as_json) as progress:
         task = progress.add_task(f"replay {log.name} / {planner}", total=0.0)
         result = replay(
             log,
             planner,
-            partial,
+            out,
             mode,
             parse_assignments(set_),
             replan,
@@ -126,11 +126,13 @@ def compare_command(
     fly the same mission."""
     from rich.console import Console
 
-    from sat_replay.replay.compare import compare_missions, per_replan_differences
+    from sat_replay.replay.compare import compare_missions, length_warnings, per_replan_differences
 
     notes: list[str] = []
     missions = compare_missions(logs, notes)
     replans = per_replan_differences(logs)
+    for line in length_warnings(logs):
+        print(f"sat-replay: warning: {line}", file=sys.stderr)
     if as_json:
         out = {
             "missions": missions.to_dicts(),

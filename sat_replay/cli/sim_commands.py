@@ -90,7 +90,6 @@ def simulate_command(
         check_rrd_path(rrd, [out])
 
     from sat_replay.mission.run import prepare
-    from sat_replay.outputs import atomic_output
     from sat_replay.scenarios.base import parse_assignments
 
     mission = prepare(
@@ -101,9 +100,7 @@ def simulate_command(
         parse_assignments(planner_param),
         duration,
     )
-    with atomic_output(out, what="--out") as partial:
-        summary = run_with_progress(mission, partial, quiet=as_json)
-    summary["log"] = str(out)
+    summary = run_with_progress(mission, out, quiet=as_json)
     if rrd is not None:
         from sat_replay.views.recording import write_recording
 
@@ -139,7 +136,6 @@ def demo_command(
 
     from sat_replay.cli.replay_commands import transposed_table
     from sat_replay.mission.run import prepare
-    from sat_replay.outputs import atomic_output
     from sat_replay.replay.compare import compare_missions
     from sat_replay.replay.engine import replay
     from sat_replay.views.recording import write_recording
@@ -149,13 +145,11 @@ def demo_command(
     replayed = out_dir / f"demo-{name}{'-replayed' * (name == DEMO_RECORDED)}.mcap"
     rrd = out_dir / "demo.rrd"
     mission = prepare("sat", DEMO_RECORDED, 1, {}, {}, duration)
-    with atomic_output(recorded, what="--out-dir") as partial:
-        summary = run_with_progress(mission, partial, False)
     print_summary(
-        f"1. simulated: sat mission with {DEMO_RECORDED}", {**summary, "log": str(recorded)}
+        f"1. simulated: sat mission with {DEMO_RECORDED}",
+        run_with_progress(mission, recorded, False),
     )
-    with atomic_output(replayed, [recorded], what="--out-dir") as partial:
-        result = replay(recorded, candidate, partial, mode="closed")
+    result = replay(recorded, candidate, replayed, mode="closed")
     print_summary(f"2. closed-loop replay of the same world with {candidate}", result.summary())
     frame = compare_missions([recorded, replayed])
     Console().print(transposed_table("3. comparison", frame))

@@ -19,12 +19,12 @@ from hypothesis import HealthCheck, settings
 FUZZ_EXAMPLES_ENV = "SAT_REPLAY_FUZZ_EXAMPLES"
 
 
-def fuzz_settings(ci_examples: int) -> Any:
-    """Hypothesis settings: ``ci_examples`` from a fixed seed, or ``SAT_REPLAY_FUZZ_EXAMPLES``
-    at random when it is set."""
+def fuzz_settings(ci_examples: int, share: float = 1.0) -> Any:
+    """Hypothesis settings: ``ci_examples`` from a fixed seed, or ``share`` of
+    ``SAT_REPLAY_FUZZ_EXAMPLES`` (a costly test: a part of them) at random when it is set."""
     long_run = os.environ.get(FUZZ_EXAMPLES_ENV)
     return settings(
-        max_examples=int(long_run) if long_run else ci_examples,
+        max_examples=max(ci_examples, round(share * int(long_run))) if long_run else ci_examples,
         derandomize=not long_run,
         deadline=None,
         database=None,
