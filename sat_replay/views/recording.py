@@ -25,7 +25,7 @@ from pathlib import Path
 import rerun as rr
 
 from sat_replay.errors import SatReplayError
-from sat_replay.outputs import atomic_output
+from sat_replay.outputs import OutputError, atomic_output
 from sat_replay.views.blueprint import MissionLayout, build_blueprint
 from sat_replay.views.compare import comparison_notes, mission_roots
 from sat_replay.views.context import LogContext
@@ -136,7 +136,10 @@ def write_recording(
     if not logs:
         raise RecordingError("no mission log given")
     rrd = Path(rrd_path)
-    check_rrd_path(rrd, [Path(p) for p in logs])
+    try:
+        check_rrd_path(rrd, [Path(p) for p in logs])
+    except OutputError as exc:
+        raise RecordingError(str(exc)) from None
     roots = mission_roots(len(logs), names)
     started = time.perf_counter()
     missions = [load_mission(path) for path in logs]

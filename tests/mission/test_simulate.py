@@ -96,7 +96,7 @@ def test_simulate_cli_json_summary(tmp_path: Path) -> None:
         ),
         (
             ["simulate", "sat", "--duration", "-5", "--out", "x.mcap"],
-            "scenario 'sat': parameter 'duration_s' must be in (0, 86400] s, got -5.0",
+            "--duration: must be in (0, 86400] s, got -5.0",
         ),
         (
             ["simulate", "boat", "--set", "uavs=2", "--out", "x.mcap"],
