@@ -20,9 +20,9 @@ import pytest
 
 from sat_replay.campaign.store import (
     KEY,
-    LOCK,
     CampaignLockedError,
     load_results,
+    lock_path,
     locked_store,
     part_files,
 )
@@ -51,7 +51,7 @@ def test_the_lock_refuses_a_second_holder_and_names_the_first(tmp_path: Path) ->
         """
     )
     with locked_store(out) as made:
-        assert made and (out / LOCK).exists()
+        assert made and lock_path(out).exists()
         other = subprocess.run(
             [sys.executable, "-c", probe], capture_output=True, text=True, timeout=60
         )
