@@ -127,10 +127,27 @@ def _exit_now(code: int | None) -> None:
 
 def _run(argv: list[str] | None) -> int | str | None:
     try:
-        app(args=argv, standalone_mode=True)
+        # not standalone: a usage error (an option typer cannot parse, an unknown command)
+        # comes here as an exception, to be one line like every other bad input
+        code = app(args=argv, standalone_mode=False)
     except SatReplayError as exc:
         print(f"sat-replay: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except typer.Abort:
+        print("sat-replay: aborted", file=sys.stderr)
+        return 1
+    except typer.TyperException as exc:  # typer's usage errors (its own click's)
+        return _usage_error(exc)
     except SystemExit as exc:
         return exc.code
-    return 0
+    return code if isinstance(code, int) else 0
+
+
+def _usage_error(exc: typer.TyperException) -> int:
+    message = " ".join(exc.format_message().split())  # one line
+    if not message:  # `sat-replay` alone: its help was printed
+        return int(getattr(exc, "exit_code", 2))
+    ctx = getattr(exc, "ctx", None)
+    where = ctx.command_path if ctx is not None else "sat-replay"
+    print(f"sat-replay: error: {message} (see `{where} --help`)", file=sys.stderr)
+    return int(getattr(exc, "exit_code", 2))

@@ -27,6 +27,7 @@ from sat_replay.log.reader import MissionReader
 from sat_replay.mission.loop import MissionLoop, MissionResult, PlannerPolicy
 from sat_replay.mission.recorder import McapSink
 from sat_replay.mission.run import prepare, prepare_planner, run_prepared
+from sat_replay.outputs import partial_path
 from sat_replay.provenance import file_sha256, software_versions
 from sat_replay.replay.contents import ContentFilter
 from sat_replay.replay.divergence import PlanDivergence, compare_plans, departs
@@ -82,8 +83,9 @@ class ReplaySink(McapSink):
         recorded: RecordedMission,
         horizon_s: float,
         threshold_m: float,
+        publish_to: Path | None = None,
     ) -> None:
-        super().__init__(path, config)
+        super().__init__(path, config, publish_to=publish_to)
         self.recorded_plans = recorded.plans
         self._plan_times = [p.t_s for p in recorded.plans]
         self._flown = _flown_by_uav(recorded)
@@ -277,7 +279,15 @@ def _open(
         )
     else:
         policy = PlannerPolicy.of(mission.planner, world.dt_s)
-    sink = ReplaySink(out_path, out_config, recorded, horizon_s, world.fov_radius_m)
+    # written to NAME.partial and renamed when finished (sat_replay.outputs), as a simulation
+    sink = ReplaySink(
+        partial_path(out_path),
+        out_config,
+        recorded,
+        horizon_s,
+        world.fov_radius_m,
+        publish_to=out_path,
+    )
     try:
         for event in log.events:
             sink.event(event)
@@ -292,8 +302,9 @@ def _open(
             policy=policy,
         )
         result = loop.run(on_progress)
+        sink.close(loop.end)
     finally:
-        sink.close()
+        sink.discard()  # after close: nothing; after a failure: the partial log removed
     return ReplayResult(
         "open", out_config, result, sink.divergences, sink.diverged_at_s, notes=log.notes
     )

@@ -117,6 +117,11 @@ CASES: list[tuple[str, str, str]] = [
     ("record-set-speed-negative", f"record {MCAP} --set speed_mps=-1", "speed_mps"),
     ("record-position-unknown", f"record {MCAP} --position ekf", "--position"),
     ("record-out-unwritable", f"record {MCAP.replace('r.mcap', '{ro}/r.mcap')}", "--out"),
+    # what typer itself cannot parse is one line too
+    ("typer-seed-not-an-integer", "simulate sat --seed abc --out {old}", "--seed"),
+    ("typer-unknown-option", SIM + " --bogus 1", "--bogus"),
+    ("typer-missing-argument", "simulate --out {old}", "scenario"),
+    ("typer-unknown-command", "fly sat --out {old}", "fly"),
 ]
 
 

@@ -146,3 +146,23 @@ def test_a_log_without_ids_replays_with_association(tmp_path: Path) -> None:
     tracks = messages(rec, [topics.TRACKS])
     assert any(m[2].tracks for m in tracks) and any(m[2].tentative for m in tracks)
     assert messages(out, [topics.TRACKS]) == tracks
+
+
+@pytest.mark.parametrize("mode", ["open", "closed"])
+def test_a_replay_that_fails_midway_leaves_the_older_output_as_it_was(
+    recorded: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, mode: str
+) -> None:
+    from sat_replay.mission.loop import MissionLoop
+    from sat_replay.outputs import partial_path
+
+    def fail_midway(self: MissionLoop, on_progress: object = None) -> None:
+        raise RuntimeError("a planner bug")
+
+    out = tmp_path / "replayed.mcap"
+    replay(recorded, "random", out, mode=mode)
+    before = out.read_bytes()
+    monkeypatch.setattr(MissionLoop, "run", fail_midway)
+    with pytest.raises(RuntimeError, match="a planner bug"):
+        replay(recorded, "random", out, mode=mode)
+    assert out.read_bytes() == before
+    assert not partial_path(out).exists()
