@@ -1,8 +1,8 @@
 """Benchmark: how fast a signal stops ``sat-replay simulate``, and how much of the mission the
 log loses, for each signal sent to the process or to its process group.
 
-``latency`` flies a 600 s mission (``--mission sat``: the ``sat`` scenario and planner, whose
-solves are the mPCTSP's branch-and-cut and the OCP's IPOPT; ``--mission tracking-ocp``: the
+``latency`` flies a 600 s mission (``--mission sat``: the ``sat`` scenario and the thesis's
+planner ``sat@1``, whose solves are the mPCTSP's branch-and-cut and the OCP's IPOPT; ``--mission tracking-ocp``: the
 ``tracking-ocp`` scenario and planner, an IPOPT solve per replan), sends the signal a random
 0-100 ms after a random one of the first eight solves started
 (``tests/support/solve_probe.py`` announces them), and times signal -> exit.
@@ -46,8 +46,13 @@ STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGKILL")
 TARGETS = ("process", "group", "all")
 
 
+PLANNER_OF = {"sat": "sat@1", "tracking-ocp": "tracking-ocp"}
+"""The planner of each mission: the thesis's ``sat``, whose solves the probe announces."""
+
+
 def mission_args(mission: str) -> list[str]:
-    return ["simulate", mission, "--planner", mission, "--duration", "600", "--seed", "1"]
+    planner = PLANNER_OF[mission]
+    return ["simulate", mission, "--planner", planner, "--duration", "600", "--seed", "1"]
 
 
 def start(folder: Path, code_root: Path | None, mission: str = "sat") -> tuple[ProbedRun, Path]:

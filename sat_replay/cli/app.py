@@ -55,6 +55,7 @@ COMMAND_MODULES: dict[str, str] = {
     "import": "import_commands",
     "info": "log_commands",
     "doctor": "log_commands",
+    "estimate-q": "estimate_commands",
     "recover": "log_commands",
     "planners": "planner_commands",
     "record": "record_commands",

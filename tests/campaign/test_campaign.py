@@ -294,6 +294,7 @@ def test_paired_gain_matches_a_hand_computation() -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("spread", ["std", "iqr"])
 def test_plot_writes_a_png(tmp_path: Path, spread: str) -> None:
+    (tmp_path / "img").mkdir()
     path = plot_campaign(synthetic_frame(), tmp_path / "img" / "fig.png", "area_x", (), spread)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(ParameterError, match="--spread"):

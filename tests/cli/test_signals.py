@@ -26,7 +26,8 @@ from tests.support.solve_probe import ProbedRun, read_progress
 
 pytestmark = pytest.mark.slow
 
-MISSION = ["simulate", "sat", "--planner", "sat", "--duration", "600", "--seed", "1", "--json"]
+MISSION = ["simulate", "sat", "--planner", "sat@1", "--duration", "600", "--seed", "1", "--json"]
+"""The thesis's ``sat``: the probe (tests/support/solve_probe.py) announces its solves."""
 BOUND_S = 60.0
 """How long a signalled command may take to end before the test fails (a safety net)."""
 

@@ -47,7 +47,9 @@ def _snapshot(tracks, uavs=None, t_s: float = 0.0) -> WorldSnapshot:
 def test_versions_are_installed_side_by_side() -> None:
     assert get("sat")[0].version.startswith("2.")
     assert get("sat@1")[0].version == "1.0.0"
-    assert get("sat@2")[1] is Sat2Planner
+    info, factory = get("sat@2")
+    assert isinstance(factory(factory.Params(), np.random.default_rng(0)), Sat2Planner)
+    assert (Sat2Planner.name, Sat2Planner.version) == (info.name, info.version)
 
 
 def test_one_uav_plan_records_every_stage_and_a_flyable_path() -> None:
