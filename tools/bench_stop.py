@@ -2,8 +2,9 @@
 log loses, for each signal sent to the process or to its process group.
 
 ``latency`` flies a 600 s mission (``--mission sat``: the ``sat`` scenario and the thesis's
-planner ``sat@1``, whose solves are the mPCTSP's branch-and-cut and the OCP's IPOPT; ``--mission tracking-ocp``: the
-``tracking-ocp`` scenario and planner, an IPOPT solve per replan), sends the signal a random
+planner ``sat@1``, whose solves are the mPCTSP's branch-and-cut and the OCP's IPOPT;
+``--mission tracking-ocp``: the ``tracking-ocp`` scenario and planner, an IPOPT solve per
+replan), sends the signal a random
 0-100 ms after a random one of the first eight solves started
 (``tests/support/solve_probe.py`` announces them), and times signal -> exit.
 ``loss`` sends each signal (SIGINT, SIGTERM, SIGHUP, SIGKILL) to the process, to its process
