@@ -45,6 +45,8 @@ from sat_replay.observers.wrap import Torus
 
 MAX_CLUSTER_TRACKS = 8
 _NOT_GATED = 1e12  # an assignment cost that no gated one reaches
+_ADJUGATE = np.array([3, 1, 2, 0])  # [[a, b], [c, d]]^-1 = [[d, -b], [-c, a]] / det
+_ADJUGATE_SIGN = np.array([1.0, -1.0, -1.0, 1.0])
 
 
 def gate_threshold(gate_probability: float) -> float:
@@ -76,13 +78,16 @@ def innovations(
     nu = z[None, :, :] - means_xy[:, None, :]
     if torus is not None:
         nu = torus.delta(nu)
+    return innovations_of(nu, position_covariances, r)
+
+
+def innovations_of(nu: np.ndarray, position_covariances: np.ndarray, r: np.ndarray) -> Innovations:
+    """:func:`innovations` from the differences nu (t, d, 2) already taken."""
     S = position_covariances + r
-    det = S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0]
-    s_inv = np.empty_like(S)
-    s_inv[:, 0, 0] = S[:, 1, 1] / det
-    s_inv[:, 1, 1] = S[:, 0, 0] / det
-    s_inv[:, 0, 1] = -S[:, 0, 1] / det
-    s_inv[:, 1, 0] = -S[:, 1, 0] / det
+    flat = S.reshape(-1, 4)  # (a, b, c, d) of [[a, b], [c, d]]
+    adjugate = flat[:, _ADJUGATE] * _ADJUGATE_SIGN  # (d, -b, -c, a)
+    det = flat[:, 0] * adjugate[:, 0] + flat[:, 1] * adjugate[:, 2]  # a d - b c
+    s_inv = (adjugate / det[:, None]).reshape(-1, 2, 2)
     d2 = np.einsum("tdi,tij,tdj->td", nu, s_inv, nu)
     return Innovations(nu, s_inv, d2, det)
 
@@ -93,11 +98,11 @@ def gnn(d2: np.ndarray, gamma: float) -> list[tuple[int, int]]:
     if n_tracks == 0 or n_detections == 0:
         return []
     gated = d2 <= gamma
-    t_rows, d_cols = np.nonzero(gated)
+    t_rows, d_cols = (index.tolist() for index in np.nonzero(gated))
     if len(t_rows) <= 1 or (
-        len(np.unique(t_rows)) == len(t_rows) and len(np.unique(d_cols)) == len(d_cols)
+        len(set(t_rows)) == len(t_rows) and len(set(d_cols)) == len(d_cols)
     ):  # no track or detection in two gates: the assignment is the gated pairs
-        return list(zip(t_rows.tolist(), d_cols.tolist(), strict=True))
+        return list(zip(t_rows, d_cols, strict=True))
     cost = np.full((n_tracks, n_detections + n_tracks), _NOT_GATED)
     cost[:, :n_detections] = np.where(gated, np.sqrt(np.where(gated, d2, 0.0)), _NOT_GATED)
     cost[np.arange(n_tracks), n_detections + np.arange(n_tracks)] = math.sqrt(gamma)

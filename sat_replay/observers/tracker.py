@@ -39,7 +39,7 @@ import numpy as np
 from sat_replay.observers.association import (
     gate_threshold,
     gnn,
-    innovations,
+    innovations_of,
     jpda_weights,
     likelihood_ratios,
 )
@@ -174,19 +174,31 @@ class TrackManager:
         bank = self.bank
         bank.step(t_s)
         if len(bank):
+            means = bank.means()
+            # One periodic difference for the innovations and the FOV test: detections and
+            # UAVs against every predicted position (t, d + k, 2).
+            offsets = np.concatenate([z, uav_xy])[None, :, :] - means[:, None, :2]
+            if self._torus is not None:
+                offsets = self._torus.delta(offsets)
+            to_uav = offsets[:, len(z) :]
+            # The FOV test on the predicted positions: an update moves only tracks it hits,
+            # and a hit track counts as scanned anyway.
+            in_fov = (np.einsum("tui,tui->tu", to_uav, to_uav) <= self._fov2).any(axis=1)
             hit = np.zeros(len(bank), dtype=bool)
             explained = np.zeros(len(z), dtype=bool)
             if len(z):
-                hit, explained = self._associate(z)
-            self._score(hit, self._in_fov(uav_xy) | hit)
+                hit, explained = self._associate(means, offsets[:, : len(z)], z)
+            self._score(hit, in_fov | hit)
             z = z[~explained]
         self._initiate(t_s, z)
 
-    def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Update the tracks from z; (hit per track, explained per detection)."""
+    def _associate(
+        self, means: np.ndarray, nu: np.ndarray, z: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Update the tracks (predicted ``means``, innovations ``nu``) from z; (hit per track,
+        explained per detection)."""
         bank = self.bank
-        means, covs = bank.means(), bank.covariances()
-        inn = innovations(means[:, :2], covs[:, :2, :2], self._r, z, self._torus)
+        inn = innovations_of(nu, bank.covariances()[:, :2, :2], self._r)
         ids = bank.target_ids
         if self.settings.association == "gnn":
             hit = np.zeros(len(means), dtype=bool)
@@ -215,20 +227,14 @@ class TrackManager:
             bank.update_pda([ids[t] for t in rows], nu_mean, second, beta[:, 0])
         return hit, explained
 
-    def _in_fov(self, uav_xy: np.ndarray) -> np.ndarray:
-        positions = self.bank.means()[:, :2]
-        d = positions[None, :, :] - uav_xy[:, None, :]
-        if self._torus is not None:
-            d = self._torus.delta(d)
-        return (np.einsum("uti,uti->ut", d, d) <= self._fov2).any(axis=0)
-
     def _score(self, hit: np.ndarray, scanned: np.ndarray) -> None:
         """M-of-N confirmation and deletion (module notes)."""
         s, b = self.settings, self._book
-        b.window = np.where(scanned, ((b.window << 1) | hit) & self._window_mask, b.window)
-        b.scanned = b.scanned + scanned
-        b.misses = np.where(hit, 0, b.misses + (scanned & ~hit))
-        b.confirmed = b.confirmed | (np.bitwise_count(b.window) >= s.confirm_hits)
+        if scanned.any():  # else (no hit either) the windows and counts stay as they are
+            b.window = np.where(scanned, ((b.window << 1) | hit) & self._window_mask, b.window)
+            b.scanned = b.scanned + scanned
+            b.misses = np.where(hit, 0, b.misses + (scanned & ~hit))
+            b.confirmed = b.confirmed | (np.bitwise_count(b.window) >= s.confirm_hits)
         tentative_dead = ~b.confirmed & (
             (b.scanned >= s.confirm_window) | (self.bank.ages_s() > s.tentative_max_age_s)
         )
