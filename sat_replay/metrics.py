@@ -1,10 +1,10 @@
 """Mission metrics: the score H (5.35) and the mean position uncertainty tr(P_pos) (Fig. 3.6).
 
-H counts, at each sample, the objects whose estimate error is inside the FOV radius; an object
-never detected (no track) counts 0 (5.35; ERRATA). Samples are the times at which both truth and
-tracks are known: every estimate time of the mission (1 Hz by default, ``estimate_rate_hz``; set
-it to 1/dt for the thesis's every-step count). The error uses the periodic distance when the
-area wraps (5.7.1).
+H counts, at each sample, the objects whose estimate error is inside the FOV radius; an object never
+detected (no track) counts 0 (5.35; docs/thesis-notes.md). Samples are the times at which both truth
+and tracks are known: every estimate time of the mission (1 Hz by default, ``estimate_rate_hz``; set
+it to 1/dt for the thesis's every-step count). The error uses the periodic distance when the area
+wraps (5.7.1).
 """
 
 from __future__ import annotations

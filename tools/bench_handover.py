@@ -1,12 +1,11 @@
 """Benchmark: what the recorder's handover costs the simulation process itself, in CPU time.
 
-Runs the 1800 s ``sat`` mission with ``lawnmower`` unrecorded, and with the background
-recorder's handover alone (:class:`~sat_replay.mission.recorder_process.RecordBatcher`:
-records built as tuples, each 10 s batch pickled, then dropped; no child, no file),
-interleaved, and compares the process's CPU time. This is the part of the recording overhead
-that the simulation's own code decides. The rest of what ``tools/bench_sim.py`` measures is
-running a second process beside it (docs/benchmarks.md). Two runs in a row gave 3.9 % and
-4.5 %. Use this benchmark to judge a change to the handover: instruction counts
+Runs the 1800 s ``sat`` mission with ``lawnmower`` unrecorded, and with the background recorder's
+handover alone (:class:`~sat_replay.mission.recorder_process.RecordBatcher`: records built as
+tuples, each 10 s batch pickled, then dropped; no child, no file), interleaved, and compares the
+process's CPU time. This is the part of the recording overhead that the simulation's own code
+decides. The rest of what ``tools/bench_sim.py`` measures is running a second process beside it
+(docs/benchmarks.md). Use this benchmark to judge a change to the handover: instruction counts
 (``tools/bench_recording_cost.py``) have pointed the wrong way for one. Prints one JSON object.
 
     .venv/bin/python -m tools.bench_handover [--repeat 7] [--duration 1800]

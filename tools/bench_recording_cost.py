@@ -6,10 +6,10 @@ in the recording overhead cannot be seen in it. Instruction counts can: this run
 mission with ``lawnmower`` once unrecorded and once recorded, each under ``valgrind
 --tool=callgrind`` with collection switched on only around :func:`run_prepared` (a tiny C shim
 issues callgrind's client requests), and counts the simulation process's instructions; the
-recorder child's are not the simulation's. The same code gives the same count to within
-0.1-1.3 M of ~700 M (200 s mission; presumably hash randomisation, which differs per process).
-Instructions are a guide, not the cost: packing records with ``struct`` cut them by 13 % and
-made the simulation's CPU time with the handover grow (docs/benchmarks.md, session 4).
+recorder child's are not the simulation's. The same code gives nearly the same count from run
+to run (hash randomisation differs per process; docs/benchmarks.md gives the spread).
+Instructions are a guide, not the cost: a change can cut them and still make the simulation's
+CPU time grow (docs/benchmarks.md).
 Needs valgrind and a C compiler; a warm-up mission first, so that first-use imports are not
 counted. Prints one JSON object.
 

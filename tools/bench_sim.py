@@ -7,8 +7,8 @@ The recorded line gives the recorder child's CPU time too. The overhead line als
 busy process on the other core does to an unrecorded run on this host at the time
 (``other_core_busy_slowdown``, from a third run per round beside a spinning process): on a
 virtual machine whose two cores share a physical one, the child's work slows the simulation
-by that much while it runs, so the figure says how to read the overhead (it was 0-3 % and
-11-15 % on the same machine within an hour, docs/benchmarks.md). ``--no-probe`` skips it.
+by that much while it runs, so the figure says how to read the overhead (it moves by several
+per cent within an hour on the development machine: docs/benchmarks.md). ``--no-probe`` skips it.
 
 ``--planner sat`` flies the SaT planner instead (a plan every 40 s, the mission
 ``tools/bench_log.py`` writes): its solves, not the simulation, take most of the run.

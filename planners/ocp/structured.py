@@ -129,8 +129,8 @@ def stage_stepper(
 ) -> Callable[[np.ndarray, float, float, np.ndarray, float], np.ndarray]:
     """x(t0 + h) from x(t0) under a constant turn rate u: one compiled RK4 step, as a plain
     function of numpy values for rollouts, which call it once per interval. It goes through
-    CasADi's buffer interface: a call then costs microseconds instead of the ~0.4 ms of
-    converting numpy arguments."""
+    CasADi's buffer interface, which skips converting the numpy arguments: that conversion
+    costs far more than the step itself."""
     value = stage_functions(model, 1, True).value
     scale = state_scale(model)
     v = np.zeros(model.n_x + 1)

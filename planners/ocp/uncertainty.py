@@ -17,13 +17,13 @@ Sym = TypeVar("Sym", ca.SX, ca.MX)
 
 
 def estimate_position(xi0: Sym, v: Sym, t_s: Sym) -> Sym:
-    """xi_hat_i(t) = xi_hat_{i,0} + v_i t  (4.5d, as ERRATA.md reads it: a position, not a
-    derivative). ``xi0`` and ``v`` are (n, 2) in m and m/s; returns (n, 2)."""
+    """xi_hat_i(t) = xi_hat_{i,0} + v_i t  (4.5d, read as a position, not a derivative:
+    docs/thesis-notes.md). ``xi0`` and ``v`` are (n, 2) in m and m/s; returns (n, 2)."""
     return xi0 + t_s * v
 
 
 def squared_distance(xy: Sym, points: Sym) -> Sym:
-    """d_i = ||z - xi_hat_i||^2, the *squared* UAV-to-point distance in m^2  (4.5c, ERRATA)."""
+    """d_i = ||z - xi_hat_i||^2, the *squared* UAV-to-point distance in m^2  (4.5c)."""
     return (xy[0] - points[:, 0]) ** 2 + (xy[1] - points[:, 1]) ** 2
 
 
@@ -58,7 +58,8 @@ def tracking_uncertainty_rhs(
 def attraction_rhs(p: Sym, xy: Sym, nodes: Sym, k0_per_m2: Sym) -> Sym:
     """p_dot_i = -exp(-k0 d_i^2) p_i  (5.7) with q = 0, as (5.29) uses it for the OCP nodes.
 
-    Here d_i is the plain distance, so the exponent holds the squared distance (ERRATA.md).
+    Here d_i is the plain distance, so the exponent holds the squared distance
+    (docs/thesis-notes.md, (5.7)).
     With q = 0 the neighbour term g_i drops out, so p_i decays from p0 = 1 toward 0 and stays
     in (0, 1]. ``nodes`` is (n, 2) in m.
     """

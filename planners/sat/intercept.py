@@ -1,8 +1,8 @@
 """The intercept of a moving node by the UAV flying straight at constant speed (5.27).
 
-The printed (5.27) is garbled (ERRATA.md); derived here. The UAV is at p_k at time t_k and flies
-a straight line at speed U; the node moves as s(t) = s0 + v t (s0 its position at the planning
-time t = 0, v its velocity; a cell node has v = 0). With w = s0 + v t_k - p_k and
+The printed (5.27) is garbled (docs/thesis-notes.md); derived here. The UAV is at p_k at time t_k
+and flies a straight line at speed U; the node moves as s(t) = s0 + v t (s0 its position at the
+planning time t = 0, v its velocity; a cell node has v = 0). With w = s0 + v t_k - p_k and
 tau = t_{k+1} - t_k, meeting means |w + v tau| = U tau, i.e.
 
     (U^2 - |v|^2) tau^2 - 2 (w . v) tau - |w|^2 = 0,                                  (5.27a)

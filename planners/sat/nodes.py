@@ -1,11 +1,11 @@
 """The nodes of the SaT planner (5.6.1): object nodes from Theorem 1, cell nodes from the map.
 
-An object node is a tracked object placed where its estimate will be when its necessary
-visitation period at probability p_ideal runs out: with estimate s and velocity v now and
-t_ideal = t_nvp(P, p_ideal) (Theorem 1, (5.12)-(5.13)), the node sits at s + t_ideal v (the
-5.6.1 example "(400, 500) x 100[1, 1] = (500, 600)" read as (400, 500) + 100 [1, 1], ERRATA.md).
-On a periodic area (5.7.1) that point is mapped back into the area; otherwise it is clipped
-onto the area. A cell node is a cell centre of the probability map with prize p_i (5.7).
+An object node is a tracked object placed where its estimate will be when its necessary visitation
+period at probability p_ideal runs out: with estimate s and velocity v now and
+t_ideal = t_nvp(P, p_ideal) (Theorem 1, (5.12)-(5.13)), the node sits at s + t_ideal v (the 5.6.1
+example "(400, 500) x 100[1, 1] = (500, 600)" read as (400, 500) + 100 [1, 1], thesis-notes.md).
+On a periodic area (5.7.1) that point is mapped back into the area; otherwise it is clipped onto
+the area. A cell node is a cell centre of the probability map with prize p_i (5.7).
 
 p_ideal = min(0.85, 1 - mean_i p_i)   (5.32)
 

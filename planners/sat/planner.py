@@ -185,7 +185,7 @@ class SatPlanner:
         run = _Run(path=[(uav.x_m, uav.y_m)])
         try:
             self._pipeline(snapshot, uav, deadline, run)
-        except Exception as exc:  # a bug in a stage must not end the mission (DESIGN.md)
+        except Exception as exc:  # a stage's bug must not end the mission: docs/architecture.md
             run.fail(run.current, f"unexpected {type(exc).__name__}: {exc}")
         return run
 

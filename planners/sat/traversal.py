@@ -1,11 +1,11 @@
 """The cycle traversal of 5.6.3: which node to fly to first, and in which direction.
 
-A traversal starts at one node of the mPCTSP cycle and follows it in one direction; the cycle
-of n_cycle nodes has 2 n_cycle of them. Each is timed by the intercept recursion (5.27)
-(:mod:`planners.sat.intercept`): the UAV flies straight at speed U from its position to each
-element in turn, meeting a moving object node where its estimate will be (t_0 = 0, p_0 the UAV
-position). The traversal is chosen lexicographically (ERRATA.md: minimise c1, among ties c2,
-among ties c3):
+A traversal starts at one node of the mPCTSP cycle and follows it in one direction; the cycle of
+n_cycle nodes has 2 n_cycle of them. Each is timed by the intercept recursion (5.27)
+(:mod:`planners.sat.intercept`): the UAV flies straight at speed U from its position to each element
+in turn, meeting a moving object node where its estimate will be (t_0 = 0, p_0 the UAV position).
+The traversal is chosen lexicographically (docs/thesis-notes.md: minimise c1, among ties c2, among
+ties c3):
 
     c1 = max(0, |dpsi_1| - pi/2)^2                                             (5.26a)
     c2 = max(0, |dpsi_2| - pi/2)^2                                             (5.26b)

@@ -1,12 +1,12 @@
 """The target visitation MILP of 3.5: which UAV visits which iceberg, in which order.
 
 Nodes 0..n_uav-1 are the UAVs, then the icebergs. Binary y(i, j) for every arc i -> j into an
-iceberg (arcs into a UAV node are not allowed: paths are open and start at their UAV; ERRATA),
-integer t(i) the position of node i in its UAV's sequence.
+iceberg (arcs into a UAV node are not allowed: paths are open and start at their UAV; (3.18) in
+docs/thesis-notes.md), integer t(i) the position of node i in its UAV's sequence.
 
     (3.14)  sum_i y(i, j) <= 1,  sum_j y(i, j) <= 1
     (3.15)  sum_ij y(i, j) = N - n_uav
-    (3.16)  1 <= t(i) <= N            for every node (ERRATA: not only the UAVs)
+    (3.16)  1 <= t(i) <= N            for every node (not only the UAVs: thesis-notes)
     (3.17)  t(i) = 1                  for the UAVs
     (3.18)  t(j) >= t(i) + 1 - N (1 - y(i, j))   for all i != j   (MTZ)
     (3.19)  min -(1 - tau) F1 + tau F2,  F1 = sum_i sigma(i) (N - t(i)),  F2 = mu sum y d
@@ -151,7 +151,7 @@ def solve_visitation(
 
 
 def _mtz_model(problem: VisitationProblem, d: np.ndarray, mu: float):
-    """(3.14)-(3.19) as printed, with the ERRATA's readings."""
+    """(3.14)-(3.19) as printed, with the readings of docs/thesis-notes.md."""
     n_uav, n_ice = problem.n_uav, problem.n_ice
     n = n_uav + n_ice
     tau = problem.tau

@@ -120,7 +120,7 @@ class Encoder:
         """The bytes of ``obj`` on a topic of ``kind`` (type checked by the caller)."""
         return _ENCODERS[kind](self, obj)
 
-    # Frequent messages go through sat_replay.log.wire (struct-built wire format, 2-5x faster).
+    # Frequent messages go through sat_replay.log.wire (the wire format built with struct).
 
     def uav_state(self, s: UavState) -> bytes:
         return wire.uav_state(

@@ -1,10 +1,10 @@
 """A lean MCAP writer for field recording: chunked, zstd, indexed, flushed chunk by chunk.
 
-Why not ``mcap.writer.Writer``: it costs ~9 µs per message here (a record builder per field),
-twice the whole per-message budget of the simulator, and it does not hand finished chunks to the
-operating system. This writer appends message records to a ``bytearray`` with one
-``struct.pack`` (~1 µs) and writes every other record with the ``mcap.records`` classes, so the
-file layout is exactly the library's.
+Why not ``mcap.writer.Writer``: it builds a record object per field, which costs several times
+this writer's CPU time on a mission's messages (docs/benchmarks.md) where recording has 5 % of a
+simulation to spend, and it does not hand finished chunks to the operating system. This writer
+appends message records to a ``bytearray`` with one ``struct.pack`` and writes every other record
+with the ``mcap.records`` classes, so the file layout is exactly the library's.
 
 Layout of a file written here::
 

@@ -1,14 +1,14 @@
 """Fast protobuf encoders for the messages written every step or second (UAV state and fix,
 detections, truth, tracks, grids, NVP windows).
 
-Building these through the protobuf API costs 2-17 µs a message here (``add()`` of a repeated
-sub-message alone ~1.7 µs); at 10 Hz per topic that would exceed the writer's budget of 5 % of a
-simulation. These functions write the same messages straight in the protobuf wire format with
-``struct``: every field present (proto3 parsers accept explicit default values; the decoded
-message equals the one the API would build; doubles keep their exact bits, -0.0 included). The
-field numbers and types come from the generated descriptors at import time, and an
-import-time check refuses a schema whose field types changed, so these cannot silently drift
-from the ``.proto`` files. tests/log/test_convert.py checks each against the protobuf API.
+Building these through the protobuf API (``add()`` of a repeated sub-message per element) costs
+about twice the CPU time (docs/benchmarks.md); at 10 Hz per topic that would exceed the writer's
+budget of 5 % of a simulation. These functions write the same messages straight in the protobuf wire
+format with ``struct``: every field present (proto3 parsers accept explicit default values; the
+decoded message equals the one the API would build; doubles keep their exact bits, -0.0 included).
+The field numbers and types come from the generated descriptors at import time, and an import-time
+check refuses a schema whose field types changed, so these cannot silently drift from the ``.proto``
+files. tests/log/test_convert.py checks each against the protobuf API.
 """
 
 from __future__ import annotations

@@ -8,10 +8,10 @@ Chunking and flushing: a chunk is finished when its uncompressed records reach
 ``chunk_size_bytes`` (256 KiB by default) or its messages span ``chunk_span_s`` of mission time
 (10 s by default), whichever comes first, and goes to the OS at once. A field recorder that dies
 loses at most the chunk in progress, i.e. at most 10 s of data; 256 KiB keeps zstd at a good
-ratio (a mission is ~4 MB compressed) while a chunk is decompressed in ~1 ms when a viewer
+ratio (a mission is ~4 MB compressed) while a chunk stays small to decompress when a viewer
 seeks. Chunks are cut on mission time, not wall-clock time, so the same run gives the same file.
 ``fsync=True`` also forces every chunk to the disk (survives power loss, not just a killed
-process), for a few ms per chunk.
+process), at the cost of a disk flush per chunk.
 """
 
 from __future__ import annotations

@@ -198,7 +198,7 @@ class MissionLoop:
         start = time.perf_counter()
         try:
             plan = planner.plan(snapshot)
-        except Exception as exc:  # a plug-in's failure must not end the mission (DESIGN.md)
+        except Exception as exc:  # a failing plug-in does not end the mission (architecture.md)
             plan = self._fallback_plan(data.t_s, f"{type(exc).__name__}: {exc}")
             self._emit(Event(data.t_s, "planner_failed", plan.stats.message, "error"))
         wall = time.perf_counter() - start

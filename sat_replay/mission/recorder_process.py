@@ -1,13 +1,13 @@
 """Recording on the second core: the MCAP sink's encoding, compression and writing run in a
 child process, so a simulation pays only for handing its records over.
 
-Encoding a mission's ~60 000 messages costs ~0.6 s of CPU in Python, a quarter of an 1800 s
-simulation; done here in a forked child (like a ROS bag recorder, a process of its own), the
-simulation's wall time grows by a few per cent (docs/benchmarks.md). The parent keeps each
-record as a plain tuple and sends a batch through a pipe every 10 s of mission (a chunk's span)
+Encoding a mission's ~60 000 messages in Python costs about a quarter of the CPU time of an 1800 s
+simulation (docs/benchmarks.md); done here in a forked child (like a ROS bag recorder, a process of
+its own), the simulation's wall time grows by a few per cent (docs/benchmarks.md). The parent keeps
+each record as a plain tuple and sends a batch through a pipe every 10 s of mission (a chunk's span)
 or every ``batch`` records; the child writes them in the order sent, with the same
-:class:`MissionWriter` calls as :class:`McapSink`, so the log holds the same messages in the
-same order (tests/test_recorder_process.py).
+:class:`MissionWriter` calls as :class:`McapSink`, so the log holds the same messages in the same
+order (tests/test_recorder_process.py).
 
 The pipe carries pickles made by this process for its own child, never anything read from a
 log; a live link's raw packets cross it as ``bytes`` values, data the child writes as they

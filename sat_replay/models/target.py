@@ -1,8 +1,8 @@
 """Near-constant-velocity targets (1.1)/(5.1), discretised as the thesis does.
 
-The true state xi = (x, y, vx, vy) moves as xi_{k+1} = A xi_k + w_k with
-A = [[I, dt I], [0, I]] (5.4a) and w_k ~ N(0, dt * Q) (5.4b, Q_k = dt Q as in (5.11) and ERRATA),
-Q being the continuous process noise of (5.1).
+The true state xi = (x, y, vx, vy) moves as xi_{k+1} = A xi_k + w_k with A = [[I, dt I], [0, I]]
+(5.4a) and w_k ~ N(0, dt * Q) (5.4b, Q_k = dt Q as in (5.11), docs/thesis-notes.md), Q being the
+continuous process noise of (5.1).
 """
 
 from __future__ import annotations

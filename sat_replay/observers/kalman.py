@@ -9,9 +9,9 @@ A target's filter starts at its first detection y_0 with zero velocity (5.4a) an
 
     P_0 = [[R, v_R dt R], [v_R dt R, v_R I]],   v_R = (v_max - v_min) / 2     (5.4b)
 
-(v_R enters the velocity block as printed, although a variance would be v_R^2; ERRATA.md keeps
-the printed form). Every step predicts all filters (5.4); only targets detected in the step are
-updated (5.5), i.e. mu_k = 1 exactly for the targets in the step's detections (5.3).
+(v_R enters the velocity block as printed, although a variance would be v_R^2; docs/thesis-notes.md
+keeps the printed form). Every step predicts all filters (5.4); only targets detected in the step
+are updated (5.5), i.e. mu_k = 1 exactly for the targets in the step's detections (5.3).
 
 The filters are stored as one (m, 4) mean array and one (m, 4, 4) covariance array, rows in
 increasing target id, so that a step costs a handful of numpy calls whatever m is.

@@ -6,7 +6,7 @@ in n (5.15)-(5.17); the NVP is the time at which the larger of the two reaches
 sigma^2 = FOV_radius^2 / chi2_2(p) (5.22), the variance at which a zero-mean isotropic Gaussian
 error lies inside the FOV with probability p.
 
-Reading notes (ERRATA.md, chapter 5):
+Reading notes (docs/thesis-notes.md, chapter 5):
 
 * the q_ij of Theorem 1 are entries of Q_k = dt Q, Q being the continuous process noise of (5.1);
 * (5.15) prints "(n dt) sigma_33"; the recursion gives (n dt)^2 sigma_33, as in (5.16);
@@ -53,7 +53,7 @@ _RESIDUAL_RTOL = 1e-9
 
 
 def position_variance_threshold_m2(fov_radius_m: float, probability: float) -> float:
-    """sigma^2_pos = FOV_radius^2 / chi2_2(p) (5.22, with the ERRATA's squared radius), in m^2.
+    """sigma^2_pos = FOV_radius^2 / chi2_2(p) (5.22, the radius squared), in m^2.
 
     ``probability`` is p in (0, 1); chi2_2(p) is the p-quantile of the chi-square distribution
     with two degrees of freedom (5.99 for p = 0.95).

@@ -1,9 +1,9 @@
 """``boat``: a boat crossing an iceberg field with 3 (or 1) UAVs, Table 3.2 (3.6).
 
-Ten icebergs with x0, y0 uniform in [0, 1500] m and velocities uniform in [-3, 3] m/s, known at
-the start (3.6: "we know the position and velocity of the 10 icebergs"), so tracks start at the
-truth with P0 = Q (3.7; ERRATA). UAVs launch from the boat at (1500, 0) with headings 0, pi/2,
-pi; 22 m/s, minimum turn radius 105 m, FOV 150 m; measurements at 2 Hz; T = 200 s; the planner
+Ten icebergs with x0, y0 uniform in [0, 1500] m and velocities uniform in [-3, 3] m/s, known at the
+start (3.6: "we know the position and velocity of the 10 icebergs"), so tracks start at the truth
+with P0 = Q (3.7; docs/thesis-notes.md). UAVs launch from the boat at (1500, 0) with headings 0,
+pi/2, pi; 22 m/s, minimum turn radius 105 m, FOV 150 m; measurements at 2 Hz; T = 200 s; the planner
 replans every 5 s.
 
 Choice: Table 3.2 gives Q in m^2/s units, so it is taken as the continuous process noise of

@@ -1,9 +1,9 @@
 """``ny-alesund``: the field trial of 3.7.2 in simulation (Table 3.3).
 
-Four simulated (stationary) icebergs with random initial uncertainty (Table 3.3's values), a
-fifth added 100 s after the start with uncertainty 0 (text of 3.7.2; ERRATA); each uncertainty
-sigma = tr(P_pos) (3.11) grows 1 m^2/s; the UAV loiters 30 s at each visit and the planner
-replans at each loiter (event-based).
+Four simulated (stationary) icebergs with random initial uncertainty (Table 3.3's values), a fifth
+added 100 s after the start with uncertainty 0 (text of 3.7.2; docs/thesis-notes.md); each
+uncertainty sigma = tr(P_pos) (3.11) grows 1 m^2/s; the UAV loiters 30 s at each visit and the
+planner replans at each loiter (event-based).
 
 Choices: the growth of 1 m^2/s is produced by the Kalman bank itself with a filter process
 noise of 0.5 m^2/s on each position axis and none on velocity, so visits (detections while

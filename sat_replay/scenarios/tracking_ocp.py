@@ -1,9 +1,9 @@
 """``tracking-ocp``: the chapter 4 tracking case, Table 4.1.
 
 One UAV from z0 = (0, -500, pi/2) at 22 m/s with u_max = g/U tan(25 deg) (about 0.208 rad/s, the
-105.8 m turn radius of Table 5.1; ERRATA); N icebergs with xi0 uniform in [-500, 500] m,
-v uniform in [-0.2, 0.2] m/s, initial uncertainty p0 uniform in [100, 300] m^2, q0 = 1 m^2,
-r = 5e3 m^2, k0 = 3.3e-5; the area is +-500 m.
+105.8 m turn radius of Table 5.1; docs/thesis-notes.md); N icebergs with xi0 uniform in
+[-500, 500] m, v uniform in [-0.2, 0.2] m/s, initial uncertainty p0 uniform in [100, 300] m^2,
+q0 = 1 m^2, r = 5e3 m^2, k0 = 3.3e-5; the area is +-500 m.
 
 Choices: the icebergs' truth follows (4.6a), a position random walk of density q0 per axis on top
 of the constant drift, and the tracks start at the truth plus an N(0, p0 I) error with covariance

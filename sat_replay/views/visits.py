@@ -9,7 +9,7 @@ For each UAV of a plan, in this order of preference:
    waypoints add their ``loiter_s``. Time = distance / UAV speed.
 2. only a visiting ``order`` (target ids): the UAV intercepts each target's estimate in turn,
    the estimate moving with its velocity from the plan time (the intercept derived for (5.27),
-   see ERRATA), in straight lines at the UAV speed.
+   see docs/thesis-notes.md), in straight lines at the UAV speed.
 
 Both ignore the turn radius (a Dubins detour adds a few seconds per turn), so a planned visit
 close to the deadline is a warning rather than proof of a miss.
@@ -30,9 +30,9 @@ Vec2 = tuple[float, float]
 def intercept_time_s(
     uav_xy_m: Vec2, target_xy_m: Vec2, target_v_mps: Vec2, speed_mps: float
 ) -> float:
-    """Smallest tau >= 0 with |s0 + v tau - p| = U tau: a UAV at p flying at U meets a target
-    at s0 moving with v. From w = s0 - p: (U^2 - |v|^2) tau^2 - 2 (w.v) tau - |w|^2 = 0 (the
-    quadratic of ERRATA (5.27) with t_k = 0). inf when the target outruns the UAV."""
+    """Smallest tau >= 0 with |s0 + v tau - p| = U tau: a UAV at p flying at U meets a target at s0
+    moving with v. From w = s0 - p: (U^2 - |v|^2) tau^2 - 2 (w.v) tau - |w|^2 = 0 (the quadratic of
+    (5.27) in docs/thesis-notes.md, with t_k = 0). inf when the target outruns the UAV."""
     wx, wy = target_xy_m[0] - uav_xy_m[0], target_xy_m[1] - uav_xy_m[1]
     vx, vy = target_v_mps
     a = speed_mps * speed_mps - (vx * vx + vy * vy)

@@ -92,8 +92,9 @@ def process_noises(draw: st.DrawFn) -> np.ndarray:
     return scale * (L @ L.T + 0.05 * np.eye(4))
 
 
-def test_table_5_1_example_reproduces_errata_value() -> None:
-    # ERRATA: Table 5.1's Q, R, dt, FOV 200 m, p = 0.85, a filter observing for 20 s.
+def test_table_5_1_example_gives_documented_nvp() -> None:
+    # Theorem 1 as checked in docs/thesis-notes.md: Table 5.1's Q, R, dt, FOV 200 m, p = 0.85,
+    # a filter observing for 20 s.
     t_nvp = necessary_visitation_period(table_covariance(), Q_TABLE, DT_TABLE, FOV_TABLE, P_TABLE)
     assert t_nvp == pytest.approx(180.6, abs=0.05)
     threshold = FOV_TABLE**2 / chi2.ppf(P_TABLE, 2)
@@ -292,7 +293,8 @@ def test_vectorised_equals_scalar() -> None:
 
 
 def test_threshold_is_fov_squared_over_chi2_quantile() -> None:
-    # (5.22) with the ERRATA's squared radius; chi2_2(0.95) = 5.99 as in the thesis's example.
+    # (5.22) with the squared radius (docs/thesis-notes.md); chi2_2(0.95) = 5.99 as in the
+    # thesis's example.
     assert position_variance_threshold_m2(200.0, 0.95) == pytest.approx(200.0**2 / 5.991, rel=1e-4)
     for p in (0.1, 0.5, 0.85, 0.999):
         # chi-square with 2 degrees of freedom: quantile -2 ln(1 - p)

@@ -1,10 +1,9 @@
 """Exact solution of the mPCTSP (5.24)-(5.25) by branch-and-cut on one warm LP.
 
 Why not the thesis's loop (solve the MILP, add the subtour constraints its integer solution
-violates, solve again): with HiGHS that takes 5-25 s for 5 objects and 80 cells (issue 6), and
-HiGHS's MIP run on the model with this module's root cuts still took 10-36 s of CPU here. HiGHS
-1.16 has no usable lazy-constraint callback either (see :mod:`planners.lp.model`), so the search
-is done here:
+violates, solve again), or HiGHS's own MIP search on the model with this module's root cuts: with
+5 objects and 80 cells both take many seconds a solve (docs/benchmarks.md), and HiGHS 1.16 has no
+usable lazy-constraint callback (see :mod:`planners.lp.model`), so the search is done here:
 
 1. an incumbent from the heuristics (:mod:`planners.routing.pctsp.heuristics`): the best of a fresh
    greedy construction and the previous replan's cycle repaired (the warm start), improved by

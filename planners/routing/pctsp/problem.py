@@ -1,6 +1,6 @@
 """The modified prize-collecting TSP (mPCTSP) of 5.6.2: the problem and its builders.
 
-Undirected, one binary y_e per edge e = {i, j} (ERRATA.md, (5.24)):
+Undirected, one binary y_e per edge e = {i, j} ((5.24), read as in docs/thesis-notes.md):
 
     max  sum_i p_i x_i                                      over the cell nodes   (5.24a)
     s.t. sum_e d_e y_e <= d_max                                                   (5.24b)
@@ -18,9 +18,9 @@ fixed) with optional cell nodes, some edges possibly *locked* (y_e = 1 fixed):
 * ``cycle_problem`` (two or more objects, (5.24)): the cycle through the object nodes. With
   exactly two objects the edge between them may be used twice (y <= 2): the cycle "there and
   back", which (5.33)'s d_max = d_tsp presumes is feasible.
-* ``path_problem`` with an end node (one object, (5.25); ERRATA: a path from the UAV, node 1, to
-  the object, node n): a zero-cost dummy node D with the edges {UAV, D} and {D, object} locked
-  closes the path into a cycle, so the degree and subtour constraints are those of (5.24).
+* ``path_problem`` with an end node (one object, (5.25), docs/thesis-notes.md: a path from the UAV,
+  node 1, to the object, node n): a zero-cost dummy node D with the edges {UAV, D} and {D, object}
+  locked closes the path into a cycle, so the degree and subtour constraints are those of (5.24).
 * ``path_problem`` without an end (no object tracked, pure search; the thesis does not treat
   it): an open path from the UAV ending anywhere, d_max set by the caller (the planner uses the
   UAV's speed times a search horizon). D is joined to every cell at zero cost and {UAV, D} is

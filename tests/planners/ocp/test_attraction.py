@@ -54,7 +54,7 @@ def test_attraction_states_and_objective_match_an_ode_solver() -> None:
         k = min(int(t / h), len(sol.u_rps) - 1)
         u = sol.u_rps[k]
         x, yy, psi = y[:3]
-        d2 = (x - NODES[:, 0]) ** 2 + (yy - NODES[:, 1]) ** 2  # d_i^2 (ERRATA 5.7)
+        d2 = (x - NODES[:, 0]) ** 2 + (yy - NODES[:, 1]) ** 2  # d_i^2 (5.7), docs/thesis-notes.md
         p = y[3:6]
         p_dot = -np.exp(-K0 * d2) * p  # (5.7), q = 0
         cost = MU * np.sum(p**2) + u**2  # (5.29a)

@@ -60,7 +60,7 @@ def test_object_node_sits_at_position_plus_t_ideal_velocity(p_ideal: float) -> N
     assert node.t_ideal_s == pytest.approx(
         _nvp_by_recursion(track.covariance_matrix, p_ideal), abs=DT
     )
-    # 5.6.1's example read as (400, 500) + t_ideal [1, 1] (ERRATA.md)
+    # 5.6.1's example read as (400, 500) + t_ideal [1, 1] (docs/thesis-notes.md)
     np.testing.assert_allclose(node.ideal_m, [400.0 + node.t_ideal_s, 500.0 + node.t_ideal_s])
 
 
