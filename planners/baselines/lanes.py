@@ -1,12 +1,20 @@
-"""Lane geometry shared by the patrol base cases (5.7.2): parallel lanes along x, spaced two FOV
-radii apart so the sensor's swaths just touch, inset by one FOV radius from the area's edges."""
+"""The patrol base cases (5.7.2) along parallel lanes: their geometry and their planner.
+
+Lanes run along x, spaced two FOV radii apart so the sensor's swaths just touch, inset by one FOV
+radius from the area's edges. A patrol ignores every estimate: it plans one closed circuit of
+lanes once, and each UAV flies it from its nearest point."""
 
 from __future__ import annotations
 
 import math
 import time
 from collections.abc import Sequence
+from typing import Any, ClassVar
 
+import numpy as np
+
+from planners.base import LazyFactory
+from planners.baselines.params import LanesParams
 from sat_replay.types import Area, Plan, SolverStats, UavPlan, UavState, Waypoint, WorldSnapshot
 
 
@@ -49,3 +57,37 @@ def circuit_plan(
         uavs,
         SolverStats("heuristic", wall_s=time.perf_counter() - started),
     )
+
+
+class LanePatrolPlanner:
+    """A patrol along lanes, planned once. A subclass is declared with its entry point's
+    ``factory`` (its name, version and description come from there), its ``Params`` and its
+    ``circuit`` of the area."""
+
+    name: ClassVar[str]
+    version: ClassVar[str]
+    description: ClassVar[str]
+    oracle: ClassVar[bool] = False
+    Params: ClassVar[type[LanesParams]]
+
+    def __init_subclass__(cls, factory: LazyFactory, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.name, cls.version, cls.description = factory.name, factory.version, factory.description
+
+    def __init__(self, params: LanesParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.replan_period_s = math.inf
+        self.replan_on: frozenset[str] = frozenset()
+
+    @staticmethod
+    def circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]:
+        """The closed circuit of waypoints the patrol flies over ``area``."""
+        raise NotImplementedError
+
+    def plan(self, snapshot: WorldSnapshot) -> Plan:
+        started = time.perf_counter()
+        fov = snapshot.sensor.fov_radius_m
+        spacing = self.params.lane_spacing_m or 2 * fov
+        inset = self.params.inset_m or fov
+        circuit = self.circuit(snapshot.area, spacing, inset)
+        return circuit_plan(snapshot, self.name, self.version, circuit, started)

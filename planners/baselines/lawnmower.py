@@ -6,16 +6,12 @@ line-of-sight autopilot flies them (lanes 400 m apart leave room for the 212 m U
 
 from __future__ import annotations
 
-import math
-import time
 from typing import ClassVar
 
-import numpy as np
-
 from planners.baselines.factories import LAWNMOWER
-from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
+from planners.baselines.lanes import LanePatrolPlanner, lane_xs, lane_ys
 from planners.baselines.params import LawnmowerParams
-from sat_replay.types import Area, Plan, Waypoint, WorldSnapshot
+from sat_replay.types import Area, Waypoint
 
 
 def lawnmower_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]:
@@ -33,22 +29,6 @@ def lawnmower_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Wayp
     return down + up
 
 
-class LawnmowerPlanner:
-    name = LAWNMOWER.name
-    version = LAWNMOWER.version
-    description = LAWNMOWER.description
-    oracle = LAWNMOWER.oracle
+class LawnmowerPlanner(LanePatrolPlanner, factory=LAWNMOWER):
     Params: ClassVar[type[LawnmowerParams]] = LawnmowerParams
-
-    def __init__(self, params: LawnmowerParams, rng: np.random.Generator) -> None:
-        self.params = params
-        self.replan_period_s = math.inf
-        self.replan_on: frozenset[str] = frozenset()
-
-    def plan(self, snapshot: WorldSnapshot) -> Plan:
-        started = time.perf_counter()
-        fov = snapshot.sensor.fov_radius_m
-        spacing = self.params.lane_spacing_m or 2 * fov
-        inset = self.params.inset_m or fov
-        circuit = lawnmower_circuit(snapshot.area, spacing, inset)
-        return circuit_plan(snapshot, self.name, self.version, circuit, started)
+    circuit = staticmethod(lawnmower_circuit)

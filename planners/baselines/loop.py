@@ -9,15 +9,12 @@ its sensor on new ground; the thesis reports this pattern does slightly better t
 from __future__ import annotations
 
 import math
-import time
 from typing import ClassVar
 
-import numpy as np
-
 from planners.baselines.factories import LOOP
-from planners.baselines.lanes import circuit_plan, lane_xs, lane_ys
+from planners.baselines.lanes import LanePatrolPlanner, lane_xs, lane_ys
 from planners.baselines.params import LoopParams
-from sat_replay.types import Area, Plan, Waypoint, WorldSnapshot
+from sat_replay.types import Area, Waypoint
 
 
 def loop_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]:
@@ -32,22 +29,6 @@ def loop_circuit(area: Area, spacing_m: float, inset_m: float) -> list[Waypoint]
     return circuit
 
 
-class LoopPlanner:
-    name = LOOP.name
-    version = LOOP.version
-    description = LOOP.description
-    oracle = LOOP.oracle
+class LoopPlanner(LanePatrolPlanner, factory=LOOP):
     Params: ClassVar[type[LoopParams]] = LoopParams
-
-    def __init__(self, params: LoopParams, rng: np.random.Generator) -> None:
-        self.params = params
-        self.replan_period_s = math.inf
-        self.replan_on: frozenset[str] = frozenset()
-
-    def plan(self, snapshot: WorldSnapshot) -> Plan:
-        started = time.perf_counter()
-        fov = snapshot.sensor.fov_radius_m
-        spacing = self.params.lane_spacing_m or 2 * fov
-        inset = self.params.inset_m or fov
-        circuit = loop_circuit(snapshot.area, spacing, inset)
-        return circuit_plan(snapshot, self.name, self.version, circuit, started)
+    circuit = staticmethod(loop_circuit)
