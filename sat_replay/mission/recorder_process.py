@@ -95,8 +95,8 @@ class RecordBatcher:
         self._batch.append((_TRUTH, truth.t_s, targets))
 
     def estimates(self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet) -> None:
-        # Plain tuples pickle several times faster than the frozen dataclasses (the grid too:
-        # pickled as a dataclass it was 8 % of the handover's instructions).
+        # Plain tuples pickle several times faster than the frozen dataclasses, the grid too
+        # (docs/benchmarks.md, Recording overhead).
         track_items = [(e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tracks]
         windows = [(w.target_id, w.nvp_s, w.deadline_s, w.probability) for w in nvp.windows]
         grid_item = None
@@ -293,8 +293,8 @@ def _child_main(
 
 
 def pickle_batch(batch: list[tuple[Any, ...]]) -> memoryview:
-    """The batch pickled without a memo ("fast" mode), which saved 9 % of the handover's
-    instructions (tools/bench_recording_cost.py). Safe here: records, plans and events are
+    """The batch pickled without a memo ("fast" mode), which takes fewer of the handover's
+    instructions (docs/benchmarks.md, Recording overhead). Safe here: records, plans and events are
     trees (no object refers back to itself); a value met twice is written twice."""
     buffer = io.BytesIO()
     pickler = pickle.Pickler(buffer, pickle.HIGHEST_PROTOCOL)
