@@ -6,13 +6,17 @@ log) are SatReplayErrors: ``sat_replay.cli.app.main`` prints them as one line an
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from sat_replay.cli.app import app
 from sat_replay.cli.json_output import json_text
+
+if TYPE_CHECKING:
+    from sat_replay.log.recovery import LogInfo
 
 LogArg = Annotated[Path, typer.Argument(help="An MCAP mission log.", show_default=False)]
 
@@ -34,8 +38,7 @@ def info_command(
     from rich.table import Table
 
     console = Console()
-    state = "complete" if info.complete else "[bold red]incomplete[/] (no summary: cut short?)"
-    console.print(f"[bold]{info.path}[/]: {state}")
+    console.print(f"[bold]{info.path}[/]: {end_text(info)}", highlight=False, soft_wrap=True)
     planner = f"{info.planner['name']} {info.planner['version']}" if info.planner else "-"
     console.print(f"scenario {info.scenario or '-'}, planner {planner}")
     span = "" if info.start_s is None else f" ({info.start_s:.3f} s to {info.end_s:.3f} s)"
@@ -46,6 +49,31 @@ def info_command(
     console.print(table)
     for problem in info.problems:
         console.print(f"[yellow]problem[/]: {problem}", highlight=False)
+
+
+def end_text(info: LogInfo) -> str:
+    """ "complete", "cut short at 439 s of 600 s (stopped by SIGINT)", or the damage."""
+    from sat_replay.log.recovery import COMPLETE, CUT_SHORT, NO_SUMMARY
+
+    if info.complete:
+        return COMPLETE
+    if info.has_summary and info.status != CUT_SHORT:  # damaged: doctor and recover say more
+        return f"[bold red]{info.status}[/]"
+    planned = info.planned_duration_s
+    of = "" if planned is None or not math.isfinite(planned) else f" of {_seconds(planned)}"
+    at = f"cut short at {_seconds(info.cut_short_at_s or 0.0)}{of}"
+    if not info.has_summary:
+        return (
+            f"[bold red]incomplete[/]: {at} ({NO_SUMMARY}; "
+            "`sat-replay recover` makes a complete log of it)"
+        )
+    why = info.cut_reason
+    why = f"stopped by {why}" if why.startswith("SIG") else why
+    return f"[bold red]{at}[/] ({why})"
+
+
+def _seconds(t_s: float) -> str:
+    return f"{round(t_s, 1):g} s"
 
 
 def _digest(log: Path) -> dict[str, str | None]:

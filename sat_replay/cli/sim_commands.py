@@ -81,8 +81,10 @@ def simulate_command(
 ) -> None:
     """Fly a simulated mission with a planner and record it to an MCAP mission log."""
     from sat_replay.mission.run import prepare
+    from sat_replay.outputs import check_output
     from sat_replay.scenarios.base import parse_assignments
 
+    check_output(out, what="--out")
     mission = prepare(
         scenario,
         planner,
