@@ -22,6 +22,15 @@ if TYPE_CHECKING:  # numpy is imported by the methods that use it: reading a log
 
 Vec2 = tuple[float, float]
 
+NO_TARGET = -1
+"""The target id of a detection without identity (an unlabelled sensor, or a false alarm), and
+the origin of a false alarm on the truth side."""
+
+
+ASSOCIATIONS = ("gnn", "jpda")
+"""Data association of unlabelled detections: global nearest neighbour or joint probabilistic
+(:mod:`sat_replay.observers.association`)."""
+
 
 @dataclass(frozen=True)
 class UavState:
@@ -48,7 +57,8 @@ class UavState:
 
 @dataclass(frozen=True)
 class Detection:
-    """One measured target position (5.2), with the target's unique identity (5.3)."""
+    """One measured target position (5.2), with the target's unique identity (5.3), or
+    ``NO_TARGET`` when the sensor gives none (then the observers associate it)."""
 
     target_id: int
     x_m: float
@@ -133,8 +143,12 @@ class TrackEstimate:
 
 @dataclass(frozen=True)
 class TrackSet:
+    """The confirmed tracks (what planners and scores see) and, with unlabelled detections or
+    false alarms, the tentative ones (started, not yet confirmed by their M-of-N rule)."""
+
     t_s: float
     tracks: tuple[TrackEstimate, ...] = ()
+    tentative: tuple[TrackEstimate, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -2,13 +2,17 @@
 
 Lanes run along x, spaced two FOV radii apart so the sensor's swaths just touch, inset by one FOV
 radius from the area's edges. A patrol ignores every estimate: it plans one closed circuit of
-lanes once, and each UAV flies it from its nearest point."""
+lanes once, and a UAV flies it from its nearest point.
+
+Several UAVs (not in the thesis): the area's height is split into as many equal bands as there
+are UAVs, lowest band to the lowest UAV id, and each UAV flies the pattern in its own band (the
+sat scenario starts UAV k in band k). One UAV's band is the whole area."""
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -41,15 +45,31 @@ def rotate_to_nearest(points: Sequence[Waypoint], uav: UavState) -> list[Waypoin
     return list(points[best:]) + list(points[:best])
 
 
+def bands(area: Area, n: int) -> list[Area]:
+    """The area's height split into ``n`` equal bands, lowest first (``[area]`` for one)."""
+    if n <= 1:
+        return [area]
+    step = area.height_m / n
+    return [
+        Area(area.x_min_m, area.y_min_m + k * step, area.x_max_m, area.y_min_m + (k + 1) * step)
+        for k in range(n)
+    ]
+
+
 def circuit_plan(
     snapshot: WorldSnapshot,
     name: str,
     version: str,
-    circuit: Sequence[Waypoint],
+    circuit_of: Callable[[Area], Sequence[Waypoint]],
     started: float,
 ) -> Plan:
-    """A plan that flies ``circuit`` once for every UAV, from its nearest point."""
-    uavs = tuple(UavPlan(u.uav_id, tuple(rotate_to_nearest(circuit, u))) for u in snapshot.uavs)
+    """A plan that flies, for every UAV, the circuit of its band once, from its nearest point."""
+    ordered = sorted(snapshot.uavs, key=lambda u: u.uav_id)
+    by_id = {
+        u.uav_id: rotate_to_nearest(circuit_of(band), u)
+        for u, band in zip(ordered, bands(snapshot.area, len(ordered)), strict=True)
+    }
+    uavs = tuple(UavPlan(u.uav_id, tuple(by_id[u.uav_id])) for u in snapshot.uavs)
     return Plan(
         snapshot.t_s,
         name,
@@ -62,7 +82,7 @@ def circuit_plan(
 class LanePatrolPlanner:
     """A patrol along lanes, planned once. A subclass is declared with its entry point's
     ``factory`` (its name, version and description come from there), its ``Params`` and its
-    ``circuit`` of the area."""
+    ``circuit`` of an area (of a UAV's band)."""
 
     name: ClassVar[str]
     version: ClassVar[str]
@@ -89,5 +109,10 @@ class LanePatrolPlanner:
         fov = snapshot.sensor.fov_radius_m
         spacing = self.params.lane_spacing_m or 2 * fov
         inset = self.params.inset_m or fov
-        circuit = self.circuit(snapshot.area, spacing, inset)
-        return circuit_plan(snapshot, self.name, self.version, circuit, started)
+        return circuit_plan(
+            snapshot,
+            self.name,
+            self.version,
+            lambda band: self.circuit(band, spacing, inset),
+            started,
+        )

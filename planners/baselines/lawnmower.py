@@ -2,7 +2,8 @@
 
 Back and forth along parallel lanes two FOV radii apart, then back up the same lanes, so the
 circuit closes. It ignores every estimate. The thesis smooths the turns with its OCP; here the
-line-of-sight autopilot flies them (lanes 400 m apart leave room for the 212 m U-turn)."""
+line-of-sight autopilot flies them (lanes 400 m apart leave room for the 212 m U-turn). Several
+UAVs fly it one band of the area each (:mod:`planners.baselines.lanes`)."""
 
 from __future__ import annotations
 

@@ -4,6 +4,7 @@ Choice (the figure is lost in the text): the lanes of the straight-line patrol a
 racetrack loops, lane i flown east and lane i + n/2 flown west, loop after loop. Every turn then
 spans half the area's height instead of one lane, so the UAV never needs a tight U-turn and keeps
 its sensor on new ground; the thesis reports this pattern does slightly better than base case 1.
+Several UAVs fly it one band of the area each (:mod:`planners.baselines.lanes`).
 """
 
 from __future__ import annotations

@@ -73,7 +73,7 @@ from planners.routing.pctsp.problem import (
     path_problem,
 )
 from planners.sat.budget import Budget, distance_limit, moving_nodes
-from planners.sat.factory import SAT
+from planners.sat.factory import SAT_V1
 from planners.sat.nodes import (
     CellNodes,
     ObjectNode,
@@ -142,10 +142,10 @@ def _xy(points: np.ndarray) -> tuple[Vec, ...]:
 
 
 class SatPlanner:
-    name = SAT.name
-    version = SAT.version
-    description = SAT.description
-    oracle = SAT.oracle
+    name = SAT_V1.name
+    version = SAT_V1.version
+    description = SAT_V1.description
+    oracle = SAT_V1.oracle
     Params: ClassVar[type[SatParams]] = SatParams
 
     def __init__(self, params: SatParams, rng: np.random.Generator) -> None:

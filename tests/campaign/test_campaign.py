@@ -27,6 +27,7 @@ from sat_replay.campaign.store import (
     finished_keys,
     load_results,
     open_store,
+    part_partial,
     result_schema,
 )
 from sat_replay.errors import ParameterError, PlannerError
@@ -182,7 +183,7 @@ def test_parts_round_trip_and_a_torn_write_is_ignored(tmp_path: Path) -> None:
         writer.add(row)
     writer.close()
     assert len(list(out.glob("part-*.parquet"))) == math.ceil(len(rows) / 3)
-    (out / ".part-000009-deadbeef.parquet.tmp").write_bytes(b"PAR1 half a file")
+    part_partial(out, "part-000009-deadbeef.parquet").write_bytes(b"PAR1 half a file")
     frame = load_results(out)
     assert frame.height == len(rows)
     assert frame["score_H"].to_list() == pytest.approx([r["score_H"] for r in rows])
@@ -324,3 +325,20 @@ def test_select_campaign_keeps_only_the_asked_runs(tmp_path: Path) -> None:
         ("random", "area_x=1400.0", 0),
         ("random", "area_x=1400.0", 1),
     ]
+
+
+def test_the_local_cluster_and_its_http_server_listen_on_loopback_only() -> None:
+    from urllib.parse import urlsplit
+
+    from sat_replay.campaign.runner import dask_client
+
+    with dask_client(None, 1) as client:
+        info = client.scheduler_info()
+        addresses = [info["address"], *info["workers"]]
+        http = client.run_on_scheduler(
+            lambda dask_scheduler: [
+                sock.getsockname()[0] for sock in dask_scheduler.http_server._sockets.values()
+            ]
+        )
+    assert {urlsplit(a).hostname for a in addresses} == {"127.0.0.1"}
+    assert http and set(http) == {"127.0.0.1"}
