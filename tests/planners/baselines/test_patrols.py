@@ -1,4 +1,4 @@
-"""The patrol base cases (5.7.2): one fixed circuit of lanes, flown by every UAV from its nearest
+"""The patrol base cases (5.7.2): one fixed circuit of lanes per UAV's band, flown from its nearest
 point, named by its entry point."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 
 from planners.base import LazyFactory, Planner
 from planners.baselines.factories import LAWNMOWER, LOOP
-from planners.baselines.lanes import LanePatrolPlanner
+from planners.baselines.lanes import LanePatrolPlanner, bands
 from planners.baselines.lawnmower import LawnmowerPlanner, lawnmower_circuit
 from planners.baselines.loop import LoopPlanner, loop_circuit
 from sat_replay.types import Area, UavState, Waypoint, WorldSnapshot
@@ -44,9 +44,9 @@ def test_patrol_flies_its_circuit_from_the_nearest_point(
     assert planner.replan_period_s == math.inf and not planner.replan_on
     uavs = (UavState(0, 0.0, 150.0, 200.0, 0.0, 22.0), UavState(1, 0.0, 2000.0, 1400.0, 0.0, 22.0))
     plan = planner.plan(snapshot(*uavs))
-    lanes = planner_class.circuit(AREA, 2 * FOV_M, FOV_M)  # the defaults: 0 means from the FOV
-    assert lanes == circuit(AREA, 2 * FOV_M, FOV_M)
-    for uav, uav_plan in zip(uavs, plan.uavs, strict=True):
+    for uav, band, uav_plan in zip(uavs, bands(AREA, len(uavs)), plan.uavs, strict=True):
+        lanes = planner_class.circuit(band, 2 * FOV_M, FOV_M)  # the defaults: 0 means from the FOV
+        assert lanes == circuit(band, 2 * FOV_M, FOV_M)
         points = list(uav_plan.waypoints)
         start = lanes.index(points[0])
         assert points == lanes[start:] + lanes[:start]
