@@ -1,13 +1,13 @@
 """Recording on the second core: the MCAP sink's encoding, compression and writing run in a
 child process, so a simulation pays only for handing its records over.
 
-Encoding a mission's ~60 000 messages costs ~0.6 s of CPU in Python, a quarter of an 1800 s
-simulation; done here in a forked child (like a ROS bag recorder, a process of its own), the
-simulation's wall time grows by a few per cent (docs/benchmarks.md). The parent keeps each
-record as a plain tuple and sends a batch through a pipe every 10 s of mission (a chunk's span)
+Encoding a mission's ~60 000 messages in Python costs about a quarter of the CPU time of an 1800 s
+simulation (docs/benchmarks.md); done here in a forked child (like a ROS bag recorder, a process of
+its own), the simulation's wall time grows by a few per cent (docs/benchmarks.md). The parent keeps
+each record as a plain tuple and sends a batch through a pipe every 10 s of mission (a chunk's span)
 or every ``batch`` records; the child writes them in the order sent, with the same
-:class:`MissionWriter` calls as :class:`McapSink`, so the log holds the same messages in the
-same order (tests/test_recorder_process.py).
+:class:`MissionWriter` calls as :class:`McapSink`, so the log holds the same messages in the same
+order (tests/test_recorder_process.py).
 
 The pipe carries pickles made by this process for its own child, never anything read from a
 log; a live link's raw packets cross it as ``bytes`` values, data the child writes as they
@@ -114,8 +114,8 @@ class RecordBatcher:
         self._batch.append((_TRUTH, truth.t_s, targets))
 
     def estimates(self, tracks: TrackSet, grid: ProbabilityGrid | None, nvp: NvpSet) -> None:
-        # Plain tuples pickle several times faster than the frozen dataclasses (the grid too:
-        # pickled as a dataclass it was 8 % of the handover's instructions).
+        # Plain tuples pickle several times faster than the frozen dataclasses, the grid too
+        # (docs/benchmarks.md, Recording overhead).
         track_items = [(e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tracks]
         tentative = [(e.target_id, e.mean, e.covariance, e.age_s) for e in tracks.tentative]
         windows = [(w.target_id, w.nvp_s, w.deadline_s, w.probability) for w in nvp.windows]
@@ -398,8 +398,8 @@ def _batch_time(batch: list[tuple[Any, ...]]) -> float:
 
 
 def pickle_batch(batch: list[tuple[Any, ...]]) -> memoryview:
-    """The batch pickled without a memo ("fast" mode), which saved 9 % of the handover's
-    instructions (tools/bench_recording_cost.py). Safe here: records, plans and events are
+    """The batch pickled without a memo ("fast" mode), which takes fewer of the handover's
+    instructions (docs/benchmarks.md, Recording overhead). Safe here: records, plans and events are
     trees (no object refers back to itself); a value met twice is written twice."""
     buffer = io.BytesIO()
     pickler = pickle.Pickler(buffer, pickle.HIGHEST_PROTOCOL)
