@@ -89,6 +89,16 @@ def interrupt_on_stop(event: highspy.highs.HighsCallbackEvent) -> None:
         event.interrupt()
 
 
+def run_lp(h: highspy.Highs, time_limit_s: float) -> str:
+    """Solve the LP in ``h`` within ``time_limit_s`` more seconds: "optimal", "infeasible",
+    "time_limit" (a stop request ends a solve as time would) or "failed"."""
+    # HiGHS's time limit counts the object's whole run time, so add what has been used
+    h.setOptionValue("time_limit", h.getRunTime() + max(time_limit_s, 1e-3))
+    h.run()
+    status = _model_status(h.getModelStatus())
+    return "time_limit" if status == "interrupted" else status
+
+
 def _model_status(status: highspy.HighsModelStatus) -> str:
     s = highspy.HighsModelStatus
     if status == s.kOptimal:

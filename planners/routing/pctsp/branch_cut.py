@@ -45,6 +45,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planners.routing.cut_loop import (
+    CUT_TOL,
+    HEURISTIC_EVERY,
+    INTEGRAL_TOL,
+    MAX_GSECS,
+    MAX_LOGICAL,
+    CutLoopSearch,
+)
 from planners.routing.pctsp.heuristics import PrizeCycleHeuristics
 from planners.routing.pctsp.lp import LpResult, PctspLp, Row
 from planners.routing.pctsp.problem import PrizeCycle, PrizeCycleProblem
@@ -53,18 +61,7 @@ from planners.routing.subtours import (
     separate_subtour_sets,
     threshold_subtour_sets,
 )
-from sat_replay import stop
 
-_INTEGRAL_TOL = 1e-6
-_CUT_TOL = 1e-6
-_MAX_ROUNDS_ROOT = 80
-_EXACT_ROUNDS_NODE = 2
-_MAX_ROUNDS_NODE = 20
-_MAX_LOGICAL = 300
-_MAX_GSECS = 30  # exact separation: sets per round
-_STALL_ROUNDS = 5
-_STALL_REL = 2e-4
-_HEURISTIC_EVERY = 8
 _NEIGHBOURS = 8
 _PRICE_LIMIT = 200
 
@@ -99,8 +96,10 @@ def initial_edges(problem: PrizeCycleProblem, cycle: Sequence[int] | None) -> np
     return np.stack([i, j], axis=1)
 
 
-class PrizeCycleSearch:
+class PrizeCycleSearch(CutLoopSearch[LpResult, Row]):
     """One branch-and-cut run; :meth:`run` returns a :class:`PrizeCycle`."""
+
+    lp: PctspLp
 
     def __init__(
         self,
@@ -131,19 +130,6 @@ class PrizeCycleSearch:
         self.nodes = 0
 
     # --- bookkeeping -----------------------------------------------------------------------------
-    def _remaining(self) -> float:
-        """Seconds to the deadline; none once a stop is requested (Ctrl-C, SIGTERM), which
-        ends the search, between LP rounds, as the deadline would."""
-        if stop.requested():
-            return 0.0
-        return self.deadline - time.perf_counter()
-
-    def _target(self) -> float:
-        """A node is worth exploring only if its LP value is below this."""
-        if not math.isfinite(self.best_z):
-            return self.best_z
-        return self.best_z - max(self.abs_tol, self.rel_gap * abs(self.best_z))
-
     def _offer(self, cycle: list[int] | None) -> bool:
         if cycle is None or not self.problem.is_feasible(cycle):
             return False
@@ -186,62 +172,22 @@ class PrizeCycleSearch:
         for end in (0, 1):  # logical cuts y_e <= x_i for optional ends
             nodes = e[:, end]
             viol = y - xv[nodes]
-            cand = np.flatnonzero((viol > _CUT_TOL) & ~p.mandatory[nodes])
-            cand = cand[np.argsort(-viol[cand])][:_MAX_LOGICAL]
+            cand = np.flatnonzero((viol > CUT_TOL) & ~p.mandatory[nodes])
+            cand = cand[np.argsort(-viol[cand])][:MAX_LOGICAL]
             rows += [lp.logical_row(int(c) + lp.k, int(nodes[c])) for c in cand]
         # every LP column, so that the cut values are those of the rows at this point
-        found = threshold_subtour_sets(SupportGraph(p.n, e, y, xv), 0, tol=_CUT_TOL)
+        found = threshold_subtour_sets(SupportGraph(p.n, e, y, xv), 0, tol=CUT_TOL)
         if not found and exact:
             found = separate_subtour_sets(
                 SupportGraph.from_edges(p.n, e, y, xv),
                 0,
-                tol=_CUT_TOL,
+                tol=CUT_TOL,
                 rooted=True,
-                max_sets=_MAX_GSECS,
+                max_sets=MAX_GSECS,
                 skip_covered=True,
             )
         rows += [lp.gsec_row(vs.nodes, vs.key_node) for vs in found]
         return rows
-
-    def _cut_loop(self, root: bool) -> LpResult | None:
-        """Solve, separate, repeat (module docstring). None: out of time."""
-        history: list[float] = []
-        limit = _MAX_ROUNDS_ROOT if root else _MAX_ROUNDS_NODE
-        rounds = 0
-        while True:
-            if self._remaining() <= 0:
-                return None
-            res = self.lp.solve(self._remaining())
-            self.lp_solves += 1
-            if res.status == "time_limit":
-                return None
-            if res.status != "optimal" or res.values is None:
-                return res
-            if not root and res.objective >= self._target():
-                return res
-            integral = self._fractional(res.values).size == 0
-            if rounds >= limit and not integral:
-                return res
-            history.append(res.objective)
-            if not integral and self._stalled(history):
-                return res
-            exact = root or integral or rounds < _EXACT_ROUNDS_NODE
-            rows = self._separate(res.values, exact)
-            if not rows:
-                return res
-            self.lp.add_rows(rows)
-            self.cuts += len(rows)
-            rounds += 1
-
-    @staticmethod
-    def _stalled(history: list[float]) -> bool:
-        if len(history) <= _STALL_ROUNDS:
-            return False
-        old, new = history[-1 - _STALL_ROUNDS], history[-1]
-        return new - old < _STALL_REL * max(1e-3, abs(new))
-
-    def _fractional(self, values: np.ndarray) -> np.ndarray:
-        return np.flatnonzero(np.abs(values - np.round(values)) > _INTEGRAL_TOL)
 
     def _root(self) -> LpResult | None:
         """Cut and price until no missing edge has a negative reduced cost."""
@@ -290,7 +236,7 @@ class PrizeCycleSearch:
         """Offer the node's integral solution, or an LP-guided heuristic cycle."""
         if self._fractional(values).size == 0:
             return self._offer(self._cycle_of(values))
-        if self.heuristics and (depth <= 2 or self.nodes % _HEURISTIC_EVERY == 1):
+        if self.heuristics and (depth <= 2 or self.nodes % HEURISTIC_EVERY == 1):
             return self._offer(self.heur.from_lp(self.lp.node_values(values), deep=depth == 0))
         return False
 
@@ -300,13 +246,13 @@ class PrizeCycleSearch:
         k = self.lp.k
         frac = np.abs(values - np.round(values))
         xs = frac[:k]
-        if xs.size and xs.max() > _INTEGRAL_TOL:
+        if xs.size and xs.max() > INTEGRAL_TOL:
             prize = self.problem.prize[self.lp.optional]
             score = xs + 1e-6 * prize / max(1e-12, float(prize.max(initial=0.0)))
             col = int(np.argmax(score))
             return col, float(values[col])
         ys = frac[k:]
-        if ys.size and ys.max() > _INTEGRAL_TOL:
+        if ys.size and ys.max() > INTEGRAL_TOL:
             col = k + int(np.argmax(ys))
             return col, float(values[col])
         return None

@@ -24,7 +24,12 @@ from dataclasses import dataclass
 import highspy
 import numpy as np
 
-from planners.lp.highs import add_highs_rows, change_highs_col_bounds, new_quiet_highs
+from planners.lp.highs import (
+    add_highs_rows,
+    change_highs_col_bounds,
+    new_quiet_highs,
+    run_lp,
+)
 from planners.routing.pctsp.problem import PrizeCycleProblem
 
 _INF = highspy.kHighsInf
@@ -235,26 +240,17 @@ class PctspLp:
         change_highs_col_bounds(self._h, cols, lower, upper)
 
     def solve(self, time_limit_s: float) -> LpResult:
-        h = self._h
-        # HiGHS's time limit counts the object's whole run time, so add what has been used
-        h.setOptionValue("time_limit", h.getRunTime() + max(time_limit_s, 1e-3))
-        h.run()
-        status = h.getModelStatus()
-        s = highspy.HighsModelStatus
-        if status == s.kOptimal:
-            sol = h.getSolution()
-            return LpResult(
-                "optimal",
-                np.asarray(sol.col_value, dtype=float),
-                float(h.getInfo().objective_function_value),
-                np.asarray(sol.col_dual, dtype=float),
-                np.asarray(sol.row_dual, dtype=float),
-            )
-        if status in (s.kInfeasible, s.kUnboundedOrInfeasible):
-            return LpResult("infeasible", None, np.inf)
-        if status in (s.kTimeLimit, s.kInterrupt):  # a stop request ends it as time would
-            return LpResult("time_limit", None, np.inf)
-        return LpResult("failed", None, np.inf)
+        status = run_lp(self._h, time_limit_s)
+        if status != "optimal":
+            return LpResult(status, None, np.inf)
+        sol = self._h.getSolution()
+        return LpResult(
+            "optimal",
+            np.asarray(sol.col_value, dtype=float),
+            float(self._h.getInfo().objective_function_value),
+            np.asarray(sol.col_dual, dtype=float),
+            np.asarray(sol.row_dual, dtype=float),
+        )
 
     def node_values(self, values: np.ndarray) -> np.ndarray:
         """(n,) x_i of every node (1 for mandatory ones) from the column values."""

@@ -32,6 +32,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planners.routing.cut_loop import (
+    CUT_TOL,
+    HEURISTIC_EVERY,
+    INTEGRAL_TOL,
+    MAX_GSECS,
+    MAX_LOGICAL,
+    CutLoopSearch,
+)
 from planners.routing.subtours import (
     SupportGraph,
     separate_subtour_sets,
@@ -47,17 +55,6 @@ from planners.routing.team.problem import (
     solution_prize,
 )
 
-_INTEGRAL_TOL = 1e-6
-_CUT_TOL = 1e-6
-_MAX_ROUNDS_ROOT = 80
-_EXACT_ROUNDS_NODE = 2
-_MAX_ROUNDS_NODE = 20
-_MAX_LOGICAL = 300
-_MAX_GSECS = 30
-_STALL_ROUNDS = 5
-_STALL_REL = 2e-4
-_HEURISTIC_EVERY = 8
-
 Decision = tuple[int, float, float]
 
 
@@ -69,8 +66,10 @@ class _Node:
     decisions: tuple[Decision, ...] = field(compare=False)
 
 
-class TeamSearch:
+class TeamSearch(CutLoopSearch[LpResult, Row]):
     """One branch-and-cut run (module docstring)."""
+
+    lp: TeamLp
 
     def __init__(
         self,
@@ -100,16 +99,8 @@ class TeamSearch:
         self.lp_solves = self.cuts = self.nodes = 0
 
     # --- bookkeeping -----------------------------------------------------------------------------
-    def _remaining(self) -> float:
-        return self.deadline - time.perf_counter()
-
     def _node_limit(self) -> bool:
         return self.max_nodes is not None and self.nodes >= self.max_nodes
-
-    def _target(self) -> float:
-        if not math.isfinite(self.best_z):
-            return self.best_z
-        return self.best_z - max(self.abs_tol, self.rel_gap * abs(self.best_z))
 
     def _offer(self, paths: Paths | None) -> bool:
         if paths is None or not is_feasible(self.p, paths):
@@ -142,60 +133,21 @@ class TeamSearch:
             for end in (0, 1):  # y_e <= x_i for an edge at a cell
                 nodes = e[:, end]
                 viol = y - x[nodes]
-                cand = np.flatnonzero((viol > _CUT_TOL) & ~leg.mandatory[nodes])
-                cand = cand[np.argsort(-viol[cand])][:_MAX_LOGICAL]
+                cand = np.flatnonzero((viol > CUT_TOL) & ~leg.mandatory[nodes])
+                cand = cand[np.argsort(-viol[cand])][:MAX_LOGICAL]
                 rows += [self.lp.logical_row(li, int(c), int(nodes[c])) for c in cand]
-            found = threshold_subtour_sets(SupportGraph(leg.n, e, y, x), 0, tol=_CUT_TOL)
+            found = threshold_subtour_sets(SupportGraph(leg.n, e, y, x), 0, tol=CUT_TOL)
             if not found and exact:
                 found = separate_subtour_sets(
                     SupportGraph.from_edges(leg.n, e, y, x),
                     0,
-                    tol=_CUT_TOL,
+                    tol=CUT_TOL,
                     rooted=True,
-                    max_sets=_MAX_GSECS,
+                    max_sets=MAX_GSECS,
                     skip_covered=True,
                 )
             rows += [self.lp.gsec_row(li, vs.nodes, vs.key_node) for vs in found]
         return rows
-
-    def _fractional(self, values: np.ndarray) -> np.ndarray:
-        return np.flatnonzero(np.abs(values - np.round(values)) > _INTEGRAL_TOL)
-
-    def _cut_loop(self, root: bool) -> LpResult | None:
-        history: list[float] = []
-        limit = _MAX_ROUNDS_ROOT if root else _MAX_ROUNDS_NODE
-        rounds = 0
-        while True:
-            if self._remaining() <= 0:
-                return None
-            res = self.lp.solve(self._remaining())
-            self.lp_solves += 1
-            if res.status == "time_limit":
-                return None
-            if res.status != "optimal" or res.values is None:
-                return res
-            if not root and res.objective >= self._target():
-                return res
-            integral = self._fractional(res.values).size == 0
-            if rounds >= limit and not integral:
-                return res
-            history.append(res.objective)
-            if not integral and self._stalled(history):
-                return res
-            exact = root or integral or rounds < _EXACT_ROUNDS_NODE
-            rows = self._separate(res.values, exact)
-            if not rows:
-                return res
-            self.lp.add_rows(rows)
-            self.cuts += len(rows)
-            rounds += 1
-
-    @staticmethod
-    def _stalled(history: list[float]) -> bool:
-        if len(history) <= _STALL_ROUNDS:
-            return False
-        old, new = history[-1 - _STALL_ROUNDS], history[-1]
-        return new - old < _STALL_REL * max(1e-3, abs(new))
 
     # --- primal side -----------------------------------------------------------------------------
     def _paths_of(self, values: np.ndarray) -> Paths | None:
@@ -227,7 +179,7 @@ class TeamSearch:
     def _visit(self, values: np.ndarray, depth: int) -> bool:
         if self._fractional(values).size == 0:
             return self._offer(self._paths_of(values))
-        if self.heuristics and (depth <= 2 or self.nodes % _HEURISTIC_EVERY == 1):
+        if self.heuristics and (depth <= 2 or self.nodes % HEURISTIC_EVERY == 1):
             leg_x = [self.lp.leg_values(values, li) for li in range(len(self.p.legs))]
             soft = time.perf_counter() + 0.1 * max(0.0, self._remaining())
             return self._offer(self.heur.from_lp(leg_x, soft))
@@ -247,10 +199,10 @@ class TeamSearch:
             else np.zeros(0, dtype=np.int64)
         )
         fx = frac[x_cols]
-        if fx.size and fx.max() > _INTEGRAL_TOL:
+        if fx.size and fx.max() > INTEGRAL_TOL:
             col = int(x_cols[int(np.argmax(fx))])
             return col, float(values[col])
-        if frac.size and frac.max() > _INTEGRAL_TOL:
+        if frac.size and frac.max() > INTEGRAL_TOL:
             col = int(np.argmax(frac))
             return col, float(values[col])
         return None
