@@ -92,6 +92,39 @@ def innovations_of(nu: np.ndarray, position_covariances: np.ndarray, r: np.ndarr
     return Innovations(nu, s_inv, d2, det)
 
 
+def inverse_2x2(
+    s00: float, s01: float, s10: float, s11: float
+) -> tuple[float, float, float, float]:
+    """S^-1 of one 2x2 S = [[s00, s01], [s10, s11]] in floats, rounded as
+    :func:`innovations_of` rounds it (adjugate over determinant)."""
+    det = s00 * s11 - s01 * s10
+    return s11 / det, -s01 / det, -s10 / det, s00 / det
+
+
+def mahalanobis2(dx: float, dy: float, s_inv: tuple[float, float, float, float]) -> float:
+    """d2 = nu^T S^-1 nu of one innovation nu = (dx, dy), summed in the order of
+    :func:`innovations_of`'s einsum, so that both give the same float."""
+    i00, i01, i10, i11 = s_inv
+    return dx * i00 * dx + dx * i01 * dy + dy * i10 * dx + dy * i11 * dy
+
+
+def gnn_of_gated(gated: list[tuple[int, int, float]], gamma: float) -> list[tuple[int, int]]:
+    """:func:`gnn` from the gated pairs alone, (track, detection, d2) in increasing track
+    then detection: the pairs themselves when no track or detection is in two gates (most
+    scans), else the assignment among the tracks and detections the pairs name (the others
+    would be missed and unused in any case)."""
+    tracks = sorted({t for t, _, _ in gated})
+    detections = sorted({j for _, j, _ in gated})
+    if len(tracks) == len(gated) == len(detections):
+        return [(t, j) for t, j, _ in gated]
+    row = {t: i for i, t in enumerate(tracks)}
+    column = {j: i for i, j in enumerate(detections)}
+    d2 = np.full((len(tracks), len(detections)), math.inf)
+    for t, j, value in gated:
+        d2[row[t], column[j]] = value
+    return [(tracks[a], detections[b]) for a, b in gnn(d2, gamma)]
+
+
 def gnn(d2: np.ndarray, gamma: float) -> list[tuple[int, int]]:
     """(track, detection) pairs of the global nearest neighbour assignment (module notes)."""
     n_tracks, n_detections = d2.shape

@@ -41,6 +41,7 @@ from sat_replay.types import Area, Detection, TrackEstimate, TrackSet
 _TIME_TOL_S = 1e-6
 _ROW = 21  # a filter row: mean (4), covariance row-major (16), then 1
 _I4 = range(4)
+_POSITION_COLUMNS = [0, 1, 4, 5, 8, 9]  # x, y and P's position block in a row
 _ADJUGATE = np.array([3, 1, 2, 0])  # [[a, b], [c, d]]^-1 = [[d, -b], [-c, a]] / det
 _ADJUGATE_SIGN = np.array([1.0, -1.0, -1.0, 1.0])
 
@@ -292,6 +293,12 @@ class KalmanBank:
         """(m,) tr(P_pos) of every filter (3.11), in m^2."""
         self._apply_predictions()
         return self._rows[:, 4] + self._rows[:, 9]
+
+    def position_blocks(self) -> np.ndarray:
+        """(m, 6) every filter's x, y and position block P00, P01, P10, P11, in one array
+        (for callers that work on a few tracks in floats)."""
+        self._apply_predictions()
+        return self._rows[:, _POSITION_COLUMNS]
 
     def remove_many(self, target_ids: Iterable[int]) -> None:
         """Stop tracking every id in ``target_ids`` (ids not tracked are ignored)."""

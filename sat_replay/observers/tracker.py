@@ -33,19 +33,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from sat_replay.observers.association import (
     gate_threshold,
-    gnn,
+    gnn_of_gated,
     innovations_of,
+    inverse_2x2,
     jpda_weights,
     likelihood_ratios,
+    mahalanobis2,
 )
 from sat_replay.observers.kalman import KalmanBank, ncv_transition
 from sat_replay.observers.wrap import Torus, is_periodic
 from sat_replay.types import ASSOCIATIONS, Area, Detection, TrackEstimate
+
+_T = TypeVar("_T")
+_GATE_SLACK = 1e-9
+"""Relative slack of the distance screens before a gate (rounding only: never a gate)."""
 
 MIN_CLUTTER_PER_SCAN = 0.01
 """JPDA's clutter density when no clutter is expected: a small floor, so that a detection far
@@ -80,29 +87,31 @@ class TrackerSettings:
 
 @dataclass
 class _Book:
-    """Per-track bookkeeping, aligned with the bank's rows (increasing ids)."""
+    """Per-track bookkeeping, aligned with the bank's rows (increasing ids), in Python lists:
+    a scan updates a handful of tracks, for which list items cost less than array calls."""
 
-    confirmed: np.ndarray  # bool
-    window: np.ndarray  # int64 bit mask: hits among the last confirm_window scanned scans
-    scanned: np.ndarray  # int64 scans in which the track was in a FOV or hit
-    misses: np.ndarray  # int64 consecutive misses in a FOV
+    confirmed: list[bool]
+    window: list[int]  # bit mask: hits among the last confirm_window scanned scans
+    scanned: list[int]  # scans in which the track was in a FOV or hit
+    misses: list[int]  # consecutive misses in a FOV
 
     @classmethod
     def empty(cls) -> _Book:
-        return cls(
-            np.empty(0, bool), np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64)
-        )
+        return cls([], [], [], [])
 
-    def keep(self, mask: np.ndarray) -> None:
-        self.confirmed, self.window = self.confirmed[mask], self.window[mask]
-        self.scanned, self.misses = self.scanned[mask], self.misses[mask]
+    def keep(self, alive: list[bool]) -> None:
+        def kept(values: list[_T]) -> list[_T]:
+            return [v for v, a in zip(values, alive, strict=True) if a]
+
+        self.confirmed, self.window = kept(self.confirmed), kept(self.window)
+        self.scanned, self.misses = kept(self.scanned), kept(self.misses)
 
     def born(self, n: int, confirmed: bool) -> None:
         """n tracks started from two hits."""
-        self.confirmed = np.concatenate([self.confirmed, np.full(n, confirmed)])
-        self.window = np.concatenate([self.window, np.full(n, 3, np.int64)])
-        self.scanned = np.concatenate([self.scanned, np.full(n, 2, np.int64)])
-        self.misses = np.concatenate([self.misses, np.zeros(n, np.int64)])
+        self.confirmed += [confirmed] * n
+        self.window += [3] * n
+        self.scanned += [2] * n
+        self.misses += [0] * n
 
 
 class TrackManager:
@@ -131,6 +140,9 @@ class TrackManager:
         self.bank = KalmanBank(q_continuous, r, dt_s, v_range_mps, area)
         self._dt_s = float(dt_s)
         self._r = np.asarray(r, dtype=float)
+        r00, r01, r10, r11 = self._r.ravel().tolist()
+        self._r_flat = (r00, r01, r10, r11)
+        self._r_trace = r00 + r11
         self._torus = Torus.from_area(area) if area is not None and is_periodic(area) else None
         self._fov2 = float(fov_radius_m) ** 2
         self._gamma = gate_threshold(settings.gate_probability)
@@ -140,9 +152,9 @@ class TrackManager:
         self._window_mask = (1 << settings.confirm_window) - 1
         self._next_id = int(first_track_id)
         self._book = _Book.empty()
-        self._candidates = np.empty((0, 2))
+        self._candidates: list[list[float]] = []  # the previous scan's unexplained detections
         self._candidates_t_s = 0.0
-        self._candidate_gates: dict[int, np.ndarray] = {}  # steps -> S^-1 of a candidate
+        self._candidate_gates: dict[int, tuple[tuple[float, float, float, float], float]] = {}
 
     def __len__(self) -> int:
         return len(self.bank)
@@ -154,7 +166,7 @@ class TrackManager:
 
     @property
     def n_confirmed(self) -> int:
-        return int(self._book.confirmed.sum())
+        return sum(self._book.confirmed)
 
     def add_track(self, mean: np.ndarray, covariance: np.ndarray, t_s: float) -> int:
         """Start a confirmed track from a known estimate; returns its id."""
@@ -173,132 +185,188 @@ class TrackManager:
         detections z (d, 2)."""
         bank = self.bank
         bank.step(t_s)
+        detections: list[list[float]] = z.tolist()
         if len(bank):
-            means = bank.means()
-            # One periodic difference for the innovations and the FOV test: detections and
-            # UAVs against every predicted position (t, d + k, 2).
-            offsets = np.concatenate([z, uav_xy])[None, :, :] - means[:, None, :2]
-            if self._torus is not None:
-                offsets = self._torus.delta(offsets)
-            to_uav = offsets[:, len(z) :]
-            # The FOV test on the predicted positions: an update moves only tracks it hits,
-            # and a hit track counts as scanned anyway.
-            in_fov = (np.einsum("tui,tui->tu", to_uav, to_uav) <= self._fov2).any(axis=1)
-            hit = np.zeros(len(bank), dtype=bool)
-            explained = np.zeros(len(z), dtype=bool)
-            if len(z):
-                hit, explained = self._associate(means, offsets[:, : len(z)], z)
-            self._score(hit, in_fov | hit)
-            z = z[~explained]
-        self._initiate(t_s, z)
+            blocks = bank.position_blocks().tolist()  # x, y, P00, P01, P10, P11 per track
+            uavs = uav_xy.tolist()
+            in_fov, near = self._reach(blocks, uavs, detections)
+            gated = self._gated(blocks, near, detections)
+            hit: set[int] = set()
+            if gated:
+                hit, explained = self._associate(blocks, gated, detections)
+                detections = [z_j for j, z_j in enumerate(detections) if j not in explained]
+            self._score(hit, in_fov)
+        self._initiate(t_s, detections)
+
+    def _delta(self, dx_m: float, dy_m: float) -> tuple[float, float]:
+        """The difference of two positions (shortest periodic one on a wrapping area)."""
+        return (dx_m, dy_m) if self._torus is None else self._torus.delta_xy(dx_m, dy_m)
+
+    def _reach(
+        self, blocks: list[list[float]], uavs: list[list[float]], detections: list[list[float]]
+    ) -> tuple[list[bool], list[int]]:
+        """(whether each track's predicted position is in a UAV's FOV, the rows of the tracks
+        that may gate a detection). Every detection lies within ``reach`` of a UAV, so a track
+        farther than reach plus its gate's radius from every UAV gates none: most scans then
+        compute no innovation at all, and the cost grows with tracks plus detections, not
+        their product."""
+        reach = 0.0
+        for x, y in detections:
+            reach = max(reach, min(math.hypot(*self._delta(x - u, y - v)) for u, v in uavs))
+        in_fov, near = [], []
+        slack = 1.0 + _GATE_SLACK
+        for row, (x, y, p00, _, _, p11) in enumerate(blocks):
+            d2 = min(_squared(*self._delta(u - x, v - y)) for u, v in uavs)
+            in_fov.append(d2 <= self._fov2)
+            if detections and math.sqrt(d2) <= slack * (reach + self._gate_radius(p00, p11)):
+                near.append(row)
+        return in_fov, near
+
+    def _gate_radius(self, p00: float, p11: float) -> float:
+        """A radius no gated innovation exceeds: d2 >= |nu|^2 / lambda_max(S) and
+        lambda_max(S) <= tr(S) = tr(P_pos) + tr(R)."""
+        return math.sqrt(self._gamma * (p00 + p11 + self._r_trace))
+
+    def _gated(
+        self, blocks: list[list[float]], near: list[int], detections: list[list[float]]
+    ) -> list[tuple[int, int, float]]:
+        """(track row, detection, d2) of every pair in the gate d2 <= gamma, in increasing
+        row then detection; d2 as :func:`~sat_replay.observers.association.innovations_of`
+        gives it (the same floats, in floats: a scan has a few such pairs)."""
+        r00, r01, r10, r11 = self._r_flat
+        slack = 1.0 + _GATE_SLACK
+        gated = []
+        for row in near:
+            x, y, p00, p01, p10, p11 = blocks[row]
+            radius2 = slack * self._gate_radius(p00, p11) ** 2
+            s_inv: tuple[float, float, float, float] | None = None
+            for j, (zx, zy) in enumerate(detections):
+                dx, dy = self._delta(zx - x, zy - y)  # nu = z - C xi-
+                if dx * dx + dy * dy > radius2:
+                    continue
+                if s_inv is None:  # S = C P- C^T + R
+                    s_inv = inverse_2x2(p00 + r00, p01 + r01, p10 + r10, p11 + r11)
+                d2 = mahalanobis2(dx, dy, s_inv)
+                if d2 <= self._gamma:
+                    gated.append((row, j, d2))
+        return gated
 
     def _associate(
-        self, means: np.ndarray, nu: np.ndarray, z: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Update the tracks (predicted ``means``, innovations ``nu``) from z; (hit per track,
-        explained per detection)."""
-        bank = self.bank
-        inn = innovations_of(nu, bank.covariances()[:, :2, :2], self._r)
-        ids = bank.target_ids
+        self,
+        blocks: list[list[float]],
+        gated: list[tuple[int, int, float]],
+        detections: list[list[float]],
+    ) -> tuple[set[int], set[int]]:
+        """Update the tracks from their gated detections; (rows hit, detections explained:
+        GNN's assigned ones, JPDA's gated ones)."""
+        ids = self.bank.target_ids
         if self.settings.association == "gnn":
-            hit = np.zeros(len(means), dtype=bool)
-            explained = np.zeros(len(z), dtype=bool)
-            pairs = gnn(inn.d2, self._gamma)
-            if pairs:
-                t_rows, d_rows = zip(*pairs, strict=True)
-                hit[list(t_rows)] = True
-                explained[list(d_rows)] = True
-                bank.step(
-                    bank.t_s or 0.0,
-                    [Detection(ids[t], float(z[j, 0]), float(z[j, 1])) for t, j in pairs],
-                )
-            return hit, explained
+            pairs = gnn_of_gated(gated, self._gamma)
+            self.bank.step(
+                self.bank.t_s or 0.0,
+                [Detection(ids[t], detections[j][0], detections[j][1]) for t, j in pairs],
+            )
+            return {t for t, _ in pairs}, {j for _, j in pairs}
+        rows = sorted({t for t, _, _ in gated})
+        nu = np.array(
+            [
+                [self._delta(zx - blocks[t][0], zy - blocks[t][1]) for zx, zy in detections]
+                for t in rows
+            ]
+        )  # the hit rows against every detection, as association.innovations lays them out
+        position_blocks = np.array([blocks[t][2:] for t in rows]).reshape(-1, 2, 2)
+        inn = innovations_of(nu, position_blocks, self._r)
         ratios = likelihood_ratios(inn, self._gamma, self.settings.p_detect, self._clutter_density)
-        gated = ratios > 0.0
-        hit = np.asarray(gated.any(axis=1))
-        explained = np.asarray(gated.any(axis=0))
-        if hit.any():
-            beta = jpda_weights(ratios[hit], self._miss_weight)
-            nu = inn.nu[hit]
-            b = beta[:, 1:]
-            nu_mean = np.einsum("td,tdi->ti", b, nu)
-            second = np.einsum("td,tdi,tdj->tij", b, nu, nu)
-            rows = np.flatnonzero(hit).tolist()
-            bank.update_pda([ids[t] for t in rows], nu_mean, second, beta[:, 0])
-        return hit, explained
+        beta = jpda_weights(ratios, self._miss_weight)
+        b = beta[:, 1:]
+        nu_mean = np.einsum("td,tdi->ti", b, nu)
+        second = np.einsum("td,tdi,tdj->tij", b, nu, nu)
+        self.bank.update_pda([ids[t] for t in rows], nu_mean, second, beta[:, 0])
+        return set(rows), {j for _, j, _ in gated}
 
-    def _score(self, hit: np.ndarray, scanned: np.ndarray) -> None:
-        """M-of-N confirmation and deletion (module notes)."""
+    def _score(self, hit: set[int], in_fov: list[bool]) -> None:
+        """M-of-N confirmation and deletion (module notes), track by track: a scan scores a
+        handful of tracks."""
         s, b = self.settings, self._book
-        if scanned.any():  # else (no hit either) the windows and counts stay as they are
-            b.window = np.where(scanned, ((b.window << 1) | hit) & self._window_mask, b.window)
-            b.scanned = b.scanned + scanned
-            b.misses = np.where(hit, 0, b.misses + (scanned & ~hit))
-            b.confirmed = b.confirmed | (np.bitwise_count(b.window) >= s.confirm_hits)
-        tentative_dead = ~b.confirmed & (
-            (b.scanned >= s.confirm_window) | (self.bank.ages_s() > s.tentative_max_age_s)
-        )
-        lost = self.bank.position_traces() > s.delete_trace_m2
-        confirmed_dead = b.confirmed & ((b.misses >= s.delete_misses) | lost)
-        dead = tentative_dead | confirmed_dead
-        if dead.any():
-            ids = np.asarray(self.bank.target_ids)
-            self.bank.remove_many(ids[dead].tolist())
-            b.keep(~dead)
+        ages, traces_m2 = self.bank.ages_s().tolist(), self.bank.position_traces().tolist()
+        alive = []
+        for row, scanned_now in enumerate(in_fov):
+            was_hit = row in hit
+            if scanned_now or was_hit:
+                b.window[row] = ((b.window[row] << 1) | was_hit) & self._window_mask
+                b.scanned[row] += 1
+                b.misses[row] = 0 if was_hit else b.misses[row] + 1
+                b.confirmed[row] = b.confirmed[row] or b.window[row].bit_count() >= s.confirm_hits
+            if b.confirmed[row]:
+                dead = b.misses[row] >= s.delete_misses or traces_m2[row] > s.delete_trace_m2
+            else:
+                dead = b.scanned[row] >= s.confirm_window or ages[row] > s.tentative_max_age_s
+            alive.append(not dead)
+        if not all(alive):
+            ids = self.bank.target_ids
+            self.bank.remove_many(i for i, a in zip(ids, alive, strict=True) if not a)
+            b.keep(alive)
 
-    def _initiate(self, t_s: float, z: np.ndarray) -> None:
+    def _initiate(self, t_s: float, z: list[list[float]]) -> None:
         """Two-point initiation (module notes): candidates gated against z become tentative
         tracks; the detections left over become the candidates."""
         previous = self._candidates
         steps = round((t_s - self._candidates_t_s) / self._dt_s)
         self._candidates, self._candidates_t_s = z, t_s
-        if not (len(previous) and len(z)) or steps <= 0:
+        if not (previous and z) or steps <= 0:
             return
-        nu = z[None, :, :] - previous[:, None, :]
-        if self._torus is not None:
-            nu = self._torus.delta(nu)
-        d2 = np.einsum("cdi,ij,cdj->cd", nu, self._candidate_gate(steps), nu)
-        pairs = gnn(d2, self._gamma)
-        if not pairs:
+        s_inv, radius2 = self._candidate_gate(steps)
+        gated = []
+        for c, (cx, cy) in enumerate(previous):
+            for j, (zx, zy) in enumerate(z):
+                dx, dy = self._delta(zx - cx, zy - cy)
+                if dx * dx + dy * dy <= radius2:
+                    d2 = mahalanobis2(dx, dy, s_inv)
+                    if d2 <= self._gamma:
+                        gated.append((c, j, d2))
+        if not gated:
             return
-        first = previous[[c for c, _ in pairs]]
+        pairs = gnn_of_gated(gated, self._gamma)
         ids = list(range(self._next_id, self._next_id + len(pairs)))
         self._next_id += len(pairs)
+        first = np.array([previous[c] for c, _ in pairs])
         self.bank.start_predicted(ids, first, steps)  # (5.4a)-(5.4b), predicted (5.4)
         self.bank.step(
-            t_s,
-            [
-                Detection(i, float(z[j, 0]), float(z[j, 1]))
-                for i, (_, j) in zip(ids, pairs, strict=True)
-            ],
+            t_s, [Detection(i, z[j][0], z[j][1]) for i, (_, j) in zip(ids, pairs, strict=True)]
         )
         self._book.born(len(pairs), confirmed=self.settings.confirm_hits <= 2)
-        used = np.ones(len(z), dtype=bool)
-        used[[j for _, j in pairs]] = False
-        self._candidates = z[used]
+        used = {j for _, j in pairs}
+        self._candidates = [z_j for j, z_j in enumerate(z) if j not in used]
 
-    def _candidate_gate(self, steps: int) -> np.ndarray:
+    def _candidate_gate(self, steps: int) -> tuple[tuple[float, float, float, float], float]:
         """S^-1 of a candidate ``steps`` steps after its detection: P_0 (5.4b) predicted
-        (5.4), plus R; the same for every candidate."""
-        s_inv = self._candidate_gates.get(steps)
-        if s_inv is None:
+        (5.4), plus R; the same for every candidate. Also the squared radius that no gated
+        innovation exceeds (gamma tr(S), as :meth:`_gate_radius`)."""
+        gate = self._candidate_gates.get(steps)
+        if gate is None:
             A, q_k = ncv_transition(self._dt_s), self.bank.process_noise_step
             P = self.bank.initial_covariance
             for _ in range(steps):
                 P = A @ P @ A.T + q_k  # (5.4b)
-            s_inv = np.linalg.inv(P[:2, :2] + self._r)
+            S = P[:2, :2] + self._r
+            i00, i01, i10, i11 = np.linalg.inv(S).ravel().tolist()
+            gate = (i00, i01, i10, i11), (1.0 + _GATE_SLACK) * self._gamma * float(np.trace(S))
             if len(self._candidate_gates) < 64:
-                self._candidate_gates[steps] = s_inv
-        return s_inv
+                self._candidate_gates[steps] = gate
+        return gate
 
     def tracks(self) -> tuple[tuple[TrackEstimate, ...], tuple[TrackEstimate, ...]]:
         """(confirmed, tentative) tracks, each in increasing id."""
         all_tracks = self.bank.tracks()
-        confirmed = self._book.confirmed.tolist()
+        confirmed = self._book.confirmed
         return (
             tuple(t for t, c in zip(all_tracks, confirmed, strict=True) if c),
             tuple(t for t, c in zip(all_tracks, confirmed, strict=True) if not c),
         )
+
+
+def _squared(dx: float, dy: float) -> float:
+    return dx * dx + dy * dy
 
 
 def tracks_in_reach(
