@@ -50,16 +50,24 @@ class StepData:
     fixes: tuple[GeoFix, ...] = ()
     link_messages: tuple[MavlinkRaw, ...] = ()
     source_events: tuple[Event, ...] = ()
-    truth_scans: tuple[DetectionSet, ...] = ()
-    """The scans with each detection's true origin (a simulator whose sensor has errors),
-    recorded for scoring and never given to the observers."""
+    truth_scans_at: Callable[[], tuple[DetectionSet, ...]] | None = None
+    """Builds :attr:`truth_scans` on first use (only the sinks read them)."""
     _truth: TruthSet | None = field(default=None, init=False, repr=False)
+    _truth_scans: tuple[DetectionSet, ...] | None = field(default=None, init=False, repr=False)
 
     @property
     def truth(self) -> TruthSet | None:
         if self._truth is None and self.truth_at is not None:
             self._truth = self.truth_at()
         return self._truth
+
+    @property
+    def truth_scans(self) -> tuple[DetectionSet, ...]:
+        """The scans with each detection's true origin (a simulator whose sensor has errors),
+        recorded for scoring and never given to the observers."""
+        if self._truth_scans is None:
+            self._truth_scans = self.truth_scans_at() if self.truth_scans_at is not None else ()
+        return self._truth_scans
 
 
 class Source(Protocol):

@@ -67,11 +67,19 @@ class SensorErrors:
 @dataclass(frozen=True)
 class Scan:
     """One scan as the observers get it (``observed``: an unlabelled or false detection has
-    target id ``NO_TARGET``) and as the truth knows it (``origins``: the same detections in
-    the same order with the id of the target each came from, ``NO_TARGET`` for a false alarm)."""
+    target id ``NO_TARGET``) and, in ``origin_ids``, the id of the target each detection came
+    from (``NO_TARGET`` for a false alarm)."""
 
     observed: tuple[Detection, ...]
-    origins: tuple[Detection, ...]
+    origin_ids: tuple[int, ...]
+
+    @property
+    def origins(self) -> tuple[Detection, ...]:
+        """The detections as the truth knows them: ``observed`` with their origins' ids (built
+        when asked: only a recorded mission keeps them)."""
+        return tuple(
+            Detection(i, d.x_m, d.y_m) for i, d in zip(self.origin_ids, self.observed, strict=True)
+        )
 
 
 class FovSensor:
@@ -159,21 +167,56 @@ class FovSensor:
             seen &= u[:, 0] < e.detection_probability(d2, self.fov_radius_m)
         else:  # the same test without the fall-off's arithmetic
             seen &= u[:, 0] < e.p_detect
-        y_targets = target_xy[seen] + noise[seen]
-        if e.outlier_probability:
-            outlier = u[seen, 1] < e.outlier_probability
-            y_targets[outlier] += (e.outlier_scale - 1.0) * noise[seen][outlier]
+        # The few detections of a scan in floats: a handful of numpy calls on arrays of a
+        # few elements cost more than the arithmetic. Each line rounds as its array form.
+        rows = np.flatnonzero(seen).tolist()
+        ids = [target_ids[i] for i in rows]
+        y = [self._detected(target_xy[i].tolist(), noise[i].tolist(), u[i, 1]) for i in rows]
         if k:
-            radius = self.fov_radius_m * np.sqrt(polar[:, 0])  # uniform in the disc
-            angle = 2.0 * math.pi * polar[:, 1]
-            y_clutter = uav_xy + radius[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
-            y_targets = np.concatenate([y_targets, y_clutter])
-        y = self._wrapped(y_targets).tolist()
-        truth_ids = [t for t, s in zip(target_ids, seen.tolist(), strict=True) if s]
-        truth_ids += [NO_TARGET] * k
-        order = np.argsort(keys[: len(truth_ids)]).tolist() if not e.labelled else range(len(y))
-        origins = tuple(Detection(truth_ids[i], y[i][0], y[i][1]) for i in order)
-        if e.labelled:
-            return Scan(origins, origins)
-        observed = tuple(Detection(NO_TARGET, d.x_m, d.y_m) for d in origins)
-        return Scan(observed, origins)
+            y += self._clutter(uav_xy.tolist(), polar)
+            ids += [NO_TARGET] * k
+        y = [self._wrapped_xy(px, py) for px, py in y]
+        if not e.labelled:
+            order = sorted(range(len(ids)), key=keys.tolist().__getitem__)  # argsort
+            ids, y = [ids[i] for i in order], [y[i] for i in order]
+        observed_ids = ids if e.labelled else [NO_TARGET] * len(ids)
+        observed = tuple(Detection(i, px, py) for i, (px, py) in zip(observed_ids, y, strict=True))
+        return Scan(observed, tuple(ids))
+
+    def _detected(
+        self, target_xy: list[float], noise: list[float], u_outlier: float
+    ) -> tuple[float, float]:
+        """y = C xi + v (5.2)-(5.3) of one detected target; an outlier's noise is scaled."""
+        (tx, ty), (vx, vy) = target_xy, noise
+        px, py = tx + vx, ty + vy
+        e = self.errors
+        if e.outlier_probability and u_outlier < e.outlier_probability:
+            scale = e.outlier_scale - 1.0
+            px, py = px + scale * vx, py + scale * vy
+        return px, py
+
+    def _clutter(self, uav_xy: list[float], polar: np.ndarray) -> list[tuple[float, float]]:
+        """False alarms uniform in the FOV disc around the UAV, from uniforms (k, 2)."""
+        angle = 2.0 * math.pi * polar[:, 1]
+        # numpy's cos and sin, as the rest of the simulator takes them
+        cosines, sines = np.cos(angle).tolist(), np.sin(angle).tolist()
+        ux, uy = uav_xy
+        return [
+            (ux + radius * c, uy + radius * s)
+            for radius, c, s in zip(
+                (self.fov_radius_m * math.sqrt(v) for v in polar[:, 0].tolist()),
+                cosines,
+                sines,
+                strict=True,
+            )
+        ]
+
+    def _wrapped_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """:meth:`_wrapped` of one position, in floats (Python's % is numpy's mod)."""
+        area = self.area
+        if area is None or not area.wrap:
+            return x_m, y_m
+        return (
+            area.x_min_m + (x_m - area.x_min_m) % area.width_m,
+            area.y_min_m + (y_m - area.y_min_m) % area.height_m,
+        )

@@ -32,6 +32,7 @@ deaths of a scan are one bank call each.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -144,6 +145,8 @@ class TrackManager:
         self._r_flat = (r00, r01, r10, r11)
         self._r_trace = r00 + r11
         self._torus = Torus.from_area(area) if area is not None and is_periodic(area) else None
+        # the difference of two positions (the shortest periodic one on a wrapping area)
+        self._delta = _plain_delta if self._torus is None else self._torus.delta_xy
         self._fov2 = float(fov_radius_m) ** 2
         self._gamma = gate_threshold(settings.gate_probability)
         clutter = max(settings.clutter_per_scan, MIN_CLUTTER_PER_SCAN)
@@ -198,10 +201,6 @@ class TrackManager:
             self._score(hit, in_fov)
         self._initiate(t_s, detections)
 
-    def _delta(self, dx_m: float, dy_m: float) -> tuple[float, float]:
-        """The difference of two positions (shortest periodic one on a wrapping area)."""
-        return (dx_m, dy_m) if self._torus is None else self._torus.delta_xy(dx_m, dy_m)
-
     def _reach(
         self, blocks: list[list[float]], uavs: list[list[float]], detections: list[list[float]]
     ) -> tuple[list[bool], list[int]]:
@@ -210,13 +209,13 @@ class TrackManager:
         farther than reach plus its gate's radius from every UAV gates none: most scans then
         compute no innovation at all, and the cost grows with tracks plus detections, not
         their product."""
-        reach = 0.0
-        for x, y in detections:
-            reach = max(reach, min(math.hypot(*self._delta(x - u, y - v)) for u, v in uavs))
+        delta = self._delta
+        reach2 = max((_nearest2(delta, x, y, uavs) for x, y in detections), default=0.0)
+        reach = math.sqrt(reach2)
         in_fov, near = [], []
         slack = 1.0 + _GATE_SLACK
         for row, (x, y, p00, _, _, p11) in enumerate(blocks):
-            d2 = min(_squared(*self._delta(u - x, v - y)) for u, v in uavs)
+            d2 = _nearest2(delta, x, y, uavs)
             in_fov.append(d2 <= self._fov2)
             if detections and math.sqrt(d2) <= slack * (reach + self._gate_radius(p00, p11)):
                 near.append(row)
@@ -316,10 +315,10 @@ class TrackManager:
         if not (previous and z) or steps <= 0:
             return
         s_inv, radius2 = self._candidate_gate(steps)
-        gated = []
+        gated, delta = [], self._delta
         for c, (cx, cy) in enumerate(previous):
             for j, (zx, zy) in enumerate(z):
-                dx, dy = self._delta(zx - cx, zy - cy)
+                dx, dy = delta(zx - cx, zy - cy)
                 if dx * dx + dy * dy <= radius2:
                     d2 = mahalanobis2(dx, dy, s_inv)
                     if d2 <= self._gamma:
@@ -365,8 +364,22 @@ class TrackManager:
         )
 
 
-def _squared(dx: float, dy: float) -> float:
-    return dx * dx + dy * dy
+def _plain_delta(dx_m: float, dy_m: float) -> tuple[float, float]:
+    return dx_m, dy_m
+
+
+def _nearest2(
+    delta: Callable[[float, float], tuple[float, float]],
+    x_m: float,
+    y_m: float,
+    uavs: list[list[float]],
+) -> float:
+    """The squared distance from (x, y) to the nearest UAV, as the FOV test takes it."""
+    nearest = math.inf
+    for u, v in uavs:
+        dx, dy = delta(u - x_m, v - y_m)
+        nearest = min(nearest, dx * dx + dy * dy)
+    return nearest
 
 
 def tracks_in_reach(

@@ -33,11 +33,15 @@ class Torus:
     period_m: np.ndarray
     _lower_xy: tuple[float, float] = field(init=False, repr=False)
     _period_xy: tuple[float, float] = field(init=False, repr=False)
+    _quarter_xy: tuple[float, float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         # delta_xy and wrap_xy run per detection: the corner and the periods as floats, once.
         object.__setattr__(self, "_lower_xy", (float(self.lower_m[0]), float(self.lower_m[1])))
         object.__setattr__(self, "_period_xy", (float(self.period_m[0]), float(self.period_m[1])))
+        object.__setattr__(
+            self, "_quarter_xy", (0.25 * self._period_xy[0], 0.25 * self._period_xy[1])
+        )
 
     @classmethod
     def from_area(cls, area: Area) -> Torus:
@@ -62,6 +66,9 @@ class Torus:
 
     def delta_xy(self, dx_m: float, dy_m: float) -> tuple[float, float]:
         """:meth:`delta` of one difference, in floats (for per-target hot paths)."""
+        qx, qy = self._quarter_xy
+        if -qx < dx_m < qx and -qy < dy_m < qy:  # floor(d / p + 0.5) is 0: d itself
+            return dx_m, dy_m
         px, py = self._period_xy
         return dx_m - px * math.floor(dx_m / px + 0.5), dy_m - py * math.floor(dy_m / py + 0.5)
 

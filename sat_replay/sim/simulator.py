@@ -82,12 +82,12 @@ class SimulatedSource:
             self.targets.add(late.target_id, late.state)
             new.append(late)
         scans: tuple[DetectionSet, ...] = ()
-        truth_scans: tuple[DetectionSet, ...] = ()
+        truth_scans_at = None
         if self._step % self._sensor_every == 0:
             if self._ideal:
                 scans = self._ideal_scans(t_s)
             else:
-                scans, truth_scans = self._scans(t_s)
+                scans, truth_scans_at = self._scans(t_s)
         return StepData(
             t_s,
             tuple(u.state(t_s) for u in self.uavs),
@@ -95,7 +95,7 @@ class SimulatedSource:
             self._truth_now(),
             events,
             tuple(new),
-            truth_scans=truth_scans,
+            truth_scans_at=truth_scans_at,
         )
 
     def _ideal_scans(self, t_s: float) -> tuple[DetectionSet, ...]:
@@ -112,17 +112,25 @@ class SimulatedSource:
             for uav in self.uavs
         )
 
-    def _scans(self, t_s: float) -> tuple[tuple[DetectionSet, ...], tuple[DetectionSet, ...]]:
-        """The sensor with errors: what the observers get, and the detections' origins."""
+    def _scans(
+        self, t_s: float
+    ) -> tuple[tuple[DetectionSet, ...], Callable[[], tuple[DetectionSet, ...]]]:
+        """The sensor with errors: what the observers get, and the detections' origins (built
+        when asked: only the sinks read them)."""
         xy = self.targets.states[:, :2]
-        observed, origins = [], []
-        for uav in self.uavs:
-            scan = self.sensor.scan(
-                np.array([uav.x_m, uav.y_m]), self.targets.ids, xy, self._error_rngs
+        scans = [
+            (
+                uav.uav_id,
+                self.sensor.scan(
+                    np.array([uav.x_m, uav.y_m]), self.targets.ids, xy, self._error_rngs
+                ),
             )
-            observed.append(DetectionSet(t_s, uav.uav_id, scan.observed))
-            origins.append(DetectionSet(t_s, uav.uav_id, scan.origins))
-        return tuple(observed), tuple(origins)
+            for uav in self.uavs
+        ]
+        observed = tuple(DetectionSet(t_s, uav_id, scan.observed) for uav_id, scan in scans)
+        return observed, lambda: tuple(
+            DetectionSet(t_s, uav_id, scan.origins) for uav_id, scan in scans
+        )
 
     def actuate(self, plan: Plan) -> None:
         for uav, pilot in zip(self.uavs, self.autopilots, strict=True):
