@@ -14,11 +14,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from sat_replay.models.noise import BlockNoise
 from sat_replay.types import NO_TARGET, Area, Detection
+
+_Squared = TypeVar("_Squared", np.ndarray, float)
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,9 @@ class SensorErrors:
             and self.labelled
         )
 
-    def detection_probability(self, d2_m2: np.ndarray, fov_radius_m: float) -> np.ndarray:
-        """P_D at squared distances ``d2_m2`` from the UAV (inside the FOV)."""
+    def detection_probability(self, d2_m2: _Squared, fov_radius_m: float) -> _Squared:
+        """P_D at squared distances ``d2_m2`` from the UAV (inside the FOV): an array, or
+        one float."""
         return self.p_detect * (1.0 - self.edge_falloff * d2_m2 / fov_radius_m**2)
 
 
@@ -99,6 +103,8 @@ class FovSensor:
         if area is not None and area.wrap:
             self._period = np.array([area.width_m, area.height_m])
             self._inverse_period = 1.0 / self._period
+            self._period_xy = (area.width_m, area.height_m)
+            self._inverse_period_xy = (1.0 / area.width_m, 1.0 / area.height_m)
 
     def _offsets(self, uav_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
         d = target_xy - uav_xy
@@ -160,20 +166,21 @@ class FovSensor:
         k = int(clutter_rng.poisson(e.clutter_per_scan)) if e.clutter_per_scan > 0 else 0
         polar = clutter_rng.random((k, 2))
         keys = clutter_rng.random(n + k)
-        d = self._offsets(uav_xy, target_xy)
-        d2 = np.einsum("ij,ij->i", d, d)
-        seen = d2 <= self._radius2
-        if e.edge_falloff:
-            seen &= u[:, 0] < e.detection_probability(d2, self.fov_radius_m)
-        else:  # the same test without the fall-off's arithmetic
-            seen &= u[:, 0] < e.p_detect
-        # The few detections of a scan in floats: a handful of numpy calls on arrays of a
-        # few elements cost more than the arithmetic. Each line rounds as its array form.
-        rows = np.flatnonzero(seen).tolist()
-        ids = [target_ids[i] for i in rows]
-        y = [self._detected(target_xy[i].tolist(), noise[i].tolist(), u[i, 1]) for i in rows]
+        # A scan in floats: a few targets in the FOV and a few false alarms, for which numpy
+        # calls on tiny arrays cost more than the arithmetic. Each line rounds as the
+        # array form (the offsets as _offsets, the wrap as _wrapped) does.
+        ids, y = [], []
+        ux, uy = uav_xy.tolist()
+        rows = zip(target_xy.tolist(), u.tolist(), strict=True)
+        for i, ((tx, ty), (u_detect, u_outlier)) in enumerate(rows):
+            d2 = self._distance2(tx - ux, ty - uy)
+            if d2 <= self._radius2 and u_detect < (
+                e.detection_probability(d2, self.fov_radius_m) if e.edge_falloff else e.p_detect
+            ):
+                ids.append(target_ids[i])
+                y.append(self._detected(tx, ty, noise[i].tolist(), u_outlier))
         if k:
-            y += self._clutter(uav_xy.tolist(), polar)
+            y += self._clutter(ux, uy, polar)
             ids += [NO_TARGET] * k
         y = [self._wrapped_xy(px, py) for px, py in y]
         if not e.labelled:
@@ -183,26 +190,33 @@ class FovSensor:
         observed = tuple(Detection(i, px, py) for i, (px, py) in zip(observed_ids, y, strict=True))
         return Scan(observed, tuple(ids))
 
+    def _distance2(self, dx_m: float, dy_m: float) -> float:
+        """The squared (shortest periodic) distance of a difference, as :meth:`_offsets`."""
+        if self._period is not None:
+            px, py = self._period_xy
+            ix, iy = self._inverse_period_xy
+            dx_m, dy_m = dx_m - px * round(dx_m * ix), dy_m - py * round(dy_m * iy)  # rint
+        return dx_m * dx_m + dy_m * dy_m
+
     def _detected(
-        self, target_xy: list[float], noise: list[float], u_outlier: float
+        self, tx_m: float, ty_m: float, noise: list[float], u_outlier: float
     ) -> tuple[float, float]:
         """y = C xi + v (5.2)-(5.3) of one detected target; an outlier's noise is scaled."""
-        (tx, ty), (vx, vy) = target_xy, noise
-        px, py = tx + vx, ty + vy
+        vx, vy = noise
+        px, py = tx_m + vx, ty_m + vy
         e = self.errors
         if e.outlier_probability and u_outlier < e.outlier_probability:
             scale = e.outlier_scale - 1.0
             px, py = px + scale * vx, py + scale * vy
         return px, py
 
-    def _clutter(self, uav_xy: list[float], polar: np.ndarray) -> list[tuple[float, float]]:
-        """False alarms uniform in the FOV disc around the UAV, from uniforms (k, 2)."""
+    def _clutter(self, ux_m: float, uy_m: float, polar: np.ndarray) -> list[tuple[float, float]]:
+        """False alarms uniform in the FOV disc around the UAV (ux, uy), from uniforms (k, 2)."""
         angle = 2.0 * math.pi * polar[:, 1]
-        # numpy's cos and sin, as the rest of the simulator takes them
+        # numpy's cos and sin: a platform's libm may round differently
         cosines, sines = np.cos(angle).tolist(), np.sin(angle).tolist()
-        ux, uy = uav_xy
         return [
-            (ux + radius * c, uy + radius * s)
+            (ux_m + radius * c, uy_m + radius * s)
             for radius, c, s in zip(
                 (self.fov_radius_m * math.sqrt(v) for v in polar[:, 0].tolist()),
                 cosines,
