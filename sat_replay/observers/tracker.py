@@ -31,8 +31,9 @@ deaths of a scan are one bank call each.
 
 from __future__ import annotations
 
+import bisect
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -210,7 +211,9 @@ class TrackManager:
         compute no innovation at all, and the cost grows with tracks plus detections, not
         their product."""
         delta = self._delta
-        reach2 = max((_nearest2(delta, x, y, uavs) for x, y in detections), default=0.0)
+        reach2 = 0.0
+        for x, y in detections:
+            reach2 = max(reach2, _nearest2(delta, x, y, uavs))
         reach = math.sqrt(reach2)
         in_fov, near = [], []
         slack = 1.0 + _GATE_SLACK
@@ -315,14 +318,12 @@ class TrackManager:
         if not (previous and z) or steps <= 0:
             return
         s_inv, radius2 = self._candidate_gate(steps)
-        gated, delta = [], self._delta
-        for c, (cx, cy) in enumerate(previous):
-            for j, (zx, zy) in enumerate(z):
-                dx, dy = delta(zx - cx, zy - cy)
-                if dx * dx + dy * dy <= radius2:
-                    d2 = mahalanobis2(dx, dy, s_inv)
-                    if d2 <= self._gamma:
-                        gated.append((c, j, d2))
+        gated = []
+        for c, j, dx, dy in self._candidate_pairs(previous, z, math.sqrt(radius2)):
+            if dx * dx + dy * dy <= radius2:
+                d2 = mahalanobis2(dx, dy, s_inv)
+                if d2 <= self._gamma:
+                    gated.append((c, j, d2))
         if not gated:
             return
         pairs = gnn_of_gated(gated, self._gamma)
@@ -336,6 +337,27 @@ class TrackManager:
         self._book.born(len(pairs), confirmed=self.settings.confirm_hits <= 2)
         used = {j for _, j in pairs}
         self._candidates = [z_j for j, z_j in enumerate(z) if j not in used]
+
+    def _candidate_pairs(
+        self, previous: list[list[float]], z: list[list[float]], radius_m: float
+    ) -> Iterator[tuple[int, int, float, float]]:
+        """(candidate, detection, nu = z - candidate) of the pairs whose x differ by at most
+        ``radius_m`` (all the pairs across a wrapping area's edge), in increasing candidate then
+        detection. A sweep over the detections sorted by x: a gate is a few metres wide, the
+        FOV a few hundred, so a candidate meets one detection or none."""
+        if self._torus is not None and not self._torus.spans_short(previous + z):
+            for c, (cx, cy) in enumerate(previous):
+                for j, (zx, zy) in enumerate(z):
+                    yield c, j, *self._delta(zx - cx, zy - cy)
+            return
+        order = sorted(range(len(z)), key=lambda j: z[j][0])
+        xs = [z[j][0] for j in order]
+        for c, (cx, cy) in enumerate(previous):
+            within = order[
+                bisect.bisect_left(xs, cx - radius_m) : bisect.bisect_right(xs, cx + radius_m)
+            ]
+            for j in sorted(within):
+                yield c, j, z[j][0] - cx, z[j][1] - cy
 
     def _candidate_gate(self, steps: int) -> tuple[tuple[float, float, float, float], float]:
         """S^-1 of a candidate ``steps`` steps after its detection: P_0 (5.4b) predicted

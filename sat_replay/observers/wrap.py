@@ -19,6 +19,10 @@ import numpy as np
 
 from sat_replay.types import Area
 
+_FLOAT_ROWS = 8
+"""Up to this many positions :meth:`Torus.wrap` takes them one by one in floats (the same
+numbers): cheaper than its five array calls (a Kalman bank of a few tracks, every step)."""
+
 
 def is_periodic(area: Area | None) -> bool:
     """True when ``area`` has the periodic boundary of 5.7.1."""
@@ -33,15 +37,15 @@ class Torus:
     period_m: np.ndarray
     _lower_xy: tuple[float, float] = field(init=False, repr=False)
     _period_xy: tuple[float, float] = field(init=False, repr=False)
-    _quarter_xy: tuple[float, float] = field(init=False, repr=False)
+    _short_xy: tuple[float, float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         # delta_xy and wrap_xy run per detection: the corner and the periods as floats, once.
         object.__setattr__(self, "_lower_xy", (float(self.lower_m[0]), float(self.lower_m[1])))
         object.__setattr__(self, "_period_xy", (float(self.period_m[0]), float(self.period_m[1])))
-        object.__setattr__(
-            self, "_quarter_xy", (0.25 * self._period_xy[0], 0.25 * self._period_xy[1])
-        )
+        # A difference shorter than this is its own shortest periodic one: |d / p| < 0.4
+        # keeps floor(d / p + 0.5) at 0 with room for the rounding of d / p.
+        object.__setattr__(self, "_short_xy", (0.4 * self._period_xy[0], 0.4 * self._period_xy[1]))
 
     @classmethod
     def from_area(cls, area: Area) -> Torus:
@@ -59,6 +63,9 @@ class Torus:
 
     def wrap(self, position_m: np.ndarray) -> np.ndarray:
         """Positions mapped into [x_min, x_max) x [y_min, y_max)."""
+        if position_m.ndim == 2 and len(position_m) <= _FLOAT_ROWS:
+            wrapped = [self.wrap_xy(x, y) for x, y in position_m.tolist()]
+            return np.array(wrapped, dtype=float).reshape(-1, 2)
         offset = np.mod(position_m - self.lower_m, self.period_m)
         # np.mod of a tiny negative number can round to exactly the period: fold that back.
         offset = np.where(offset < self.period_m, offset, 0.0)
@@ -66,11 +73,21 @@ class Torus:
 
     def delta_xy(self, dx_m: float, dy_m: float) -> tuple[float, float]:
         """:meth:`delta` of one difference, in floats (for per-target hot paths)."""
-        qx, qy = self._quarter_xy
-        if -qx < dx_m < qx and -qy < dy_m < qy:  # floor(d / p + 0.5) is 0: d itself
+        sx, sy = self._short_xy
+        if -sx < dx_m < sx and -sy < dy_m < sy:  # floor(d / p + 0.5) is 0: d itself
             return dx_m, dy_m
         px, py = self._period_xy
         return dx_m - px * math.floor(dx_m / px + 0.5), dy_m - py * math.floor(dy_m / py + 0.5)
+
+    def spans_short(self, points: list[list[float]]) -> bool:
+        """Whether the points (x, y) lie within 0.4 periods of each other both ways: every
+        difference between two of them is then its own :meth:`delta_xy`, and a caller may
+        subtract (a scan's candidates and detections all lie around the UAV)."""
+        if not points:
+            return True
+        xs, ys = [p[0] for p in points], [p[1] for p in points]
+        sx, sy = self._short_xy
+        return max(xs) - min(xs) < sx and max(ys) - min(ys) < sy
 
     def wrap_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
         """:meth:`wrap` of one position, in floats."""
