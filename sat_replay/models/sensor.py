@@ -13,6 +13,7 @@ measurement is reported in the area (wrapped)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -117,13 +118,6 @@ class FovSensor:
         d = self._offsets(uav_xy, target_xy)
         return np.einsum("ij,ij->i", d, d) <= self._radius2
 
-    def _wrapped(self, y: np.ndarray) -> np.ndarray:
-        area = self.area
-        if area is not None and area.wrap:
-            y[:, 0] = area.x_min_m + np.mod(y[:, 0] - area.x_min_m, area.width_m)
-            y[:, 1] = area.y_min_m + np.mod(y[:, 1] - area.y_min_m, area.height_m)
-        return y
-
     def measure(
         self,
         uav_xy: np.ndarray,
@@ -136,14 +130,10 @@ class FovSensor:
         One noise draw per target in the area is made whether or not it is seen, so the noise
         stream does not depend on the flight (keeping worlds equal across planners)."""
         noise = self._noise.draw(rng, len(target_ids))
-        seen = self.visible(uav_xy, target_xy)
-        if not seen.any():
-            return ()
-        y = self._wrapped(target_xy[seen] + noise[seen])
-        ids = [tid for tid, s in zip(target_ids, seen.tolist(), strict=True) if s]
         return tuple(
-            Detection(tid, float(px), float(py))
-            for tid, (px, py) in zip(ids, y.tolist(), strict=True)
+            Detection(target_ids[i], *self._wrapped_xy(tx + vx, ty + vy))
+            for i, tx, ty, _ in self._in_fov(uav_xy, target_xy)
+            for vx, vy in [noise[i].tolist()]
         )
 
     def scan(
@@ -166,20 +156,16 @@ class FovSensor:
         k = int(clutter_rng.poisson(e.clutter_per_scan)) if e.clutter_per_scan > 0 else 0
         polar = clutter_rng.random((k, 2))
         keys = clutter_rng.random(n + k)
-        # A scan in floats: a few targets in the FOV and a few false alarms, for which numpy
-        # calls on tiny arrays cost more than the arithmetic. Each line rounds as the
-        # array form (the offsets as _offsets, the wrap as _wrapped) does.
         ids, y = [], []
-        ux, uy = uav_xy.tolist()
-        rows = zip(target_xy.tolist(), u.tolist(), strict=True)
-        for i, ((tx, ty), (u_detect, u_outlier)) in enumerate(rows):
-            d2 = self._distance2(tx - ux, ty - uy)
-            if d2 <= self._radius2 and u_detect < (
+        for i, tx, ty, d2 in self._in_fov(uav_xy, target_xy):
+            u_detect, u_outlier = u[i].tolist()
+            if u_detect < (
                 e.detection_probability(d2, self.fov_radius_m) if e.edge_falloff else e.p_detect
             ):
                 ids.append(target_ids[i])
                 y.append(self._detected(tx, ty, noise[i].tolist(), u_outlier))
         if k:
+            ux, uy = uav_xy.tolist()
             y += self._clutter(ux, uy, polar)
             ids += [NO_TARGET] * k
         y = [self._wrapped_xy(px, py) for px, py in y]
@@ -190,13 +176,22 @@ class FovSensor:
         observed = tuple(Detection(i, px, py) for i, (px, py) in zip(observed_ids, y, strict=True))
         return Scan(observed, tuple(ids))
 
-    def _distance2(self, dx_m: float, dy_m: float) -> float:
-        """The squared (shortest periodic) distance of a difference, as :meth:`_offsets`."""
-        if self._period is not None:
-            px, py = self._period_xy
-            ix, iy = self._inverse_period_xy
-            dx_m, dy_m = dx_m - px * round(dx_m * ix), dy_m - py * round(dy_m * iy)  # rint
-        return dx_m * dx_m + dy_m * dy_m
+    def _in_fov(
+        self, uav_xy: np.ndarray, target_xy: np.ndarray
+    ) -> Iterator[tuple[int, float, float, float]]:
+        """(row, x, y, squared distance to the UAV) of the targets in the FOV, in floats: a
+        scan sees a few targets, and numpy calls on arrays of a few rows cost more than the
+        arithmetic. Each step rounds as its array form does (the offsets as :meth:`_offsets`,
+        the wrap as ``np.mod``), so the detections are those of the array formulas."""
+        ux, uy = uav_xy.tolist()
+        for i, (tx, ty) in enumerate(target_xy.tolist()):
+            dx, dy = tx - ux, ty - uy
+            if self._period is not None:  # the shortest periodic difference; round is rint
+                (px, py), (ix, iy) = self._period_xy, self._inverse_period_xy
+                dx, dy = dx - px * round(dx * ix), dy - py * round(dy * iy)
+            d2 = dx * dx + dy * dy
+            if d2 <= self._radius2:
+                yield i, tx, ty, d2
 
     def _detected(
         self, tx_m: float, ty_m: float, noise: list[float], u_outlier: float
@@ -226,7 +221,7 @@ class FovSensor:
         ]
 
     def _wrapped_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
-        """:meth:`_wrapped` of one position, in floats (Python's % is numpy's mod)."""
+        """A measurement mapped into a wrapping area (Python's % rounds as ``np.mod``)."""
         area = self.area
         if area is None or not area.wrap:
             return x_m, y_m

@@ -158,41 +158,47 @@ def likelihood_ratios(
 def jpda_weights(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
     """beta (t, d + 1): column 0 the probability that track t was missed, column j + 1 that
     detection j is its target's (module notes); ``ratios`` from :func:`likelihood_ratios`,
-    ``miss_weight`` = 1 - P_D P_G."""
+    ``miss_weight`` = 1 - P_D P_G. The clusters are found in Python lists: a scan's gates hold
+    a few pairs, and array calls per track and detection would cost more."""
     n_tracks, n_detections = ratios.shape
-    beta = np.zeros((n_tracks, n_detections + 1))
-    beta[:, 0] = 1.0
-    gated = ratios > 0.0
+    rows = ratios.tolist()
+    beta = [[1.0] + [0.0] * n_detections for _ in range(n_tracks)]
+    gated = [[j for j, r in enumerate(row) if r > 0.0] for row in rows]
     for tracks, detections in _clusters(gated):
-        sub = ratios[np.ix_(tracks, detections)]
+        sub = np.array([[rows[t][j] for j in detections] for t in tracks])
         if len(tracks) > MAX_CLUSTER_TRACKS:
             weights = _independent(sub, miss_weight)
         else:
             weights = _enumerate(sub, miss_weight)
-        beta[tracks, 0] = weights[:, 0]
-        beta[np.ix_(tracks, [j + 1 for j in detections])] = weights[:, 1:]
-    return beta
+        for t, w in zip(tracks, weights.tolist(), strict=True):
+            beta[t][0] = w[0]
+            for j, w_j in zip(detections, w[1:], strict=True):
+                beta[t][j + 1] = w_j
+    return np.array(beta).reshape(n_tracks, n_detections + 1)
 
 
-def _clusters(gated: np.ndarray) -> list[tuple[list[int], list[int]]]:
-    """Connected components of tracks and detections linked by a gate, tracks with none left
-    out (they are missed for sure)."""
-    n_tracks = gated.shape[0]
-    seen = [False] * n_tracks
+def _clusters(gated: list[list[int]]) -> list[tuple[list[int], list[int]]]:
+    """Connected components of tracks and detections linked by a gate (``gated[t]``: the
+    detections in track t's gate), tracks with none left out (they are missed for sure)."""
+    in_gate_of: dict[int, list[int]] = {}
+    for t, in_gate in enumerate(gated):
+        for j in in_gate:
+            in_gate_of.setdefault(j, []).append(t)
+    seen = [False] * len(gated)
     out = []
-    for start in range(n_tracks):
-        if seen[start] or not gated[start].any():
+    for start, start_detections in enumerate(gated):
+        if seen[start] or not start_detections:
             continue
         tracks, frontier = {start}, [start]
         seen[start] = True
         detections: set[int] = set()
         while frontier:
             t = frontier.pop()
-            for j in np.flatnonzero(gated[t]).tolist():
+            for j in gated[t]:
                 if j in detections:
                     continue
                 detections.add(j)
-                for u in np.flatnonzero(gated[:, j]).tolist():
+                for u in in_gate_of[j]:
                     if not seen[u]:
                         seen[u] = True
                         tracks.add(u)
@@ -204,17 +210,18 @@ def _clusters(gated: np.ndarray) -> list[tuple[list[int], list[int]]]:
 def _enumerate(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
     """Exact marginals over the joint events of one cluster."""
     n_tracks, n_detections = ratios.shape
+    rows = ratios.tolist()
     options = [
-        [(0, miss_weight)] + [(j + 1, ratios[t, j]) for j in np.flatnonzero(ratios[t]).tolist()]
+        [(0, miss_weight)] + [(j + 1, r) for j, r in enumerate(rows[t]) if r != 0.0]
         for t in range(n_tracks)
     ]
-    weights = np.zeros((n_tracks, n_detections + 1))
+    weights = [[0.0] * (n_detections + 1) for _ in range(n_tracks)]
     choice = [0] * n_tracks
 
     def visit(t: int, used: int, weight: float) -> None:
         if t == n_tracks:
             for u, c in enumerate(choice):
-                weights[u, c] += weight
+                weights[u][c] += weight
             return
         for column, w in options[t]:
             bit = 1 << column
@@ -224,7 +231,8 @@ def _enumerate(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
             visit(t + 1, used | bit if column else used, weight * w)
 
     visit(0, 0, 1.0)
-    return weights / weights.sum(axis=1, keepdims=True)
+    totals = np.array(weights)
+    return totals / totals.sum(axis=1, keepdims=True)
 
 
 def _independent(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
