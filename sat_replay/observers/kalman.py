@@ -41,7 +41,7 @@ from sat_replay.types import Area, Detection, TrackEstimate, TrackSet
 _TIME_TOL_S = 1e-6
 _ROW = 21  # a filter row: mean (4), covariance row-major (16), then 1
 _I4 = range(4)
-_POSITION_COLUMNS = [0, 1, 4, 5, 8, 9]  # x, y and P's position block in a row
+_POSITION_COLUMNS = np.array([0, 1, 4, 5, 8, 9])  # x, y and P's position block in a row
 _ADJUGATE = np.array([3, 1, 2, 0])  # [[a, b], [c, d]]^-1 = [[d, -b], [-c, a]] / det
 _ADJUGATE_SIGN = np.array([1.0, -1.0, -1.0, 1.0])
 
@@ -146,7 +146,7 @@ class KalmanBank:
     @property
     def target_ids(self) -> tuple[int, ...]:
         """Ids of the tracked targets, increasing; row i of :meth:`means` is target_ids[i]."""
-        return tuple(int(i) for i in self._ids)
+        return tuple(self._ids.tolist())
 
     @property
     def process_noise_step(self) -> np.ndarray:
@@ -298,15 +298,15 @@ class KalmanBank:
         """(m, 6) every filter's x, y and position block P00, P01, P10, P11, in one array
         (for callers that work on a few tracks in floats)."""
         self._apply_predictions()
-        return self._rows[:, _POSITION_COLUMNS]
+        return self._rows.take(_POSITION_COLUMNS, axis=1)
 
     def remove_many(self, target_ids: Iterable[int]) -> None:
         """Stop tracking every id in ``target_ids`` (ids not tracked are ignored)."""
-        gone = np.fromiter((int(i) for i in target_ids), dtype=np.int64)
-        if not len(gone):
+        gone = {int(i) for i in target_ids}
+        if not gone:
             return
         self._apply_predictions()
-        keep = ~np.isin(self._ids, gone)
+        keep = np.array([i not in gone for i in self._ids.tolist()], dtype=bool)
         self._ids = self._ids[keep]
         self._rows = self._rows[keep]
         self._last_update_s = self._last_update_s[keep]

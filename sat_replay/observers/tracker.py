@@ -290,7 +290,8 @@ class TrackManager:
         """M-of-N confirmation and deletion (module notes), track by track: a scan scores a
         handful of tracks."""
         s, b = self.settings, self._book
-        ages, traces_m2 = self.bank.ages_s().tolist(), self.bank.position_traces().tolist()
+        traces_m2 = self.bank.position_traces().tolist()
+        ages = [] if all(b.confirmed) else self.bank.ages_s().tolist()  # tentative ones only
         alive = []
         for row, scanned_now in enumerate(in_fov):
             was_hit = row in hit

@@ -85,7 +85,7 @@ class Torus:
         subtract (a scan's candidates and detections all lie around the UAV)."""
         if not points:
             return True
-        xs, ys = [p[0] for p in points], [p[1] for p in points]
+        xs, ys = zip(*points, strict=True)
         sx, sy = self._short_xy
         return max(xs) - min(xs) < sx and max(ys) - min(ys) < sy
 
