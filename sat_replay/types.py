@@ -65,6 +65,17 @@ class Detection:
     y_m: float
 
 
+def new_detection(target_id: int, x_m: float, y_m: float) -> Detection:
+    """``Detection(target_id, x_m, y_m)`` in half the time, for the hot paths that build
+    thousands a second (the sensor, the log reader): the instance __dict__ is filled
+    directly instead of by the frozen __init__'s one object.__setattr__ per field. The same
+    object (class, fields, equality, hash); sat_replay/log/decode.py checks at import that
+    Detection still has exactly these fields and no __post_init__ or __slots__."""
+    obj = object.__new__(Detection)
+    obj.__dict__.update(target_id=target_id, x_m=x_m, y_m=y_m)
+    return obj
+
+
 @dataclass(frozen=True)
 class DetectionSet:
     """All detections of one sensor scan of one UAV (possibly empty)."""

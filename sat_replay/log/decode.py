@@ -45,6 +45,7 @@ from sat_replay.types import (
     UavPlan,
     UavState,
     Waypoint,
+    new_detection,
 )
 
 _LEVEL_NAMES = {FoxLog.DEBUG: "debug", FoxLog.INFO: "info", FoxLog.WARNING: "warning"}
@@ -97,12 +98,6 @@ _check_fields(
         "velocity_north_mps",
     ),
 )
-
-
-def _detection(target_id: int, x_m: float, y_m: float) -> Detection:
-    obj = _new(Detection)
-    obj.__dict__.update(target_id=target_id, x_m=x_m, y_m=y_m)
-    return obj
 
 
 def _target_truth(target_id: int, x_m: float, y_m: float, vx_mps: float, vy_mps: float) -> Any:
@@ -167,7 +162,7 @@ def decode_detections(data: bytes) -> DetectionSet:
     obj.__dict__.update(
         t_s=m.t_s,
         uav_id=m.uav_id,
-        detections=tuple([_detection(d.target_id, d.x_m, d.y_m) for d in m.detections]),
+        detections=tuple([new_detection(d.target_id, d.x_m, d.y_m) for d in m.detections]),
     )
     return obj
 

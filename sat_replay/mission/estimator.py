@@ -88,9 +88,8 @@ class Estimator:
             detections = [d for d in detections if d.target_id != NO_TARGET]
         self.bank.step(t_s, detections)
         if unlabelled or (scans and self.manager.active):
-            xy = np.array([[u.x_m, u.y_m] for u in uavs]).reshape(-1, 2)
-            z = np.array([(d.x_m, d.y_m) for d in unlabelled]).reshape(-1, 2)
-            self.manager.scan(t_s, xy, z)
+            z = [(d.x_m, d.y_m) for d in unlabelled]
+            self.manager.scan(t_s, [(u.x_m, u.y_m) for u in uavs], z)
         elif len(self.manager):
             self.manager.predict(t_s)
         self._steps += 1

@@ -20,7 +20,7 @@ from typing import TypeVar
 import numpy as np
 
 from sat_replay.models.noise import BlockNoise
-from sat_replay.types import NO_TARGET, Area, Detection
+from sat_replay.types import NO_TARGET, Area, Detection, new_detection
 
 _Squared = TypeVar("_Squared", np.ndarray, float)
 
@@ -83,7 +83,8 @@ class Scan:
         """The detections as the truth knows them: ``observed`` with their origins' ids (built
         when asked: only a recorded mission keeps them)."""
         return tuple(
-            Detection(i, d.x_m, d.y_m) for i, d in zip(self.origin_ids, self.observed, strict=True)
+            new_detection(i, d.x_m, d.y_m)
+            for i, d in zip(self.origin_ids, self.observed, strict=True)
         )
 
 
@@ -131,7 +132,7 @@ class FovSensor:
         stream does not depend on the flight (keeping worlds equal across planners)."""
         noise = self._noise.draw(rng, len(target_ids))
         return tuple(
-            Detection(target_ids[i], *self._wrapped_xy(tx + vx, ty + vy))
+            new_detection(target_ids[i], *self._wrapped_xy(tx + vx, ty + vy))
             for i, tx, ty, _ in self._in_fov(uav_xy, target_xy)
             for vx, vy in [noise[i].tolist()]
         )
@@ -173,7 +174,9 @@ class FovSensor:
             order = sorted(range(len(ids)), key=keys.tolist().__getitem__)  # argsort
             ids, y = [ids[i] for i in order], [y[i] for i in order]
         observed_ids = ids if e.labelled else [NO_TARGET] * len(ids)
-        observed = tuple(Detection(i, px, py) for i, (px, py) in zip(observed_ids, y, strict=True))
+        observed = tuple(
+            new_detection(i, px, py) for i, (px, py) in zip(observed_ids, y, strict=True)
+        )
         return Scan(observed, tuple(ids))
 
     def _in_fov(

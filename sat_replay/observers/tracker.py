@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -53,6 +53,8 @@ from sat_replay.observers.wrap import Torus, is_periodic
 from sat_replay.types import ASSOCIATIONS, Area, Detection, TrackEstimate
 
 _T = TypeVar("_T")
+_Point = Sequence[float]  # (x, y) in metres
+_Points = np.ndarray | Sequence[_Point]
 _GATE_SLACK = 1e-9
 """Relative slack of the distance screens before a gate (rounding only: never a gate)."""
 
@@ -156,7 +158,7 @@ class TrackManager:
         self._window_mask = (1 << settings.confirm_window) - 1
         self._next_id = int(first_track_id)
         self._book = _Book.empty()
-        self._candidates: list[list[float]] = []  # the previous scan's unexplained detections
+        self._candidates: list[_Point] = []  # the previous scan's unexplained detections
         self._candidates_t_s = 0.0
         self._candidate_gates: dict[int, tuple[tuple[float, float, float, float], float]] = {}
 
@@ -184,15 +186,15 @@ class TrackManager:
         """Advance to ``t_s`` without a scan (5.4)."""
         self.bank.step(t_s)
 
-    def scan(self, t_s: float, uav_xy: np.ndarray, z: np.ndarray) -> None:
+    def scan(self, t_s: float, uav_xy: _Points, z: _Points) -> None:
         """Advance to ``t_s`` and fuse one step's scans: UAV positions (k, 2), unlabelled
-        detections z (d, 2)."""
+        detections z (d, 2), as arrays or sequences of (x, y)."""
         bank = self.bank
         bank.step(t_s)
-        detections: list[list[float]] = z.tolist()
+        detections = _listed(z)
         if len(bank):
             blocks = bank.position_blocks().tolist()  # x, y, P00, P01, P10, P11 per track
-            uavs = uav_xy.tolist()
+            uavs = _listed(uav_xy)
             in_fov, near = self._reach(blocks, uavs, detections)
             gated = self._gated(blocks, near, detections)
             hit: set[int] = set()
@@ -203,7 +205,7 @@ class TrackManager:
         self._initiate(t_s, detections)
 
     def _reach(
-        self, blocks: list[list[float]], uavs: list[list[float]], detections: list[list[float]]
+        self, blocks: list[_Point], uavs: list[_Point], detections: list[_Point]
     ) -> tuple[list[bool], list[int]]:
         """(whether each track's predicted position is in a UAV's FOV, the rows of the tracks
         that may gate a detection). Every detection lies within ``reach`` of a UAV, so a track
@@ -230,7 +232,7 @@ class TrackManager:
         return math.sqrt(self._gamma * (p00 + p11 + self._r_trace))
 
     def _gated(
-        self, blocks: list[list[float]], near: list[int], detections: list[list[float]]
+        self, blocks: list[_Point], near: list[int], detections: list[_Point]
     ) -> list[tuple[int, int, float]]:
         """(track row, detection, d2) of every pair in the gate d2 <= gamma, in increasing
         row then detection; d2 as :func:`~sat_replay.observers.association.innovations_of`
@@ -255,9 +257,9 @@ class TrackManager:
 
     def _associate(
         self,
-        blocks: list[list[float]],
+        blocks: list[_Point],
         gated: list[tuple[int, int, float]],
-        detections: list[list[float]],
+        detections: list[_Point],
     ) -> tuple[set[int], set[int]]:
         """Update the tracks from their gated detections; (rows hit, detections explained:
         GNN's assigned ones, JPDA's gated ones)."""
@@ -310,7 +312,7 @@ class TrackManager:
             self.bank.remove_many(i for i, a in zip(ids, alive, strict=True) if not a)
             b.keep(alive)
 
-    def _initiate(self, t_s: float, z: list[list[float]]) -> None:
+    def _initiate(self, t_s: float, z: list[_Point]) -> None:
         """Two-point initiation (module notes): candidates gated against z become tentative
         tracks; the detections left over become the candidates."""
         previous = self._candidates
@@ -340,7 +342,7 @@ class TrackManager:
         self._candidates = [z_j for j, z_j in enumerate(z) if j not in used]
 
     def _candidate_pairs(
-        self, previous: list[list[float]], z: list[list[float]], radius_m: float
+        self, previous: list[_Point], z: list[_Point], radius_m: float
     ) -> Iterator[tuple[int, int, float, float]]:
         """(candidate, detection, nu = z - candidate) of the pairs whose x differ by at most
         ``radius_m`` (all the pairs across a wrapping area's edge), in increasing candidate then
@@ -387,6 +389,10 @@ class TrackManager:
         )
 
 
+def _listed(points: _Points) -> list[_Point]:
+    return points.tolist() if isinstance(points, np.ndarray) else list(points)
+
+
 def _plain_delta(dx_m: float, dy_m: float) -> tuple[float, float]:
     return dx_m, dy_m
 
@@ -395,7 +401,7 @@ def _nearest2(
     delta: Callable[[float, float], tuple[float, float]],
     x_m: float,
     y_m: float,
-    uavs: list[list[float]],
+    uavs: list[_Point],
 ) -> float:
     """The squared distance from (x, y) to the nearest UAV, as the FOV test takes it."""
     nearest = math.inf

@@ -13,6 +13,7 @@ operations, so callers need not branch. Hot loops build a :class:`Torus` once in
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -79,7 +80,7 @@ class Torus:
         px, py = self._period_xy
         return dx_m - px * math.floor(dx_m / px + 0.5), dy_m - py * math.floor(dy_m / py + 0.5)
 
-    def spans_short(self, points: list[list[float]]) -> bool:
+    def spans_short(self, points: Sequence[Sequence[float]]) -> bool:
         """Whether the points (x, y) lie within 0.4 periods of each other both ways: every
         difference between two of them is then its own :meth:`delta_xy`, and a caller may
         subtract (a scan's candidates and detections all lie around the UAV)."""
