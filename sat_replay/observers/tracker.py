@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -201,7 +201,7 @@ class TrackManager:
             if gated:
                 hit, explained = self._associate(blocks, gated, detections)
                 detections = [z_j for j, z_j in enumerate(detections) if j not in explained]
-            self._score(hit, in_fov)
+            self._score(hit, in_fov, blocks)
         self._initiate(t_s, detections)
 
     def _reach(
@@ -212,19 +212,31 @@ class TrackManager:
         farther than reach plus its gate's radius from every UAV gates none: most scans then
         compute no innovation at all, and the cost grows with tracks plus detections, not
         their product."""
-        delta = self._delta
-        reach2 = 0.0
-        for x, y in detections:
-            reach2 = max(reach2, _nearest2(delta, x, y, uavs))
-        reach = math.sqrt(reach2)
-        in_fov, near = [], []
+        to_uavs = self._nearest2(blocks, uavs)
+        in_fov = [d2 <= self._fov2 for d2 in to_uavs]
+        if not detections:
+            return in_fov, []
+        reach = math.sqrt(max(self._nearest2(detections, uavs)))
         slack = 1.0 + _GATE_SLACK
-        for row, (x, y, p00, _, _, p11) in enumerate(blocks):
-            d2 = _nearest2(delta, x, y, uavs)
-            in_fov.append(d2 <= self._fov2)
-            if detections and math.sqrt(d2) <= slack * (reach + self._gate_radius(p00, p11)):
-                near.append(row)
+        near = [
+            row
+            for row, (d2, block) in enumerate(zip(to_uavs, blocks, strict=True))
+            if math.sqrt(d2) <= slack * (reach + self._gate_radius(block[2], block[5]))
+        ]
         return in_fov, near
+
+    def _nearest2(self, points: list[_Point], uavs: list[_Point]) -> list[float]:
+        """The squared distance from each point (x, y, ...) to its nearest UAV, as the FOV
+        test takes it."""
+        delta, out = self._delta, []
+        for point in points:
+            x, y = point[0], point[1]
+            nearest = math.inf
+            for u, v in uavs:
+                dx, dy = delta(u - x, v - y)
+                nearest = min(nearest, dx * dx + dy * dy)
+            out.append(nearest)
+        return out
 
     def _gate_radius(self, p00: float, p11: float) -> float:
         """A radius no gated innovation exceeds: d2 >= |nu|^2 / lambda_max(S) and
@@ -288,11 +300,15 @@ class TrackManager:
         self.bank.update_pda([ids[t] for t in rows], nu_mean, second, beta[:, 0])
         return set(rows), {j for _, j, _ in gated}
 
-    def _score(self, hit: set[int], in_fov: list[bool]) -> None:
+    def _score(self, hit: set[int], in_fov: list[bool], blocks: list[_Point]) -> None:
         """M-of-N confirmation and deletion (module notes), track by track: a scan scores a
-        handful of tracks."""
+        handful of tracks. ``blocks``: the predicted position blocks (the traces, unless a
+        track was updated)."""
         s, b = self.settings, self._book
-        traces_m2 = self.bank.position_traces().tolist()
+        if hit:
+            traces_m2 = self.bank.position_traces().tolist()
+        else:
+            traces_m2 = [block[2] + block[5] for block in blocks]  # tr(P_pos) (3.11)
         ages = [] if all(b.confirmed) else self.bank.ages_s().tolist()  # tentative ones only
         alive = []
         for row, scanned_now in enumerate(in_fov):
@@ -395,20 +411,6 @@ def _listed(points: _Points) -> list[_Point]:
 
 def _plain_delta(dx_m: float, dy_m: float) -> tuple[float, float]:
     return dx_m, dy_m
-
-
-def _nearest2(
-    delta: Callable[[float, float], tuple[float, float]],
-    x_m: float,
-    y_m: float,
-    uavs: list[_Point],
-) -> float:
-    """The squared distance from (x, y) to the nearest UAV, as the FOV test takes it."""
-    nearest = math.inf
-    for u, v in uavs:
-        dx, dy = delta(u - x_m, v - y_m)
-        nearest = min(nearest, dx * dx + dy * dy)
-    return nearest
 
 
 def tracks_in_reach(
