@@ -20,7 +20,7 @@ import numpy as np
 
 from sat_replay.types import Area
 
-_FLOAT_ROWS = 8
+_FLOAT_ROWS = 10
 """Up to this many positions :meth:`Torus.wrap` takes them one by one in floats (the same
 numbers): cheaper than its five array calls (a Kalman bank of a few tracks, every step)."""
 

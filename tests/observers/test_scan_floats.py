@@ -130,3 +130,22 @@ def test_the_shortcuts_keep_the_tracks_of_the_array_manager(
         reference.scan(t_s, uav, z)
         assert fast.tracks() == reference.tracks()
     assert fast.n_confirmed >= 4  # the ring was tracked, not only clutter
+
+
+def test_a_few_rows_wrap_in_floats_as_many_rows_in_arrays() -> None:
+    torus = Torus.from_area(WRAPPING)
+    rng = np.random.default_rng(1)
+    lower, period = np.array([WRAPPING.x_min_m, WRAPPING.y_min_m]), torus.period_m
+    positions = np.concatenate(
+        [
+            lower + rng.uniform(-2.0, 3.0, (200, 2)) * period,
+            lower
+            + rng.choice([-1e-12, 0.0, 1e-12], (200, 2))
+            + rng.integers(-1, 2, (200, 2)) * period,
+        ]
+    )
+    many = torus.wrap(positions)  # the array formulas
+    for start in range(0, len(positions), 7):
+        np.testing.assert_array_equal(
+            torus.wrap(positions[start : start + 7]), many[start : start + 7]
+        )
