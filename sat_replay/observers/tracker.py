@@ -25,8 +25,12 @@ whose ids it allocates itself, and at every scan:
    ``delete_misses`` consecutive misses, or when the trace of its position covariance passes
    ``delete_trace_m2`` (the target is lost: its estimate no longer says where to look).
 
-Every scan costs a fixed handful of numpy calls on (tracks x detections) arrays; the births and
-deaths of a scan are one bank call each.
+A scan holds a few tracks near the UAV and a few detections, so its work is Python floats,
+each formula rounded as its array form in :mod:`sat_replay.observers.association`: a track
+whose predicted position is farther from every UAV than the detections are, plus its gate's
+radius, gates nothing and is only scored; the others' innovations and gates are floats. The
+prediction of every track, JPDA's update, and the births and deaths of a scan are one bank
+call each.
 """
 
 from __future__ import annotations
