@@ -13,12 +13,16 @@ measurement is reported in the area (wrapped)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from sat_replay.models.noise import BlockNoise
-from sat_replay.types import NO_TARGET, Area, Detection
+from sat_replay.types import NO_TARGET, Area, Detection, new_detection
+
+_Squared = TypeVar("_Squared", np.ndarray, float)
 
 
 @dataclass(frozen=True)
@@ -59,19 +63,29 @@ class SensorErrors:
             and self.labelled
         )
 
-    def detection_probability(self, d2_m2: np.ndarray, fov_radius_m: float) -> np.ndarray:
-        """P_D at squared distances ``d2_m2`` from the UAV (inside the FOV)."""
+    def detection_probability(self, d2_m2: _Squared, fov_radius_m: float) -> _Squared:
+        """P_D at squared distances ``d2_m2`` from the UAV (inside the FOV): an array, or
+        one float."""
         return self.p_detect * (1.0 - self.edge_falloff * d2_m2 / fov_radius_m**2)
 
 
 @dataclass(frozen=True)
 class Scan:
     """One scan as the observers get it (``observed``: an unlabelled or false detection has
-    target id ``NO_TARGET``) and as the truth knows it (``origins``: the same detections in
-    the same order with the id of the target each came from, ``NO_TARGET`` for a false alarm)."""
+    target id ``NO_TARGET``) and, in ``origin_ids``, the id of the target each detection came
+    from (``NO_TARGET`` for a false alarm)."""
 
     observed: tuple[Detection, ...]
-    origins: tuple[Detection, ...]
+    origin_ids: tuple[int, ...]
+
+    @property
+    def origins(self) -> tuple[Detection, ...]:
+        """The detections as the truth knows them: ``observed`` with their origins' ids (built
+        when asked: only a recorded mission keeps them)."""
+        return tuple(
+            new_detection(i, d.x_m, d.y_m)
+            for i, d in zip(self.origin_ids, self.observed, strict=True)
+        )
 
 
 class FovSensor:
@@ -91,6 +105,8 @@ class FovSensor:
         if area is not None and area.wrap:
             self._period = np.array([area.width_m, area.height_m])
             self._inverse_period = 1.0 / self._period
+            self._period_xy = (area.width_m, area.height_m)
+            self._inverse_period_xy = (1.0 / area.width_m, 1.0 / area.height_m)
 
     def _offsets(self, uav_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
         d = target_xy - uav_xy
@@ -102,13 +118,6 @@ class FovSensor:
         """Boolean mask of targets within the FOV radius of one UAV."""
         d = self._offsets(uav_xy, target_xy)
         return np.einsum("ij,ij->i", d, d) <= self._radius2
-
-    def _wrapped(self, y: np.ndarray) -> np.ndarray:
-        area = self.area
-        if area is not None and area.wrap:
-            y[:, 0] = area.x_min_m + np.mod(y[:, 0] - area.x_min_m, area.width_m)
-            y[:, 1] = area.y_min_m + np.mod(y[:, 1] - area.y_min_m, area.height_m)
-        return y
 
     def measure(
         self,
@@ -122,14 +131,10 @@ class FovSensor:
         One noise draw per target in the area is made whether or not it is seen, so the noise
         stream does not depend on the flight (keeping worlds equal across planners)."""
         noise = self._noise.draw(rng, len(target_ids))
-        seen = self.visible(uav_xy, target_xy)
-        if not seen.any():
-            return ()
-        y = self._wrapped(target_xy[seen] + noise[seen])
-        ids = [tid for tid, s in zip(target_ids, seen.tolist(), strict=True) if s]
         return tuple(
-            Detection(tid, float(px), float(py))
-            for tid, (px, py) in zip(ids, y.tolist(), strict=True)
+            new_detection(target_ids[i], *self._wrapped_xy(tx + vx, ty + vy))
+            for i, tx, ty, _ in self._in_fov(uav_xy, target_xy)
+            for vx, vy in [noise[i].tolist()]
         )
 
     def scan(
@@ -152,28 +157,78 @@ class FovSensor:
         k = int(clutter_rng.poisson(e.clutter_per_scan)) if e.clutter_per_scan > 0 else 0
         polar = clutter_rng.random((k, 2))
         keys = clutter_rng.random(n + k)
-        d = self._offsets(uav_xy, target_xy)
-        d2 = np.einsum("ij,ij->i", d, d)
-        seen = d2 <= self._radius2
-        if e.edge_falloff:
-            seen &= u[:, 0] < e.detection_probability(d2, self.fov_radius_m)
-        else:  # the same test without the fall-off's arithmetic
-            seen &= u[:, 0] < e.p_detect
-        y_targets = target_xy[seen] + noise[seen]
-        if e.outlier_probability:
-            outlier = u[seen, 1] < e.outlier_probability
-            y_targets[outlier] += (e.outlier_scale - 1.0) * noise[seen][outlier]
+        ids, y = [], []
+        for i, tx, ty, d2 in self._in_fov(uav_xy, target_xy):
+            u_detect, u_outlier = u[i].tolist()
+            if u_detect < (
+                e.detection_probability(d2, self.fov_radius_m) if e.edge_falloff else e.p_detect
+            ):
+                ids.append(target_ids[i])
+                y.append(self._detected(tx, ty, noise[i].tolist(), u_outlier))
         if k:
-            radius = self.fov_radius_m * np.sqrt(polar[:, 0])  # uniform in the disc
-            angle = 2.0 * math.pi * polar[:, 1]
-            y_clutter = uav_xy + radius[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
-            y_targets = np.concatenate([y_targets, y_clutter])
-        y = self._wrapped(y_targets).tolist()
-        truth_ids = [t for t, s in zip(target_ids, seen.tolist(), strict=True) if s]
-        truth_ids += [NO_TARGET] * k
-        order = np.argsort(keys[: len(truth_ids)]).tolist() if not e.labelled else range(len(y))
-        origins = tuple(Detection(truth_ids[i], y[i][0], y[i][1]) for i in order)
-        if e.labelled:
-            return Scan(origins, origins)
-        observed = tuple(Detection(NO_TARGET, d.x_m, d.y_m) for d in origins)
-        return Scan(observed, origins)
+            ux, uy = uav_xy.tolist()
+            y += self._clutter(ux, uy, polar)
+            ids += [NO_TARGET] * k
+        y = [self._wrapped_xy(px, py) for px, py in y]
+        if not e.labelled:
+            order = sorted(range(len(ids)), key=keys.tolist().__getitem__)  # argsort
+            ids, y = [ids[i] for i in order], [y[i] for i in order]
+        observed_ids = ids if e.labelled else [NO_TARGET] * len(ids)
+        observed = tuple(
+            new_detection(i, px, py) for i, (px, py) in zip(observed_ids, y, strict=True)
+        )
+        return Scan(observed, tuple(ids))
+
+    def _in_fov(
+        self, uav_xy: np.ndarray, target_xy: np.ndarray
+    ) -> Iterator[tuple[int, float, float, float]]:
+        """(row, x, y, squared distance to the UAV) of the targets in the FOV, in floats: a
+        scan sees a few targets, and numpy calls on arrays of a few rows cost more than the
+        arithmetic. Each step rounds as its array form does (the offsets as :meth:`_offsets`,
+        the wrap as ``np.mod``), so the detections are those of the array formulas."""
+        ux, uy = uav_xy.tolist()
+        for i, (tx, ty) in enumerate(target_xy.tolist()):
+            dx, dy = tx - ux, ty - uy
+            if self._period is not None:  # the shortest periodic difference; round is rint
+                (px, py), (ix, iy) = self._period_xy, self._inverse_period_xy
+                dx, dy = dx - px * round(dx * ix), dy - py * round(dy * iy)
+            d2 = dx * dx + dy * dy
+            if d2 <= self._radius2:
+                yield i, tx, ty, d2
+
+    def _detected(
+        self, tx_m: float, ty_m: float, noise: list[float], u_outlier: float
+    ) -> tuple[float, float]:
+        """y = C xi + v (5.2)-(5.3) of one detected target; an outlier's noise is scaled."""
+        vx, vy = noise
+        px, py = tx_m + vx, ty_m + vy
+        e = self.errors
+        if e.outlier_probability and u_outlier < e.outlier_probability:
+            scale = e.outlier_scale - 1.0
+            px, py = px + scale * vx, py + scale * vy
+        return px, py
+
+    def _clutter(self, ux_m: float, uy_m: float, polar: np.ndarray) -> list[tuple[float, float]]:
+        """False alarms uniform in the FOV disc around the UAV (ux, uy), from uniforms (k, 2)."""
+        angle = 2.0 * math.pi * polar[:, 1]
+        # numpy's cos and sin: a platform's libm may round differently
+        cosines, sines = np.cos(angle).tolist(), np.sin(angle).tolist()
+        return [
+            (ux_m + radius * c, uy_m + radius * s)
+            for radius, c, s in zip(
+                (self.fov_radius_m * math.sqrt(v) for v in polar[:, 0].tolist()),
+                cosines,
+                sines,
+                strict=True,
+            )
+        ]
+
+    def _wrapped_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """A measurement mapped into a wrapping area (Python's % rounds as ``np.mod``)."""
+        area = self.area
+        if area is None or not area.wrap:
+            return x_m, y_m
+        return (
+            area.x_min_m + (x_m - area.x_min_m) % area.width_m,
+            area.y_min_m + (y_m - area.y_min_m) % area.height_m,
+        )

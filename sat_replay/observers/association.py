@@ -92,6 +92,39 @@ def innovations_of(nu: np.ndarray, position_covariances: np.ndarray, r: np.ndarr
     return Innovations(nu, s_inv, d2, det)
 
 
+def inverse_2x2(
+    s00: float, s01: float, s10: float, s11: float
+) -> tuple[float, float, float, float]:
+    """S^-1 of one 2x2 S = [[s00, s01], [s10, s11]] in floats, rounded as
+    :func:`innovations_of` rounds it (adjugate over determinant)."""
+    det = s00 * s11 - s01 * s10
+    return s11 / det, -s01 / det, -s10 / det, s00 / det
+
+
+def mahalanobis2(dx: float, dy: float, s_inv: tuple[float, float, float, float]) -> float:
+    """d2 = nu^T S^-1 nu of one innovation nu = (dx, dy), summed in the order of
+    :func:`innovations_of`'s einsum, so that both give the same float."""
+    i00, i01, i10, i11 = s_inv
+    return dx * i00 * dx + dx * i01 * dy + dy * i10 * dx + dy * i11 * dy
+
+
+def gnn_of_gated(gated: list[tuple[int, int, float]], gamma: float) -> list[tuple[int, int]]:
+    """:func:`gnn` from the gated pairs alone, (track, detection, d2) in increasing track
+    then detection: the pairs themselves when no track or detection is in two gates (most
+    scans), else the assignment among the tracks and detections the pairs name (the others
+    would be missed and unused in any case)."""
+    tracks = sorted({t for t, _, _ in gated})
+    detections = sorted({j for _, j, _ in gated})
+    if len(tracks) == len(gated) == len(detections):
+        return [(t, j) for t, j, _ in gated]
+    row = {t: i for i, t in enumerate(tracks)}
+    column = {j: i for i, j in enumerate(detections)}
+    d2 = np.full((len(tracks), len(detections)), math.inf)
+    for t, j, value in gated:
+        d2[row[t], column[j]] = value
+    return [(tracks[a], detections[b]) for a, b in gnn(d2, gamma)]
+
+
 def gnn(d2: np.ndarray, gamma: float) -> list[tuple[int, int]]:
     """(track, detection) pairs of the global nearest neighbour assignment (module notes)."""
     n_tracks, n_detections = d2.shape
@@ -125,41 +158,47 @@ def likelihood_ratios(
 def jpda_weights(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
     """beta (t, d + 1): column 0 the probability that track t was missed, column j + 1 that
     detection j is its target's (module notes); ``ratios`` from :func:`likelihood_ratios`,
-    ``miss_weight`` = 1 - P_D P_G."""
+    ``miss_weight`` = 1 - P_D P_G. The clusters are found in Python lists: a scan's gates hold
+    a few pairs, and array calls per track and detection would cost more."""
     n_tracks, n_detections = ratios.shape
-    beta = np.zeros((n_tracks, n_detections + 1))
-    beta[:, 0] = 1.0
-    gated = ratios > 0.0
+    rows = ratios.tolist()
+    beta = [[1.0] + [0.0] * n_detections for _ in range(n_tracks)]
+    gated = [[j for j, r in enumerate(row) if r > 0.0] for row in rows]
     for tracks, detections in _clusters(gated):
-        sub = ratios[np.ix_(tracks, detections)]
+        sub = np.array([[rows[t][j] for j in detections] for t in tracks])
         if len(tracks) > MAX_CLUSTER_TRACKS:
             weights = _independent(sub, miss_weight)
         else:
             weights = _enumerate(sub, miss_weight)
-        beta[tracks, 0] = weights[:, 0]
-        beta[np.ix_(tracks, [j + 1 for j in detections])] = weights[:, 1:]
-    return beta
+        for t, w in zip(tracks, weights.tolist(), strict=True):
+            beta[t][0] = w[0]
+            for j, w_j in zip(detections, w[1:], strict=True):
+                beta[t][j + 1] = w_j
+    return np.array(beta).reshape(n_tracks, n_detections + 1)
 
 
-def _clusters(gated: np.ndarray) -> list[tuple[list[int], list[int]]]:
-    """Connected components of tracks and detections linked by a gate, tracks with none left
-    out (they are missed for sure)."""
-    n_tracks = gated.shape[0]
-    seen = [False] * n_tracks
+def _clusters(gated: list[list[int]]) -> list[tuple[list[int], list[int]]]:
+    """Connected components of tracks and detections linked by a gate (``gated[t]``: the
+    detections in track t's gate), tracks with none left out (they are missed for sure)."""
+    in_gate_of: dict[int, list[int]] = {}
+    for t, in_gate in enumerate(gated):
+        for j in in_gate:
+            in_gate_of.setdefault(j, []).append(t)
+    seen = [False] * len(gated)
     out = []
-    for start in range(n_tracks):
-        if seen[start] or not gated[start].any():
+    for start, start_detections in enumerate(gated):
+        if seen[start] or not start_detections:
             continue
         tracks, frontier = {start}, [start]
         seen[start] = True
         detections: set[int] = set()
         while frontier:
             t = frontier.pop()
-            for j in np.flatnonzero(gated[t]).tolist():
+            for j in gated[t]:
                 if j in detections:
                     continue
                 detections.add(j)
-                for u in np.flatnonzero(gated[:, j]).tolist():
+                for u in in_gate_of[j]:
                     if not seen[u]:
                         seen[u] = True
                         tracks.add(u)
@@ -171,17 +210,18 @@ def _clusters(gated: np.ndarray) -> list[tuple[list[int], list[int]]]:
 def _enumerate(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
     """Exact marginals over the joint events of one cluster."""
     n_tracks, n_detections = ratios.shape
+    rows = ratios.tolist()
     options = [
-        [(0, miss_weight)] + [(j + 1, ratios[t, j]) for j in np.flatnonzero(ratios[t]).tolist()]
+        [(0, miss_weight)] + [(j + 1, r) for j, r in enumerate(rows[t]) if r != 0.0]
         for t in range(n_tracks)
     ]
-    weights = np.zeros((n_tracks, n_detections + 1))
+    weights = [[0.0] * (n_detections + 1) for _ in range(n_tracks)]
     choice = [0] * n_tracks
 
     def visit(t: int, used: int, weight: float) -> None:
         if t == n_tracks:
             for u, c in enumerate(choice):
-                weights[u, c] += weight
+                weights[u][c] += weight
             return
         for column, w in options[t]:
             bit = 1 << column
@@ -191,7 +231,8 @@ def _enumerate(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
             visit(t + 1, used | bit if column else used, weight * w)
 
     visit(0, 0, 1.0)
-    return weights / weights.sum(axis=1, keepdims=True)
+    totals = np.array(weights)
+    return totals / totals.sum(axis=1, keepdims=True)
 
 
 def _independent(ratios: np.ndarray, miss_weight: float) -> np.ndarray:
