@@ -11,7 +11,7 @@ from planners.sat.params2 import Sat2Params
 
 SAT = LazyFactory(
     name="sat",
-    version="2.1.0",
+    version="2.2.0",
     description=(
         "Ch. 5 search and track, improved and for several UAVs: search belief, team mPCTSP, "
         "trail + OCP per UAV"

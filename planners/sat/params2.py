@@ -1,5 +1,12 @@
 """The parameters of the ``sat`` 2 planner (:mod:`planners.sat.planner2`), light to import: the
-planner listing reads them without loading the solvers."""
+planner listing reads them without loading the solvers.
+
+A replan's work is bounded by counts, not by the clock: the mPCTSP's branch-and-bound nodes
+(``route_max_nodes``) and its fixed cut rounds and heuristic exchanges, IPOPT's iterations
+(``ocp_max_iter``). The wall-clock limits (``time_budget_s``, ``route_time_s``, ``ocp_time_s``)
+are guards at about twenty times a replan's CPU time on a free core, so the same world gives the
+same plans on a free core and on a loaded one, and a campaign's scores do not depend on what
+else the machine runs; a stage the guard cuts short says so (status ``time_limit``)."""
 
 from __future__ import annotations
 
@@ -21,11 +28,16 @@ class Sat2Params(PlannerParams):
         40.0, "replanning period (Table 5.1)", "s", min=0.0, min_open=True, max=3600.0
     )
     time_budget_s: float = param(
-        2.0, "wall-clock budget of one replan, all UAVs", "s", min=0.0, min_open=True, max=600.0
+        10.0,
+        "wall-clock guard of one replan, all UAVs (the work limits end it first)",
+        "s",
+        min=0.0,
+        min_open=True,
+        max=600.0,
     )
     route_time_s: float = param(
-        1.0,
-        "the mPCTSP's wall-clock limit, all UAVs together (its node limit stops it first)",
+        5.0,
+        "the mPCTSP's wall-clock guard, all UAVs together (its node limit stops it first)",
         "s",
         min=0.0,
         min_open=True,
@@ -97,7 +109,12 @@ class Sat2Params(PlannerParams):
         choices=OCP_MODES,
     )
     ocp_time_s: float = param(
-        1.0, "IPOPT's time limit for one UAV's OCP", "s", min=0.0, min_open=True, max=600.0
+        5.0,
+        "IPOPT's wall-clock guard for one UAV's OCP (its iteration limit stops it first)",
+        "s",
+        min=0.0,
+        min_open=True,
+        max=600.0,
     )
     ocp_dt_s: float = param(4.0, "interval of the OCP's time grid", "s", min=0.5, max=60.0)
     ocp_max_nodes: int = param(

@@ -16,7 +16,7 @@ At each replan, for all UAVs together:
    its due nodes in that order and through search blocks (:mod:`planners.sat.blocks`, one
    sensor swath wide, prize: the belief's mass), each block at most once, each UAV within its
    budgets (an object by U t_ideal, the route by U ``horizon_s``); exact branch-and-cut
-   (:mod:`planners.routing.team`) within ``route_time_s``, warm-started.
+   (:mod:`planners.routing.team`) to ``route_max_nodes`` nodes, warm-started.
 5. **trail** (5.6.4, :mod:`planners.sat.steer`): each UAV's route timed by the intercept (5.27)
    and flown by the P-controller (5.28) for t_end.
 6. **ocp** (5.6.5, :mod:`planners.sat.refine`): (5.29) over the nodes the trail used,
