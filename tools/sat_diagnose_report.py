@@ -3,6 +3,12 @@ over the first 10 minutes and the whole mission, the coverage after 5 minutes, t
 rate, the first detections and the losses (JSON lines), and a figure of H per minute and
 coverage over mission time.
 
+Each line also gives the *found-time bound* of the first minutes: the H a planner would score
+had it kept every object from the moment of its first detection, the mean over the objects of
+(T - t_first) / T (0 for an object not found by T). A planner whose H is close to its bound
+loses nothing by tracking and everything by searching; one whose bound is high and H low finds
+objects early and loses them.
+
     .venv/bin/python -m tools.sat_diagnose_report out/diagnose_v1.jsonl out/diag_v2c.jsonl \\
         --fig docs/img/sat_early.png
 
@@ -32,6 +38,13 @@ def load(paths: list[Path]) -> dict[tuple[str, float, int], dict]:
             name = r["planner"] if r["planner"] != "sat" else f"sat {r['version']}"
             rows.setdefault((name, r["area_x"], r["run"]), r)
     return rows
+
+
+def found_time_bound(row: dict, horizon_s: float) -> float:
+    """Mean over the objects of (T - t_first) / T, 0 for an object not found by T."""
+    first = list(row["first_detection_s"].values())
+    kept = [(horizon_s - t) / horizon_s for t in first if t is not None and t < horizon_s]
+    return sum(kept) / max(1, len(first))
 
 
 def main() -> None:
@@ -69,6 +82,9 @@ def main() -> None:
                             np.mean([r["h_cumulative_by_minute"][m - 1] for r in rs])
                         ),
                         "H_mission": float(np.mean([r["score_H"] for r in rs])),
+                        f"found_time_bound_{60 * m}s": float(
+                            np.mean([found_time_bound(r, 60.0 * m) for r in rs])
+                        ),
                         "coverage_5min": float(np.mean([r["coverage_by_minute"][4] for r in rs])),
                         "km2_per_km_5min": float(
                             np.mean([r["new_coverage_km2_per_km_5min"] for r in rs])
