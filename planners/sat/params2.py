@@ -4,9 +4,10 @@ planner listing reads them without loading the solvers.
 A replan's work is bounded by counts, not by the clock: the mPCTSP's branch-and-bound nodes
 (``route_max_nodes``) and its fixed cut rounds and heuristic exchanges, IPOPT's iterations
 (``ocp_max_iter``). The wall-clock limits (``time_budget_s``, ``route_time_s``, ``ocp_time_s``)
-are guards at about twenty times a replan's CPU time on a free core, so the same world gives the
-same plans on a free core and on a loaded one, and a campaign's scores do not depend on what
-else the machine runs; a stage the guard cuts short says so (status ``time_limit``)."""
+are guards far above a replan's CPU time on a free core (about 0.2 s for one UAV, up to 2 s
+for several), so the same world gives the same plans on a free core and on a loaded one, and
+a campaign's scores do not depend on what else the machine runs; a stage a guard cuts short
+says so (status ``time_limit``)."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ class Sat2Params(PlannerParams):
         40.0, "replanning period (Table 5.1)", "s", min=0.0, min_open=True, max=3600.0
     )
     time_budget_s: float = param(
-        10.0,
+        30.0,
         "wall-clock guard of one replan, all UAVs (the work limits end it first)",
         "s",
         min=0.0,
@@ -36,7 +37,7 @@ class Sat2Params(PlannerParams):
         max=600.0,
     )
     route_time_s: float = param(
-        5.0,
+        20.0,
         "the mPCTSP's wall-clock guard, all UAVs together (its node limit stops it first)",
         "s",
         min=0.0,
@@ -109,7 +110,7 @@ class Sat2Params(PlannerParams):
         choices=OCP_MODES,
     )
     ocp_time_s: float = param(
-        5.0,
+        10.0,
         "IPOPT's wall-clock guard for one UAV's OCP (its iteration limit stops it first)",
         "s",
         min=0.0,

@@ -182,28 +182,44 @@ def test_a_short_mission_with_three_uavs_flies_and_stays_apart() -> None:
             assert plan.stats.message.startswith("separation")
 
 
-def _plans_with_clock(monkeypatch, params: Sat2Params, speed_up: float):
+def _plans_with_clock(monkeypatch, snapshots: list[WorldSnapshot], speed_up: float):
     """Two planners plan the same snapshots, the second with ``time.perf_counter`` running
     ``speed_up`` times the process's CPU time: a machine that slow (a loaded host) for every
     wall-clock check, and deterministic, unlike the wall clock itself."""
+    free = Sat2Planner(Sat2Params(), np.random.default_rng(0))
+    free_plans = [free.plan(s) for s in snapshots]
+    cpu = time.process_time
+    monkeypatch.setattr(time, "perf_counter", lambda: speed_up * cpu())
+    slow = Sat2Planner(Sat2Params(), np.random.default_rng(0))
+    return free_plans, [slow.plan(s) for s in snapshots]
+
+
+def _tracking_snapshots() -> list[WorldSnapshot]:
     tracks = [
         _track(0, (600.0, 500.0), (1.0, 0.0), var=16000.0),
         _track(1, (1500.0, 1200.0), (-2.0, 1.0), var=9000.0),
         _track(2, (1900.0, 300.0), (0.0, -2.5), var=40000.0),
     ]
-    snapshots = [_snapshot(tracks, t_s=0.0), _snapshot(tracks[:2], t_s=40.0)]
-    free = Sat2Planner(params, np.random.default_rng(0))
-    free_plans = [free.plan(s) for s in snapshots]
-    cpu = time.process_time
-    monkeypatch.setattr(time, "perf_counter", lambda: speed_up * cpu())
-    slow = Sat2Planner(params, np.random.default_rng(0))
-    return free_plans, [slow.plan(s) for s in snapshots]
+    return [_snapshot(tracks, t_s=0.0), _snapshot(tracks[:2], t_s=40.0)]
 
 
-def test_a_replan_is_decided_by_its_work_limits_not_the_machines_speed(monkeypatch) -> None:
-    free, slow = _plans_with_clock(monkeypatch, Sat2Params(), speed_up=10.0)
+def _side_by_side_snapshots() -> list[WorldSnapshot]:
+    """Two UAVs 60 m apart on the same heading: the OCP must part them."""
+    uavs = (
+        UavState(0, 0.0, 1000.0, 800.0, 0.0, 22.0),
+        UavState(1, 0.0, 1000.0, 860.0, 0.0, 22.0),
+    )
+    return [_snapshot([], uavs)]
+
+
+@pytest.mark.parametrize("snapshots", [_tracking_snapshots, _side_by_side_snapshots])
+def test_a_replan_is_decided_by_its_work_limits_not_the_machines_speed(
+    monkeypatch, snapshots
+) -> None:
+    free, slow = _plans_with_clock(monkeypatch, snapshots(), speed_up=5.0)
     for a, b in zip(free, slow, strict=True):
         assert [s.stats.status for s in b.stages] == [s.stats.status for s in a.stages]
         assert "time_limit" not in {s.stats.status for s in b.stages}
         assert [s.nodes for s in b.stages] == [s.nodes for s in a.stages]
-        np.testing.assert_array_equal(np.array(b.uavs[0].path), np.array(a.uavs[0].path))
+        for ua, ub in zip(a.uavs, b.uavs, strict=True):
+            np.testing.assert_array_equal(np.array(ub.path), np.array(ua.path))
