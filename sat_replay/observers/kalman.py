@@ -371,7 +371,7 @@ class KalmanBank:
         if n == 0 or not len(self._ids):
             return
         self._rows = self._rows @ self._transition_power(n)
-        if self._torus is not None:
+        if self._torus is not None and not self._torus.wraps_to_itself(self._rows[:, :2]):
             self._rows[:, :2] = self._torus.wrap(self._rows[:, :2])
 
     def _transition_power(self, n: int) -> np.ndarray:

@@ -76,10 +76,7 @@ def nvp_cubic_coefficients(
     process noise; its discretisation Q_k = dt Q (5.11) is applied here.
     """
     P_batch, single = _as_batch(P)
-    Qc = _check_q(Q)
-    _check_positive("dt_s", dt_s)
-    threshold = position_variance_threshold_m2(fov_radius_m, probability)
-    coefficients = _cubic_coefficients(P_batch, dt_s * Qc, dt_s, threshold)
+    coefficients = NvpModel(Q, dt_s, fov_radius_m, probability).coefficients(P_batch)
     return coefficients[0] if single else coefficients
 
 
@@ -132,15 +129,42 @@ def necessary_visitation_periods(
     whole_steps: bool = False,
 ) -> np.ndarray:
     """Vectorised :func:`necessary_visitation_period`: ``P_batch`` (m, 4, 4) -> (m,) seconds."""
-    P_arr = np.asarray(P_batch, dtype=float)
-    if P_arr.ndim != 3 or P_arr.shape[1:] != (4, 4):
-        raise ValueError(f"P_batch must have shape (m, 4, 4), got {P_arr.shape}")
-    coefficients = nvp_cubic_coefficients(P_arr, Q, dt_s, fov_radius_m, probability)
-    steps = first_positive_roots(coefficients.reshape(-1, 4)).reshape(-1, 2)
-    n_star = steps.min(axis=1)  # (5.13) t_nvp = min(n1, n2) dt
-    if whole_steps:
-        n_star = np.floor(n_star)
-    return n_star * dt_s
+    model = NvpModel(Q, dt_s, fov_radius_m, probability)
+    periods, _ = model.periods(P_batch, whole_steps=whole_steps)
+    return periods
+
+
+class NvpModel:
+    """Theorem 1 for one filter model (Q, dt, FOV radius, p), checked once: a mission solves
+    it for a few tracks at a time, thousands of times, and the checks of Q and the threshold
+    (5.22) cost more than the cubics of a few rows. Arguments as for
+    :func:`necessary_visitation_period`."""
+
+    def __init__(self, Q: np.ndarray, dt_s: float, fov_radius_m: float, probability: float):
+        Qc = _check_q(Q)
+        _check_positive("dt_s", dt_s)
+        self.dt_s = float(dt_s)
+        self._threshold_m2 = position_variance_threshold_m2(fov_radius_m, probability)
+        self._qk = dt_s * Qc  # (5.11) Q_k = dt Q
+
+    def coefficients(self, P_batch: np.ndarray) -> np.ndarray:
+        """(5.12) for a checked, symmetrised batch (m, 4, 4): shape (m, 2, 4)."""
+        return _cubic_coefficients(P_batch, self._qk, self.dt_s, self._threshold_m2)
+
+    def periods(
+        self, P_batch: np.ndarray, *, whole_steps: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(the NVPs (m,) in seconds, the cubics' coefficients (m, 2, 4)) of ``P_batch``
+        (m, 4, 4), as :func:`necessary_visitation_periods`."""
+        P_arr = np.asarray(P_batch, dtype=float)
+        if P_arr.ndim != 3 or P_arr.shape[1:] != (4, 4):
+            raise ValueError(f"P_batch must have shape (m, 4, 4), got {P_arr.shape}")
+        coefficients = self.coefficients(_as_batch(P_arr)[0])
+        steps = first_positive_roots(coefficients.reshape(-1, 4)).reshape(-1, 2)
+        n_star = steps.min(axis=1)  # (5.13) t_nvp = min(n1, n2) dt
+        if whole_steps:
+            n_star = np.floor(n_star)
+        return n_star * self.dt_s, coefficients
 
 
 def nvp_set(
@@ -225,15 +249,17 @@ def _closed_form_first_positive_root(
         u = -sign_q * np.cbrt(np.abs(q) / 2.0 + np.sqrt(np.where(one, h, 0.0)))
         t_one = u - p / (3.0 * np.where(u != 0.0, u, 1.0))
         candidates[one, 0] = t_one[one]
-        # Three real roots (p <= 0): the trigonometric form.
         three = ~one
-        p3 = np.where(three & (p < 0.0), p, -1.0)
-        radius = 2.0 * np.sqrt(-p3 / 3.0)
-        cos_arg = np.clip(3.0 * q / (p3 * radius), -1.0, 1.0)
-        theta = np.arccos(cos_arg) / 3.0
-        for k in range(3):
-            t_k = np.where(p < 0.0, radius * np.cos(theta - 2.0 * np.pi * k / 3.0), 0.0)
-            candidates[three, k] = t_k[three]
+        if three.any():  # three real roots (p <= 0): the trigonometric form
+            p3 = np.where(three & (p < 0.0), p, -1.0)
+            radius = 2.0 * np.sqrt(-p3 / 3.0)
+            cos_arg = np.clip(3.0 * q / (p3 * radius), -1.0, 1.0)
+            theta = np.arccos(cos_arg) / 3.0
+            for k in range(3):
+                t_k = np.where(p < 0.0, radius * np.cos(theta - 2.0 * np.pi * k / 3.0), 0.0)
+                candidates[three, k] = t_k[three]
+        else:  # one real root each: the other columns stay nan, polishing them changes nothing
+            candidates = candidates[:, :1]
     n = candidates - (B / 3.0)[:, None]
     n = _newton_polish(n, a, b, c, d)
     n = np.where(n > 0.0, n, np.inf)

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from sat_replay.observers.nvp import necessary_visitation_periods, nvp_cubic_coefficients
+from sat_replay.observers.nvp import NvpModel
 
 TrackKey = tuple[int, int]
 """(target id, filter revision): equal keys mean the filter was only predicted in between."""
@@ -25,7 +25,7 @@ _MAX_ENTRIES = 4096
 
 class NvpCountdown:
     def __init__(self, q: np.ndarray, dt_s: float, fov_radius_m: float, probability: float):
-        self._args = (q, dt_s, fov_radius_m, probability)
+        self._model = NvpModel(q, dt_s, fov_radius_m, probability)
         self._solved: dict[TrackKey, tuple[float, float, bool]] = {}
         """key -> (time solved, NVP then, stays 0 until the next update)"""
 
@@ -61,11 +61,11 @@ class NvpCountdown:
         periods: np.ndarray,
         rows: list[int],
     ) -> None:
-        solved = necessary_visitation_periods(covs, *self._args)
+        solved, all_coefficients = self._model.periods(covs)
         stays = np.zeros(len(rows), dtype=bool)
         overdue = solved == 0.0
         if overdue.any():
-            coefficients = nvp_cubic_coefficients(covs[overdue], *self._args)  # (k, 2, 4)
+            coefficients = all_coefficients[overdue]  # (k, 2, 4)
             beyond = coefficients[:, :, 3] >= 0.0
             rising = (coefficients[:, :, 1] >= 0.0) & (coefficients[:, :, 2] >= 0.0)
             stays[overdue] = np.any(beyond & rising, axis=1)

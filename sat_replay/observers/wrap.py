@@ -72,6 +72,18 @@ class Torus:
         offset = np.where(offset < self.period_m, offset, 0.0)
         return self.lower_m + offset
 
+    def wraps_to_itself(self, position_m: np.ndarray) -> bool:
+        """Whether :meth:`wrap` returns the positions (k, 2) unchanged, to the bit, by a test
+        cheaper than the wrap: true when the area's corner is the origin and every position is
+        strictly inside (x % p is x for 0 < x < p, and 0 + x is x); false otherwise, also for a
+        corner elsewhere, where x0 + (x - x0) may round away from x."""
+        if self._lower_xy != (0.0, 0.0):
+            return False
+        px, py = self._period_xy
+        if len(position_m) <= _FLOAT_ROWS:
+            return all(0.0 < x < px and 0.0 < y < py for x, y in position_m.tolist())
+        return bool(np.all((position_m > 0.0) & (position_m < self.period_m)))
+
     def delta_xy(self, dx_m: float, dy_m: float) -> tuple[float, float]:
         """:meth:`delta` of one difference, in floats (for per-target hot paths)."""
         sx, sy = self._short_xy
