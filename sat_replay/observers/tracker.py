@@ -232,7 +232,14 @@ class TrackManager:
     def _nearest2(self, points: list[_Point], uavs: list[_Point]) -> list[float]:
         """The squared distance from each point (x, y, ...) to its nearest UAV, as the FOV
         test takes it."""
-        delta, out = self._delta, []
+        delta = self._delta
+        if len(uavs) == 1:  # one UAV: its distance (min(inf, d2) is d2)
+            (u, v), out = uavs[0], []
+            for point in points:
+                dx, dy = delta(u - point[0], v - point[1])
+                out.append(dx * dx + dy * dy)
+            return out
+        out = []
         for point in points:
             x, y = point[0], point[1]
             nearest = math.inf
@@ -373,14 +380,17 @@ class TrackManager:
                 for j, (zx, zy) in enumerate(z):
                     yield c, j, *self._delta(zx - cx, zy - cy)
             return
-        order = sorted(range(len(z)), key=lambda j: z[j][0])
-        xs = [z[j][0] for j in order]
+        x_of = [point[0] for point in z]
+        order = sorted(range(len(z)), key=x_of.__getitem__)
+        xs = [x_of[j] for j in order]
+        left, right = bisect.bisect_left, bisect.bisect_right
         for c, (cx, cy) in enumerate(previous):
-            within = order[
-                bisect.bisect_left(xs, cx - radius_m) : bisect.bisect_right(xs, cx + radius_m)
-            ]
-            for j in sorted(within):
-                yield c, j, z[j][0] - cx, z[j][1] - cy
+            low = left(xs, cx - radius_m)
+            high = right(xs, cx + radius_m, low)
+            if low == high:  # the usual case: no detection within the gate's width
+                continue
+            for j in sorted(order[low:high]):
+                yield c, j, x_of[j] - cx, z[j][1] - cy
 
     def _candidate_gate(self, steps: int) -> tuple[tuple[float, float, float, float], float]:
         """S^-1 of a candidate ``steps`` steps after its detection: P_0 (5.4b) predicted
