@@ -13,6 +13,7 @@ from scipy.stats import chi2
 
 from sat_replay.observers import KalmanBank, ncv_transition
 from sat_replay.observers.nvp import (
+    NvpModel,
     first_positive_roots,
     necessary_visitation_period,
     necessary_visitation_periods,
@@ -312,3 +313,28 @@ def test_nvp_set_deadlines() -> None:
     assert window.nvp_s == pytest.approx(180.6, abs=0.05)
     assert window.deadline_s == pytest.approx(100.0 + window.nvp_s)
     assert nvp_set(1.0, [], Q_TABLE, DT_TABLE, FOV_TABLE, P_TABLE).windows == ()
+
+
+def test_a_cubic_solved_alone_is_solved_as_beside_three_roots() -> None:
+    """Rows with one real root skip the trigonometric form unless a row of the batch has
+    three: the same roots, to the bit, either way."""
+    rng = np.random.default_rng(5)
+    one = np.column_stack(
+        [rng.uniform(1e-6, 1e-2, 50), *rng.uniform(0.0, 1.0, (2, 50)), -rng.uniform(1, 1e3, 50)]
+    )
+    three = np.array([[1.0, -6.0, 11.0, -6.0 + 1e-3]])  # roots near 1, 2 and 3
+    alone = first_positive_roots(one)
+    beside = first_positive_roots(np.vstack([one, three]))
+    np.testing.assert_array_equal(alone, beside[:-1])
+    assert beside[-1] == pytest.approx(1.0, abs=1e-2)
+
+
+def test_the_model_solves_as_the_function() -> None:
+    rng = np.random.default_rng(6)
+    Q = np.diag([0.01, 0.02, 0.3, 0.4])
+    noise = rng.normal(size=(20, 4, 4))
+    P = np.einsum("kij,klj->kil", noise, noise) + 1e-3 * np.eye(4)
+    model = NvpModel(Q, 0.1, 300.0, 0.9)
+    periods, coefficients = model.periods(P)
+    np.testing.assert_array_equal(periods, necessary_visitation_periods(P, Q, 0.1, 300.0, 0.9))
+    np.testing.assert_array_equal(coefficients, nvp_cubic_coefficients(P, Q, 0.1, 300.0, 0.9))

@@ -149,3 +149,28 @@ def test_a_few_rows_wrap_in_floats_as_many_rows_in_arrays() -> None:
         np.testing.assert_array_equal(
             torus.wrap(positions[start : start + 7]), many[start : start + 7]
         )
+
+
+@pytest.mark.parametrize("area", [Area(0.0, 0.0, 1700.0, 1500.0, wrap=True), WRAPPING])
+@pytest.mark.parametrize("rows", [3, 40], ids=["floats", "arrays"])
+def test_positions_said_to_wrap_to_themselves_do(area: Area, rows: int) -> None:
+    torus = Torus.from_area(area)
+    rng = np.random.default_rng(2)
+    lower, period = np.array([area.x_min_m, area.y_min_m]), torus.period_m
+    inside = 0
+    for trial in range(300):
+        positions = lower + rng.uniform(0.0, 1.0, (rows, 2)) ** 3 * period
+        if trial % 3 == 1:  # one row outside, or on the corner
+            positions[rng.integers(rows)] = rng.choice([0.0, -1e-12, 1.0 + 1e-12]) * period
+        if torus.wraps_to_itself(positions):
+            inside += 1
+            assert torus.wrap(positions).tobytes() == positions.tobytes()
+    assert (inside > 0) == (area.x_min_m == 0.0)
+
+
+def test_one_uav_is_the_nearest_of_it_twice() -> None:
+    manager = TrackManager(TrackerSettings(), Q, R, DT, (-3.0, 3.0), WRAPPING, 200.0)
+    rng = np.random.default_rng(3)
+    points = (rng.uniform(-1.0, 2.0, (50, 2)) * 1700.0).tolist()
+    uav = [(1690.0, 105.0)]
+    assert manager._nearest2(points, uav) == manager._nearest2(points, uav * 2)
