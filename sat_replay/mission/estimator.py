@@ -122,7 +122,7 @@ class Estimator:
         periods = self._nvp.periods(
             t_s,
             self._nvp_keys(tracks),
-            lambda rows: np.array([tracks.tracks[i].covariance_matrix for i in rows]),
+            lambda rows: [tracks.tracks[i].covariance for i in rows],
         )
         p = self.world.nvp_probability
         return NvpSet(

@@ -38,7 +38,7 @@ Choices made here:
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 from scipy.special import chdtri
@@ -146,6 +146,7 @@ class NvpModel:
         self.dt_s = float(dt_s)
         self._threshold_m2 = position_variance_threshold_m2(fov_radius_m, probability)
         self._qk = dt_s * Qc  # (5.11) Q_k = dt Q
+        self._qk_rows = self._qk.tolist()
 
     def coefficients(self, P_batch: np.ndarray) -> np.ndarray:
         """(5.12) for a checked, symmetrised batch (m, 4, 4): shape (m, 2, 4)."""
@@ -165,6 +166,48 @@ class NvpModel:
         if whole_steps:
             n_star = np.floor(n_star)
         return n_star * self.dt_s, coefficients
+
+    def periods_of_few(
+        self, covariances: Sequence[Sequence[float]]
+    ) -> tuple[list[float], list[bool]] | None:
+        """:meth:`periods` of a few covariances, each 16 floats row-major, in Python floats
+        (a mission solves one to a few tracks at a time, where numpy's cost per call is most of
+        the work): (the NVPs in seconds, whether each cubic pair is non-decreasing beyond
+        n = 0, as :mod:`~sat_replay.observers.nvp_countdown` asks of an overdue track). Each
+        formula rounds as its array form, the powers and cube roots are the array ones (one
+        numpy call for all rows each), so the NVPs are those of :meth:`periods` to the bit.
+        None when a cubic needs a path kept in arrays (three real roots, a > 0 not holding,
+        a root failing its check): the caller then uses :meth:`periods`."""
+        _check_rows(covariances)
+        cubics = [self._cubic_pair(P) for P in covariances]
+        flat = [row for pair in cubics for row in pair]
+        roots = _first_positive_roots_few(flat)
+        if roots is None:
+            return None
+        dt = self.dt_s
+        periods = [min(roots[2 * k], roots[2 * k + 1]) * dt for k in range(len(cubics))]
+        rising = [any(d >= 0.0 and b >= 0.0 and c >= 0.0 for _, b, c, d in pair) for pair in cubics]
+        return periods, rising
+
+    def _cubic_pair(self, P: Sequence[float]) -> list[tuple[float, float, float, float]]:
+        """:meth:`coefficients` of one row-major P, symmetrised as :func:`_as_batch` does."""
+        qk, dt, threshold = self._qk_rows, self.dt_s, self._threshold_m2
+        dt2 = dt**2
+        pair = []
+        for ip, iv in _AXES:
+            l1, l2, l3 = qk[iv][iv], qk[ip][iv], qk[ip][ip]  # (5.12) lambda, q from Q_k
+            l4 = 0.5 * (P[5 * iv] + P[5 * iv])
+            l5 = 0.5 * (P[4 * ip + iv] + P[4 * iv + ip])
+            l6 = 0.5 * (P[5 * ip] + P[5 * ip])
+            pair.append(
+                (
+                    l1 * dt2 / 3.0,
+                    (-0.5 * l1 + l4) * dt2 + l2 * dt,
+                    l1 * dt2 / 6.0 + (-l2 + 2.0 * l5) * dt + l3,
+                    l6 - threshold,
+                )
+            )
+        return pair
 
 
 def nvp_set(
@@ -302,6 +345,68 @@ def _first_positive_root_numpy(row: np.ndarray) -> float:
     if len(real) == 0:
         return math.inf  # the variance never reaches the threshold
     return float(np.min(real))
+
+
+def _first_positive_roots_few(
+    rows: list[tuple[float, float, float, float]],
+) -> list[float] | None:
+    """:func:`first_positive_roots` of a few cubics (a, b, c, d) whose closed form has one real
+    root, in floats; None when a row needs another path (see :meth:`NvpModel.periods_of_few`).
+    The cube powers and roots are numpy's, one call for all rows, as the array path takes
+    them; the rest is + - * / and sqrt, which round the same in floats and in arrays (numpy's
+    square is x * x, written so here: Python's x**2 is pow)."""
+    if not all(math.isfinite(x) for row in rows for x in row):
+        return None
+    solve = [k for k, (a, _, _, d) in enumerate(rows) if d < 0.0]
+    if any(rows[k][0] <= 0.0 for k in solve):
+        return None
+    roots = [0.0] * len(rows)  # phi(0) = d >= 0: already beyond
+    if not solve:
+        return roots
+    BCD = [(b / a, c / a, d / a) for a, b, c, d in (rows[k] for k in solve)]
+    B3 = (np.array([B for B, _, _ in BCD]) ** 3).tolist()
+    pq = [
+        (C - B * B / 3.0, 2.0 * b3 / 27.0 - B * C / 3.0 + D)
+        for (B, C, D), b3 in zip(BCD, B3, strict=True)
+    ]  # the depressed cubic t^3 + p t + q = 0, n = t - B/3
+    p3 = (np.array([p / 3.0 for p, _ in pq]) ** 3).tolist()
+    h = [(q / 2.0) * (q / 2.0) + p3_k for (_, q), p3_k in zip(pq, p3, strict=True)]
+    if not all(h_k > 0.0 for h_k in h):  # three real roots: the trigonometric form, in arrays
+        return None
+    cubed = np.cbrt(
+        np.array([abs(q) / 2.0 + math.sqrt(h_k) for (_, q), h_k in zip(pq, h, strict=True)])
+    )
+    polished = []
+    for k, (p, q), root3, (B, _, _) in zip(solve, pq, cubed.tolist(), BCD, strict=True):
+        u = -(1.0 if q >= 0.0 else -1.0) * root3  # Cardano without cancellation
+        n = u - p / (3.0 * (u if u != 0.0 else 1.0)) - B / 3.0
+        a, b, c, d = rows[k]
+        for _ in range(_NEWTON_STEPS):
+            value = ((a * n + b) * n + c) * n + d
+            slope = (3.0 * a * n + 2.0 * b) * n + c
+            step = value / slope if slope != 0.0 else 0.0
+            if math.isfinite(step):
+                n = n - step
+        polished.append(n if n > 0.0 else math.inf)
+    checked = [r if math.isfinite(r) else 0.0 for r in polished]
+    n3 = (np.array(checked) ** 3).tolist()
+    for k, r, n, n_cubed in zip(solve, polished, checked, n3, strict=True):
+        a, b, c, d = rows[k]
+        value = ((a * n + b) * n + c) * n + d
+        scale = abs(a) * n_cubed + abs(b) * (n * n) + abs(c) * n + abs(d)
+        if not (math.isfinite(r) and abs(value) <= _RESIDUAL_RTOL * scale):
+            return None  # numpy.roots, as first_positive_roots falls back
+        roots[k] = r
+    return roots
+
+
+def _check_rows(covariances: Sequence[Sequence[float]]) -> None:
+    """:func:`_as_batch`'s checks of row-major covariances, with its messages."""
+    if not all(math.isfinite(v) for P in covariances for v in P):
+        raise ValueError("P contains a non-finite entry; a covariance must be finite")
+    smallest = min((P[5 * i] for P in covariances for i in range(4)), default=0.0)
+    if smallest < 0.0:
+        raise ValueError(f"P has a negative variance on its diagonal: {smallest}")
 
 
 def _as_batch(P: np.ndarray) -> tuple[np.ndarray, bool]:

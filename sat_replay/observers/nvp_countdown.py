@@ -21,6 +21,8 @@ TrackKey = tuple[int, int]
 """(target id, filter revision): equal keys mean the filter was only predicted in between."""
 
 _MAX_ENTRIES = 4096
+_FEW_TRACKS = 8
+"""Up to this many tracks to solve go through the float path (NvpModel.periods_of_few)."""
 
 
 class NvpCountdown:
@@ -33,10 +35,11 @@ class NvpCountdown:
         self,
         t_s: float,
         keys: Sequence[TrackKey | None],
-        covariances: Callable[[list[int]], np.ndarray],
+        covariances: Callable[[list[int]], Sequence[Sequence[float]]],
     ) -> np.ndarray:
-        """NVP (s) of each track at ``t_s``; ``covariances(rows)`` gives the (k, 4, 4)
-        covariances of the tracks that must be solved. A None key is always solved."""
+        """NVP (s) of each track at ``t_s``; ``covariances(rows)`` gives the covariances of
+        the tracks that must be solved, each 16 floats row-major (as ``TrackEstimate``). A None
+        key is always solved."""
         periods = np.empty(len(keys))
         todo = []
         for i, key in enumerate(keys):
@@ -57,21 +60,22 @@ class NvpCountdown:
         self,
         t_s: float,
         keys: list[TrackKey | None],
-        covs: np.ndarray,
+        covs: Sequence[Sequence[float]],
         periods: np.ndarray,
         rows: list[int],
     ) -> None:
-        solved, all_coefficients = self._model.periods(covs)
-        stays = np.zeros(len(rows), dtype=bool)
-        overdue = solved == 0.0
-        if overdue.any():
-            coefficients = all_coefficients[overdue]  # (k, 2, 4)
-            beyond = coefficients[:, :, 3] >= 0.0
-            rising = (coefficients[:, :, 1] >= 0.0) & (coefficients[:, :, 2] >= 0.0)
-            stays[overdue] = np.any(beyond & rising, axis=1)
+        few = self._model.periods_of_few(covs) if len(covs) <= _FEW_TRACKS else None
+        solved, rising = few if few is not None else self._solve_arrays(covs)
         if len(self._solved) > _MAX_ENTRIES:  # old keys are never asked again
             self._solved.clear()
-        for i, key, n, stay in zip(rows, keys, solved.tolist(), stays.tolist(), strict=True):
+        for i, key, n, rises in zip(rows, keys, solved, rising, strict=True):
             periods[i] = n
-            if key is not None:
-                self._solved[key] = (t_s, n, stay)
+            if key is not None:  # overdue, it stays so while its variance cannot fall
+                self._solved[key] = (t_s, n, n == 0.0 and rises)
+
+    def _solve_arrays(self, covs: Sequence[Sequence[float]]) -> tuple[list[float], list[bool]]:
+        """(the NVPs, whether each track's cubics are non-decreasing beyond n = 0)."""
+        solved, coefficients = self._model.periods(np.array(covs, dtype=float).reshape(-1, 4, 4))
+        beyond = coefficients[:, :, 3] >= 0.0
+        rising = (coefficients[:, :, 1] >= 0.0) & (coefficients[:, :, 2] >= 0.0)
+        return solved.tolist(), np.any(beyond & rising, axis=1).tolist()

@@ -338,3 +338,39 @@ def test_the_model_solves_as_the_function() -> None:
     periods, coefficients = model.periods(P)
     np.testing.assert_array_equal(periods, necessary_visitation_periods(P, Q, 0.1, 300.0, 0.9))
     np.testing.assert_array_equal(coefficients, nvp_cubic_coefficients(P, Q, 0.1, 300.0, 0.9))
+
+
+@pytest.mark.parametrize("tracks", [1, 2, 5])
+def test_a_few_tracks_solve_in_floats_as_in_arrays(tracks: int) -> None:
+    """The float path gives the array path's NVPs to the bit, and says None (the caller then
+    uses the arrays) only for cubics it leaves to them; a filter's covariances mostly take it."""
+    rng = np.random.default_rng(tracks)
+    model = NvpModel(np.diag([0.01, 0.02, 0.3, 0.4]), 0.1, 300.0, 0.9)
+    taken = 0
+    for _ in range(400):
+        noise = rng.normal(size=(tracks, 4, 4)) * rng.choice([0.1, 1.0, 30.0, 300.0])
+        P = np.einsum("kij,klj->kil", noise, noise) + 1e-3 * np.eye(4)
+        few = model.periods_of_few(P.reshape(tracks, 16).tolist())
+        periods, coefficients = model.periods(P)
+        if few is None:
+            continue
+        taken += 1
+        assert few[0] == periods.tolist()
+        rising = (coefficients[:, :, 1] >= 0) & (coefficients[:, :, 2] >= 0)
+        assert few[1] == np.any((coefficients[:, :, 3] >= 0) & rising, axis=1).tolist()
+    assert taken > 100
+    bank = KalmanBank(np.diag([0.01, 0.02, 0.3, 0.4]), np.eye(2), 0.1, (-5.0, 5.0))
+    bank.step(0.0, [Detection(i, 100.0 * i, 0.0) for i in range(tracks)])
+    for k in range(1, 300):
+        bank.step(0.1 * k, [Detection(0, 1.0, 0.0)] if k % 50 == 0 else [])
+        covariances = bank.covariances()
+        few = model.periods_of_few(covariances.reshape(tracks, 16).tolist())
+        assert few is not None and few[0] == model.periods(covariances)[0].tolist()
+
+
+def test_the_float_path_checks_as_the_arrays() -> None:
+    model = NvpModel(np.diag([0.01, 0.02, 0.3, 0.4]), 0.1, 300.0, 0.9)
+    with pytest.raises(ValueError, match="non-finite"):
+        model.periods_of_few([[math.nan] + [0.0] * 15])
+    with pytest.raises(ValueError, match=r"negative variance on its diagonal: -2\.0"):
+        model.periods_of_few([np.diag([1.0, 1.0, -2.0, 1.0]).ravel().tolist()])
