@@ -61,14 +61,25 @@ def gospa(
             period = np.array([area.width_m, area.height_m])
             delta = delta - period * np.rint(delta / period)
         d = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
-        cost = np.minimum(d, c_m) ** p
-        rows, cols = linear_sum_assignment(cost)
+        rows, cols = _assignment(d, c_m, p)
         for i, j in zip(rows.tolist(), cols.tolist(), strict=True):
             if d[i, j] < c_m:
                 pairs.append((i, j))
                 localisation += float(d[i, j] ** p)
     unassigned = n + m - 2 * len(pairs)
     return (localisation + 0.5 * c_m**p * unassigned) ** (1.0 / p), localisation, pairs
+
+
+def _assignment(d: np.ndarray, c_m: float, p: float) -> tuple[np.ndarray, np.ndarray]:
+    """The optimal assignment's (truth rows, track rows) for distances d (n, m), every pair
+    closer than c among them. When the close pairs are a matching (no truth or track in two,
+    as in most samples: targets are far apart against c), they are the optimum's close
+    pairs, whatever its other pairs: each saves c^p - d^p > 0 over any pair it would displace;
+    the assignment is solved only otherwise."""
+    rows, cols = np.nonzero(d < c_m)  # in increasing row, as linear_sum_assignment gives them
+    if len(set(rows.tolist())) == len(rows) and len(set(cols.tolist())) == len(cols):
+        return rows, cols
+    return linear_sum_assignment(np.minimum(d, c_m) ** p)
 
 
 def gospa_sample(
