@@ -33,6 +33,9 @@ Choices made here:
   three), vectorised, then polished by Newton steps; degenerate rows (Q_33 = 0 makes the
   "cubic" quadratic) fall back to ``numpy.roots``. A track whose variance never reaches the
   threshold (possible only when Q has no velocity noise) has an infinite NVP.
+* :class:`NvpModel` holds one filter model's checked Q_k and threshold; its
+  :meth:`~NvpModel.periods_of_few` solves a few tracks (the mission loop's countdown) with the
+  same formulas in Python floats, rounded as the arrays round them.
 """
 
 from __future__ import annotations
