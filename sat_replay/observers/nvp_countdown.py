@@ -5,7 +5,7 @@ cubics sum (5.14), so k steps after a solve phi_k(n) = phi_0(n + k): the NVP the
 solved minus k dt, while that stays >= 0. A track is solved after each update and counted down
 after it; an overdue track (NVP 0) stays overdue when its variance cannot fall again (the cubic
 is non-decreasing for n >= 0: its n and n^2 coefficients are >= 0, the n^3 one always is), and
-is solved afresh otherwise. tests/test_estimator.py checks the result against solving every
+is solved afresh otherwise. tests/mission/test_estimator.py checks the result against solving every
 time over a whole mission.
 """
 
