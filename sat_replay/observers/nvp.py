@@ -33,12 +33,15 @@ Choices made here:
   three), vectorised, then polished by Newton steps; degenerate rows (Q_33 = 0 makes the
   "cubic" quadratic) fall back to ``numpy.roots``. A track whose variance never reaches the
   threshold (possible only when Q has no velocity noise) has an infinite NVP.
+* :class:`NvpModel` holds one filter model's checked Q_k and threshold; its
+  :meth:`~NvpModel.periods_of_few` solves a few tracks (the mission loop's countdown) with the
+  same formulas in Python floats, rounded as the arrays round them.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 from scipy.special import chdtri
@@ -76,10 +79,7 @@ def nvp_cubic_coefficients(
     process noise; its discretisation Q_k = dt Q (5.11) is applied here.
     """
     P_batch, single = _as_batch(P)
-    Qc = _check_q(Q)
-    _check_positive("dt_s", dt_s)
-    threshold = position_variance_threshold_m2(fov_radius_m, probability)
-    coefficients = _cubic_coefficients(P_batch, dt_s * Qc, dt_s, threshold)
+    coefficients = NvpModel(Q, dt_s, fov_radius_m, probability).coefficients(P_batch)
     return coefficients[0] if single else coefficients
 
 
@@ -132,15 +132,85 @@ def necessary_visitation_periods(
     whole_steps: bool = False,
 ) -> np.ndarray:
     """Vectorised :func:`necessary_visitation_period`: ``P_batch`` (m, 4, 4) -> (m,) seconds."""
-    P_arr = np.asarray(P_batch, dtype=float)
-    if P_arr.ndim != 3 or P_arr.shape[1:] != (4, 4):
-        raise ValueError(f"P_batch must have shape (m, 4, 4), got {P_arr.shape}")
-    coefficients = nvp_cubic_coefficients(P_arr, Q, dt_s, fov_radius_m, probability)
-    steps = first_positive_roots(coefficients.reshape(-1, 4)).reshape(-1, 2)
-    n_star = steps.min(axis=1)  # (5.13) t_nvp = min(n1, n2) dt
-    if whole_steps:
-        n_star = np.floor(n_star)
-    return n_star * dt_s
+    model = NvpModel(Q, dt_s, fov_radius_m, probability)
+    periods, _ = model.periods(P_batch, whole_steps=whole_steps)
+    return periods
+
+
+class NvpModel:
+    """Theorem 1 for one filter model (Q, dt, FOV radius, p), checked once: a mission solves
+    it for a few tracks at a time, thousands of times, and the checks of Q and the threshold
+    (5.22) cost more than the cubics of a few rows. Arguments as for
+    :func:`necessary_visitation_period`."""
+
+    def __init__(self, Q: np.ndarray, dt_s: float, fov_radius_m: float, probability: float):
+        Qc = _check_q(Q)
+        _check_positive("dt_s", dt_s)
+        self.dt_s = float(dt_s)
+        self._threshold_m2 = position_variance_threshold_m2(fov_radius_m, probability)
+        self._qk = dt_s * Qc  # (5.11) Q_k = dt Q
+        self._qk_rows = self._qk.tolist()
+
+    def coefficients(self, P_batch: np.ndarray) -> np.ndarray:
+        """(5.12) for a checked, symmetrised batch (m, 4, 4): shape (m, 2, 4)."""
+        return _cubic_coefficients(P_batch, self._qk, self.dt_s, self._threshold_m2)
+
+    def periods(
+        self, P_batch: np.ndarray, *, whole_steps: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(the NVPs (m,) in seconds, the cubics' coefficients (m, 2, 4)) of ``P_batch``
+        (m, 4, 4), as :func:`necessary_visitation_periods`."""
+        P_arr = np.asarray(P_batch, dtype=float)
+        if P_arr.ndim != 3 or P_arr.shape[1:] != (4, 4):
+            raise ValueError(f"P_batch must have shape (m, 4, 4), got {P_arr.shape}")
+        coefficients = self.coefficients(_as_batch(P_arr)[0])
+        steps = first_positive_roots(coefficients.reshape(-1, 4)).reshape(-1, 2)
+        n_star = steps.min(axis=1)  # (5.13) t_nvp = min(n1, n2) dt
+        if whole_steps:
+            n_star = np.floor(n_star)
+        return n_star * self.dt_s, coefficients
+
+    def periods_of_few(
+        self, covariances: Sequence[Sequence[float]]
+    ) -> tuple[list[float], list[bool]] | None:
+        """:meth:`periods` of a few covariances, each 16 floats row-major, in Python floats
+        (a mission solves one to a few tracks at a time, where numpy's cost per call is most of
+        the work): (the NVPs in seconds, whether each cubic pair is non-decreasing beyond
+        n = 0, as :mod:`~sat_replay.observers.nvp_countdown` asks of an overdue track). Each
+        formula rounds as its array form, the powers and cube roots are the array ones (one
+        numpy call for all rows each), so the NVPs are those of :meth:`periods` to the bit.
+        None when a cubic needs a path kept in arrays (three real roots, a > 0 not holding,
+        a root failing its check): the caller then uses :meth:`periods`."""
+        _check_rows(covariances)
+        cubics = [self._cubic_pair(P) for P in covariances]
+        flat = [row for pair in cubics for row in pair]
+        roots = _first_positive_roots_few(flat)
+        if roots is None:
+            return None
+        dt = self.dt_s
+        periods = [min(roots[2 * k], roots[2 * k + 1]) * dt for k in range(len(cubics))]
+        rising = [any(d >= 0.0 and b >= 0.0 and c >= 0.0 for _, b, c, d in pair) for pair in cubics]
+        return periods, rising
+
+    def _cubic_pair(self, P: Sequence[float]) -> list[tuple[float, float, float, float]]:
+        """:meth:`coefficients` of one row-major P, symmetrised as :func:`_as_batch` does."""
+        qk, dt, threshold = self._qk_rows, self.dt_s, self._threshold_m2
+        dt2 = dt**2
+        pair = []
+        for ip, iv in _AXES:
+            l1, l2, l3 = qk[iv][iv], qk[ip][iv], qk[ip][ip]  # (5.12) lambda, q from Q_k
+            l4 = 0.5 * (P[5 * iv] + P[5 * iv])
+            l5 = 0.5 * (P[4 * ip + iv] + P[4 * iv + ip])
+            l6 = 0.5 * (P[5 * ip] + P[5 * ip])
+            pair.append(
+                (
+                    l1 * dt2 / 3.0,
+                    (-0.5 * l1 + l4) * dt2 + l2 * dt,
+                    l1 * dt2 / 6.0 + (-l2 + 2.0 * l5) * dt + l3,
+                    l6 - threshold,
+                )
+            )
+        return pair
 
 
 def nvp_set(
@@ -225,15 +295,17 @@ def _closed_form_first_positive_root(
         u = -sign_q * np.cbrt(np.abs(q) / 2.0 + np.sqrt(np.where(one, h, 0.0)))
         t_one = u - p / (3.0 * np.where(u != 0.0, u, 1.0))
         candidates[one, 0] = t_one[one]
-        # Three real roots (p <= 0): the trigonometric form.
         three = ~one
-        p3 = np.where(three & (p < 0.0), p, -1.0)
-        radius = 2.0 * np.sqrt(-p3 / 3.0)
-        cos_arg = np.clip(3.0 * q / (p3 * radius), -1.0, 1.0)
-        theta = np.arccos(cos_arg) / 3.0
-        for k in range(3):
-            t_k = np.where(p < 0.0, radius * np.cos(theta - 2.0 * np.pi * k / 3.0), 0.0)
-            candidates[three, k] = t_k[three]
+        if three.any():  # three real roots (p <= 0): the trigonometric form
+            p3 = np.where(three & (p < 0.0), p, -1.0)
+            radius = 2.0 * np.sqrt(-p3 / 3.0)
+            cos_arg = np.clip(3.0 * q / (p3 * radius), -1.0, 1.0)
+            theta = np.arccos(cos_arg) / 3.0
+            for k in range(3):
+                t_k = np.where(p < 0.0, radius * np.cos(theta - 2.0 * np.pi * k / 3.0), 0.0)
+                candidates[three, k] = t_k[three]
+        else:  # one real root each: the other columns stay nan, polishing them changes nothing
+            candidates = candidates[:, :1]
     n = candidates - (B / 3.0)[:, None]
     n = _newton_polish(n, a, b, c, d)
     n = np.where(n > 0.0, n, np.inf)
@@ -276,6 +348,68 @@ def _first_positive_root_numpy(row: np.ndarray) -> float:
     if len(real) == 0:
         return math.inf  # the variance never reaches the threshold
     return float(np.min(real))
+
+
+def _first_positive_roots_few(
+    rows: list[tuple[float, float, float, float]],
+) -> list[float] | None:
+    """:func:`first_positive_roots` of a few cubics (a, b, c, d) whose closed form has one real
+    root, in floats; None when a row needs another path (see :meth:`NvpModel.periods_of_few`).
+    The cube powers and roots are numpy's, one call for all rows, as the array path takes
+    them; the rest is + - * / and sqrt, which round the same in floats and in arrays (numpy's
+    square is x * x, written so here: Python's x**2 is pow)."""
+    if not all(math.isfinite(x) for row in rows for x in row):
+        return None
+    solve = [k for k, (a, _, _, d) in enumerate(rows) if d < 0.0]
+    if any(rows[k][0] <= 0.0 for k in solve):
+        return None
+    roots = [0.0] * len(rows)  # phi(0) = d >= 0: already beyond
+    if not solve:
+        return roots
+    BCD = [(b / a, c / a, d / a) for a, b, c, d in (rows[k] for k in solve)]
+    B3 = (np.array([B for B, _, _ in BCD]) ** 3).tolist()
+    pq = [
+        (C - B * B / 3.0, 2.0 * b3 / 27.0 - B * C / 3.0 + D)
+        for (B, C, D), b3 in zip(BCD, B3, strict=True)
+    ]  # the depressed cubic t^3 + p t + q = 0, n = t - B/3
+    p3 = (np.array([p / 3.0 for p, _ in pq]) ** 3).tolist()
+    h = [(q / 2.0) * (q / 2.0) + p3_k for (_, q), p3_k in zip(pq, p3, strict=True)]
+    if not all(h_k > 0.0 for h_k in h):  # three real roots: the trigonometric form, in arrays
+        return None
+    cubed = np.cbrt(
+        np.array([abs(q) / 2.0 + math.sqrt(h_k) for (_, q), h_k in zip(pq, h, strict=True)])
+    )
+    polished = []
+    for k, (p, q), root3, (B, _, _) in zip(solve, pq, cubed.tolist(), BCD, strict=True):
+        u = -(1.0 if q >= 0.0 else -1.0) * root3  # Cardano without cancellation
+        n = u - p / (3.0 * (u if u != 0.0 else 1.0)) - B / 3.0
+        a, b, c, d = rows[k]
+        for _ in range(_NEWTON_STEPS):
+            value = ((a * n + b) * n + c) * n + d
+            slope = (3.0 * a * n + 2.0 * b) * n + c
+            step = value / slope if slope != 0.0 else 0.0
+            if math.isfinite(step):
+                n = n - step
+        polished.append(n if n > 0.0 else math.inf)
+    checked = [r if math.isfinite(r) else 0.0 for r in polished]
+    n3 = (np.array(checked) ** 3).tolist()
+    for k, r, n, n_cubed in zip(solve, polished, checked, n3, strict=True):
+        a, b, c, d = rows[k]
+        value = ((a * n + b) * n + c) * n + d
+        scale = abs(a) * n_cubed + abs(b) * (n * n) + abs(c) * n + abs(d)
+        if not (math.isfinite(r) and abs(value) <= _RESIDUAL_RTOL * scale):
+            return None  # numpy.roots, as first_positive_roots falls back
+        roots[k] = r
+    return roots
+
+
+def _check_rows(covariances: Sequence[Sequence[float]]) -> None:
+    """:func:`_as_batch`'s checks of row-major covariances, with its messages."""
+    if not all(math.isfinite(v) for P in covariances for v in P):
+        raise ValueError("P contains a non-finite entry; a covariance must be finite")
+    smallest = min((P[5 * i] for P in covariances for i in range(4)), default=0.0)
+    if smallest < 0.0:
+        raise ValueError(f"P has a negative variance on its diagonal: {smallest}")
 
 
 def _as_batch(P: np.ndarray) -> tuple[np.ndarray, bool]:

@@ -13,6 +13,7 @@ from scipy.stats import chi2
 
 from sat_replay.observers import KalmanBank, ncv_transition
 from sat_replay.observers.nvp import (
+    NvpModel,
     first_positive_roots,
     necessary_visitation_period,
     necessary_visitation_periods,
@@ -312,3 +313,64 @@ def test_nvp_set_deadlines() -> None:
     assert window.nvp_s == pytest.approx(180.6, abs=0.05)
     assert window.deadline_s == pytest.approx(100.0 + window.nvp_s)
     assert nvp_set(1.0, [], Q_TABLE, DT_TABLE, FOV_TABLE, P_TABLE).windows == ()
+
+
+def test_a_cubic_solved_alone_is_solved_as_beside_three_roots() -> None:
+    """Rows with one real root skip the trigonometric form unless a row of the batch has
+    three: the same roots, to the bit, either way."""
+    rng = np.random.default_rng(5)
+    one = np.column_stack(
+        [rng.uniform(1e-6, 1e-2, 50), *rng.uniform(0.0, 1.0, (2, 50)), -rng.uniform(1, 1e3, 50)]
+    )
+    three = np.array([[1.0, -6.0, 11.0, -6.0 + 1e-3]])  # roots near 1, 2 and 3
+    alone = first_positive_roots(one)
+    beside = first_positive_roots(np.vstack([one, three]))
+    np.testing.assert_array_equal(alone, beside[:-1])
+    assert beside[-1] == pytest.approx(1.0, abs=1e-2)
+
+
+def test_the_model_solves_as_the_function() -> None:
+    rng = np.random.default_rng(6)
+    Q = np.diag([0.01, 0.02, 0.3, 0.4])
+    noise = rng.normal(size=(20, 4, 4))
+    P = np.einsum("kij,klj->kil", noise, noise) + 1e-3 * np.eye(4)
+    model = NvpModel(Q, 0.1, 300.0, 0.9)
+    periods, coefficients = model.periods(P)
+    np.testing.assert_array_equal(periods, necessary_visitation_periods(P, Q, 0.1, 300.0, 0.9))
+    np.testing.assert_array_equal(coefficients, nvp_cubic_coefficients(P, Q, 0.1, 300.0, 0.9))
+
+
+@pytest.mark.parametrize("tracks", [1, 2, 5])
+def test_a_few_tracks_solve_in_floats_as_in_arrays(tracks: int) -> None:
+    """The float path gives the array path's NVPs to the bit, and says None (the caller then
+    uses the arrays) only for cubics it leaves to them; a filter's covariances mostly take it."""
+    rng = np.random.default_rng(tracks)
+    model = NvpModel(np.diag([0.01, 0.02, 0.3, 0.4]), 0.1, 300.0, 0.9)
+    taken = 0
+    for _ in range(400):
+        noise = rng.normal(size=(tracks, 4, 4)) * rng.choice([0.1, 1.0, 30.0, 300.0])
+        P = np.einsum("kij,klj->kil", noise, noise) + 1e-3 * np.eye(4)
+        few = model.periods_of_few(P.reshape(tracks, 16).tolist())
+        periods, coefficients = model.periods(P)
+        if few is None:
+            continue
+        taken += 1
+        assert few[0] == periods.tolist()
+        rising = (coefficients[:, :, 1] >= 0) & (coefficients[:, :, 2] >= 0)
+        assert few[1] == np.any((coefficients[:, :, 3] >= 0) & rising, axis=1).tolist()
+    assert taken > 100
+    bank = KalmanBank(np.diag([0.01, 0.02, 0.3, 0.4]), np.eye(2), 0.1, (-5.0, 5.0))
+    bank.step(0.0, [Detection(i, 100.0 * i, 0.0) for i in range(tracks)])
+    for k in range(1, 300):
+        bank.step(0.1 * k, [Detection(0, 1.0, 0.0)] if k % 50 == 0 else [])
+        covariances = bank.covariances()
+        few = model.periods_of_few(covariances.reshape(tracks, 16).tolist())
+        assert few is not None and few[0] == model.periods(covariances)[0].tolist()
+
+
+def test_the_float_path_checks_as_the_arrays() -> None:
+    model = NvpModel(np.diag([0.01, 0.02, 0.3, 0.4]), 0.1, 300.0, 0.9)
+    with pytest.raises(ValueError, match="non-finite"):
+        model.periods_of_few([[math.nan] + [0.0] * 15])
+    with pytest.raises(ValueError, match=r"negative variance on its diagonal: -2\.0"):
+        model.periods_of_few([np.diag([1.0, 1.0, -2.0, 1.0]).ravel().tolist()])
