@@ -19,6 +19,8 @@ from sat_replay import stop
 def handlers() -> Iterator[None]:
     """The stop handlers installed in this process for one test, pytest's put back after."""
     saved = {sig: signal.getsignal(sig) for sig in stop.SIGNALS}
+    for sig in stop.SIGNALS:  # as a process started from a terminal has them, not as nohup or
+        signal.signal(sig, signal.SIG_DFL)  # a background job's `&` leaves them (ignored)
     stop.reset()
     stop.install()
     try:
@@ -67,15 +69,17 @@ def test_the_first_request_is_the_one_kept() -> None:
 
 
 def _run(code: str, ignore_int: bool = False) -> subprocess.CompletedProcess[str]:
-    def ignore() -> None:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    def dispositions() -> None:  # the child's, whatever the test runner inherited
+        for sig in stop.SIGNALS:
+            ignored = ignore_int and sig == signal.SIGINT
+            signal.signal(sig, signal.SIG_IGN if ignored else signal.SIG_DFL)
 
     return subprocess.run(
         [sys.executable, "-c", textwrap.dedent(code)],
         capture_output=True,
         text=True,
         timeout=60,
-        preexec_fn=ignore if ignore_int else None,
+        preexec_fn=dispositions,
     )
 
 
