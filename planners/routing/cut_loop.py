@@ -1,13 +1,16 @@
 """What the two prize-collecting branch-and-cuts share (one vehicle,
 :mod:`planners.routing.pctsp.branch_cut`; several, :mod:`planners.routing.team.branch_cut`):
 the cutting-plane loop at each node (solve the LP, separate, add the violated rows, until none
-is found, the bound stalls or the rounds run out), the node target of the incumbent, and the
-deadline, which a stop request (Ctrl-C, SIGTERM) ends as time would."""
+is found, the bound stalls or the rounds run out), the best-first search over the nodes, the
+node target of the incumbent, and the deadline, which a stop request (Ctrl-C, SIGTERM) ends as
+time would."""
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
+from dataclasses import dataclass, field
 from typing import Generic, Protocol, TypeVar
 
 import numpy as np
@@ -26,6 +29,19 @@ MAX_GSECS = 30
 STALL_ROUNDS = 5
 STALL_REL = 2e-4
 HEURISTIC_EVERY = 8
+
+Decision = tuple[int, float, float]
+"""A branching decision: a column and its (lower, upper) bounds below the node."""
+
+
+@dataclass(order=True)
+class SearchNode:
+    """An open node: its parent's LP bound, then the deeper and the older first."""
+
+    bound: float
+    neg_depth: int
+    seq: int
+    decisions: tuple[Decision, ...] = field(compare=False)
 
 
 class LpPoint(Protocol):
@@ -59,9 +75,88 @@ class CutLoopSearch(Generic[ResultT, RowT]):
     rel_gap: float
     lp_solves: int
     cuts: int
+    nodes: int
+    base_lo: np.ndarray
+    base_hi: np.ndarray
 
     def _separate(self, values: np.ndarray, exact: bool) -> list[RowT]:
         raise NotImplementedError
+
+    def _apply(self, decisions: tuple[Decision, ...]) -> None:
+        """Set the LP's column bounds to the root's with ``decisions`` on top."""
+        raise NotImplementedError
+
+    def _visit(self, values: np.ndarray, depth: int) -> bool:
+        """Offer the LP point (or a heuristic route from it) as incumbent; True if better."""
+        raise NotImplementedError
+
+    def _branch(self, values: np.ndarray) -> tuple[int, float] | None:
+        """The column to branch on and its value; None: nothing to branch on."""
+        raise NotImplementedError
+
+    def _fix_by_reduced_cost(self, z_root: float, rc: np.ndarray, values: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _node_limit(self) -> bool:
+        return False
+
+    def _best_first(
+        self, root: ResultT, z_root: float, rc_root: np.ndarray, x_root: np.ndarray
+    ) -> list[SearchNode]:
+        """Branch from the root's LP point, the lowest bound first, until no open node can
+        beat the incumbent, or time or the node limit runs out; returns the nodes left open."""
+        assert root.values is not None
+        heap: list[SearchNode] = []
+        seq = 0
+        branch = self._branch(root.values)
+        if branch is not None and root.objective < self._target():
+            seq = self._push(heap, (), branch, root.objective, 1, seq)
+        while heap:
+            node = heapq.heappop(heap)
+            if node.bound >= self._target():
+                continue
+            if self._remaining() <= 0 or self._node_limit():
+                heapq.heappush(heap, node)
+                break
+            self._apply(node.decisions)
+            res = self._cut_loop(root=False)
+            self.nodes += 1
+            if res is None:
+                heapq.heappush(heap, node)
+                break
+            if res.status != "optimal" or res.values is None or res.objective >= self._target():
+                continue
+            if self._visit(res.values, -node.neg_depth):
+                self._fix_by_reduced_cost(z_root, rc_root, x_root)
+            branch = self._branch(res.values)
+            if branch is None:
+                continue
+            depth = -node.neg_depth + 1
+            seq = self._push(heap, node.decisions, branch, res.objective, depth, seq)
+        return heap
+
+    def _push(
+        self,
+        heap: list[SearchNode],
+        decisions: tuple[Decision, ...],
+        branch: tuple[int, float],
+        bound: float,
+        depth: int,
+        seq: int,
+    ) -> int:
+        col, value = branch
+        up = (col, float(math.ceil(value)), float(self.base_hi[col]))
+        down = (col, float(self.base_lo[col]), float(math.floor(value)))
+        for child in (up, down):  # x = 1 (or y rounded up) first among equal bounds
+            if child[1] > child[2]:
+                continue
+            heapq.heappush(heap, SearchNode(bound, -depth, seq, (*decisions, child)))
+            seq += 1
+        return seq
+
+    @staticmethod
+    def _open_bound(heap: list[SearchNode]) -> float:
+        return min((nd.bound for nd in heap), default=math.inf)
 
     def _remaining(self) -> float:
         """Seconds to the deadline; none once a stop is requested, which ends the search,

@@ -37,11 +37,9 @@ through branch-and-cut", INFORMS J. Computing 10 (1998): the GSEC and logical cu
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -52,6 +50,8 @@ from planners.routing.cut_loop import (
     MAX_GSECS,
     MAX_LOGICAL,
     CutLoopSearch,
+    Decision,
+    SearchNode,
 )
 from planners.routing.pctsp.heuristics import PrizeCycleHeuristics
 from planners.routing.pctsp.lp import LpResult, PctspLp, Row
@@ -64,16 +64,6 @@ from planners.routing.subtours import (
 
 _NEIGHBOURS = 8
 _PRICE_LIMIT = 200
-
-Decision = tuple[int, float, float]
-
-
-@dataclass(order=True)
-class _Node:
-    bound: float
-    neg_depth: int
-    seq: int
-    decisions: tuple[Decision, ...] = field(compare=False)
 
 
 def initial_edges(problem: PrizeCycleProblem, cycle: Sequence[int] | None) -> np.ndarray:
@@ -296,56 +286,10 @@ class PrizeCycleSearch(CutLoopSearch[LpResult, Row]):
         rc_edges = self.lp.edge_reduced_costs(root)
         self._fix_by_reduced_cost(z_root, rc_root, x_root)
         self._add_promising_edges(z_root, rc_edges)
-        heap: list[_Node] = []
-        seq = 0
-        branch = self._branch(root.values)
-        if branch is not None and root.objective < self._target():
-            seq = self._push_children(heap, (), branch, root.objective, 1, seq)
-        while heap:
-            node = heapq.heappop(heap)
-            if node.bound >= self._target():
-                continue
-            if self._remaining() <= 0:
-                heapq.heappush(heap, node)
-                break
-            self._apply(node.decisions)
-            res = self._cut_loop(root=False)
-            self.nodes += 1
-            if res is None:
-                heapq.heappush(heap, node)
-                break
-            if res.status != "optimal" or res.values is None or res.objective >= self._target():
-                continue
-            if self._visit(res.values, -node.neg_depth):
-                self._fix_by_reduced_cost(z_root, rc_root, x_root)
-            branch = self._branch(res.values)
-            if branch is None:
-                continue
-            depth = -node.neg_depth + 1
-            seq = self._push_children(heap, node.decisions, branch, res.objective, depth, seq)
-        open_bound = min((nd.bound for nd in heap), default=math.inf)
-        return self._result(min(open_bound, self.best_z), t0, heap)
+        heap = self._best_first(root, z_root, rc_root, x_root)
+        return self._result(min(self._open_bound(heap), self.best_z), t0, heap)
 
-    def _push_children(
-        self,
-        heap: list[_Node],
-        decisions: tuple[Decision, ...],
-        branch: tuple[int, float],
-        bound: float,
-        depth: int,
-        seq: int,
-    ) -> int:
-        col, value = branch
-        up = (col, float(math.ceil(value)), float(self.base_hi[col]))
-        down = (col, float(self.base_lo[col]), float(math.floor(value)))
-        for child in (up, down):  # x = 1 (or y rounded up) first among equal bounds
-            if child[1] > child[2]:
-                continue
-            heapq.heappush(heap, _Node(bound, -depth, seq, (*decisions, child)))
-            seq += 1
-        return seq
-
-    def _result(self, bound_z: float, t0: float, heap: list[_Node]) -> PrizeCycle:
+    def _result(self, bound_z: float, t0: float, heap: list[SearchNode]) -> PrizeCycle:
         p = self.problem
         wall = time.perf_counter() - t0
         if self.best is None:

@@ -24,11 +24,9 @@ solution is returned with the largest open bound as its proven bound. Cuts are v
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,6 +37,8 @@ from planners.routing.cut_loop import (
     MAX_GSECS,
     MAX_LOGICAL,
     CutLoopSearch,
+    Decision,
+    SearchNode,
 )
 from planners.routing.subtours import (
     SupportGraph,
@@ -54,16 +54,6 @@ from planners.routing.team.problem import (
     route_lengths,
     solution_prize,
 )
-
-Decision = tuple[int, float, float]
-
-
-@dataclass(order=True)
-class _Node:
-    bound: float
-    neg_depth: int
-    seq: int
-    decisions: tuple[Decision, ...] = field(compare=False)
 
 
 class TeamSearch(CutLoopSearch[LpResult, Row]):
@@ -231,56 +221,10 @@ class TeamSearch(CutLoopSearch[LpResult, Row]):
         z_root = root.objective
         rc_root, x_root = root.reduced_costs, root.values
         self._fix_by_reduced_cost(z_root, rc_root, x_root)
-        heap: list[_Node] = []
-        seq = 0
-        branch = self._branch(root.values)
-        if branch is not None and root.objective < self._target():
-            seq = self._push(heap, (), branch, root.objective, 1, seq)
-        while heap:
-            node = heapq.heappop(heap)
-            if node.bound >= self._target():
-                continue
-            if self._remaining() <= 0 or self._node_limit():
-                heapq.heappush(heap, node)
-                break
-            self._apply(node.decisions)
-            res = self._cut_loop(root=False)
-            self.nodes += 1
-            if res is None:
-                heapq.heappush(heap, node)
-                break
-            if res.status != "optimal" or res.values is None or res.objective >= self._target():
-                continue
-            if self._visit(res.values, -node.neg_depth):
-                self._fix_by_reduced_cost(z_root, rc_root, x_root)
-            branch = self._branch(res.values)
-            if branch is None:
-                continue
-            depth = -node.neg_depth + 1
-            seq = self._push(heap, node.decisions, branch, res.objective, depth, seq)
-        open_bound = min((nd.bound for nd in heap), default=math.inf)
-        return self._result(min(open_bound, self.best_z), t0, heap)
+        heap = self._best_first(root, z_root, rc_root, x_root)
+        return self._result(min(self._open_bound(heap), self.best_z), t0, heap)
 
-    def _push(
-        self,
-        heap: list[_Node],
-        decisions: tuple[Decision, ...],
-        branch: tuple[int, float],
-        bound: float,
-        depth: int,
-        seq: int,
-    ) -> int:
-        col, value = branch
-        up = (col, float(math.ceil(value)), float(self.base_hi[col]))
-        down = (col, float(self.base_lo[col]), float(math.floor(value)))
-        for child in (up, down):
-            if child[1] > child[2]:
-                continue
-            heapq.heappush(heap, _Node(bound, -depth, seq, (*decisions, child)))
-            seq += 1
-        return seq
-
-    def _result(self, bound_z: float, t0: float, heap: list[_Node]) -> TeamSolution:
+    def _result(self, bound_z: float, t0: float, heap: list[SearchNode]) -> TeamSolution:
         wall = time.perf_counter() - t0
         stats = (wall, self.nodes, self.cuts, self.lp_solves)
         if self.best is None:
