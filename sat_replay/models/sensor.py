@@ -153,25 +153,27 @@ class FovSensor:
         e = self.errors
         n = len(target_ids)
         noise = self._noise.draw(noise_rng, n)
-        u = detect_rng.random((n, 2))
+        u = detect_rng.random(2 * n).tolist()  # (n, 2) row-major: detection, outlier
         k = int(clutter_rng.poisson(e.clutter_per_scan)) if e.clutter_per_scan > 0 else 0
-        polar = clutter_rng.random((k, 2))
-        keys = clutter_rng.random(n + k)
+        polar = clutter_rng.random(2 * k)  # (k, 2) row-major: radius, angle
+        keys = clutter_rng.random(n + k).tolist()
         ids, y = [], []
         for i, tx, ty, d2 in self._in_fov(uav_xy, target_xy):
-            u_detect, u_outlier = u[i].tolist()
-            if u_detect < (
+            if u[2 * i] < (
                 e.detection_probability(d2, self.fov_radius_m) if e.edge_falloff else e.p_detect
             ):
                 ids.append(target_ids[i])
-                y.append(self._detected(tx, ty, noise[i].tolist(), u_outlier))
+                y.append(self._detected(tx, ty, noise[i].tolist(), u[2 * i + 1]))
         if k:
             ux, uy = uav_xy.tolist()
             y += self._clutter(ux, uy, polar)
             ids += [NO_TARGET] * k
-        y = [self._wrapped_xy(px, py) for px, py in y]
+        area = self.area
+        if area is not None and area.wrap:  # into the area; Python's % rounds as np.mod
+            x0, y0, width, height = area.x_min_m, area.y_min_m, area.width_m, area.height_m
+            y = [(x0 + (px - x0) % width, y0 + (py - y0) % height) for px, py in y]
         if not e.labelled:
-            order = sorted(range(len(ids)), key=keys.tolist().__getitem__)  # argsort
+            order = sorted(range(len(ids)), key=keys.__getitem__)  # argsort
             ids, y = [ids[i] for i in order], [y[i] for i in order]
         observed_ids = ids if e.labelled else [NO_TARGET] * len(ids)
         observed = tuple(
@@ -187,13 +189,20 @@ class FovSensor:
         arithmetic. Each step rounds as its array form does (the offsets as :meth:`_offsets`,
         the wrap as ``np.mod``), so the detections are those of the array formulas."""
         ux, uy = uav_xy.tolist()
+        radius2 = self._radius2
+        if self._period is None:
+            for i, (tx, ty) in enumerate(target_xy.tolist()):
+                dx, dy = tx - ux, ty - uy
+                d2 = dx * dx + dy * dy
+                if d2 <= radius2:
+                    yield i, tx, ty, d2
+            return
+        (px, py), (ix, iy) = self._period_xy, self._inverse_period_xy
         for i, (tx, ty) in enumerate(target_xy.tolist()):
-            dx, dy = tx - ux, ty - uy
-            if self._period is not None:  # the shortest periodic difference; round is rint
-                (px, py), (ix, iy) = self._period_xy, self._inverse_period_xy
-                dx, dy = dx - px * round(dx * ix), dy - py * round(dy * iy)
+            dx, dy = tx - ux, ty - uy  # the shortest periodic difference; round is rint
+            dx, dy = dx - px * round(dx * ix), dy - py * round(dy * iy)
             d2 = dx * dx + dy * dy
-            if d2 <= self._radius2:
+            if d2 <= radius2:
                 yield i, tx, ty, d2
 
     def _detected(
@@ -209,17 +218,16 @@ class FovSensor:
         return px, py
 
     def _clutter(self, ux_m: float, uy_m: float, polar: np.ndarray) -> list[tuple[float, float]]:
-        """False alarms uniform in the FOV disc around the UAV (ux, uy), from uniforms (k, 2)."""
-        angle = 2.0 * math.pi * polar[:, 1]
+        """False alarms uniform in the FOV disc around the UAV (ux, uy), from the uniforms
+        (k, 2) row-major, flat: radius R sqrt(v), angle 2 pi a."""
+        angle = 2.0 * math.pi * polar[1::2]
         # numpy's cos and sin: a platform's libm may round differently
         cosines, sines = np.cos(angle).tolist(), np.sin(angle).tolist()
+        fov = self.fov_radius_m
         return [
             (ux_m + radius * c, uy_m + radius * s)
             for radius, c, s in zip(
-                (self.fov_radius_m * math.sqrt(v) for v in polar[:, 0].tolist()),
-                cosines,
-                sines,
-                strict=True,
+                [fov * math.sqrt(v) for v in polar[0::2].tolist()], cosines, sines, strict=True
             )
         ]
 

@@ -154,6 +154,7 @@ class TrackManager:
         self._torus = Torus.from_area(area) if area is not None and is_periodic(area) else None
         # the difference of two positions (the shortest periodic one on a wrapping area)
         self._delta = _plain_delta if self._torus is None else self._torus.delta_xy
+        self._short_xy = (math.inf, math.inf) if self._torus is None else self._torus.short_xy
         self._fov2 = float(fov_radius_m) ** 2
         self._gamma = gate_threshold(settings.gate_probability)
         clutter = max(settings.clutter_per_scan, MIN_CLUTTER_PER_SCAN)
@@ -221,11 +222,11 @@ class TrackManager:
         if not detections:
             return in_fov, []
         reach = math.sqrt(max(self._nearest2(detections, uavs)))
-        slack = 1.0 + _GATE_SLACK
-        near = [
+        slack, gamma, r_trace = 1.0 + _GATE_SLACK, self._gamma, self._r_trace
+        near = [  # reach plus the gate's radius, as _gate_radius gives it
             row
             for row, (d2, block) in enumerate(zip(to_uavs, blocks, strict=True))
-            if math.sqrt(d2) <= slack * (reach + self._gate_radius(block[2], block[5]))
+            if math.sqrt(d2) <= slack * (reach + math.sqrt(gamma * (block[2] + block[5] + r_trace)))
         ]
         return in_fov, near
 
@@ -235,8 +236,11 @@ class TrackManager:
         delta = self._delta
         if len(uavs) == 1:  # one UAV: its distance (min(inf, d2) is d2)
             (u, v), out = uavs[0], []
+            sx, sy = self._short_xy
             for point in points:
-                dx, dy = delta(u - point[0], v - point[1])
+                dx, dy = u - point[0], v - point[1]
+                if not (-sx < dx < sx and -sy < dy < sy):  # else its own shortest difference
+                    dx, dy = delta(dx, dy)
                 out.append(dx * dx + dy * dy)
             return out
         out = []
@@ -262,13 +266,16 @@ class TrackManager:
         gives it (the same floats, in floats: a scan has a few such pairs)."""
         r00, r01, r10, r11 = self._r_flat
         slack = 1.0 + _GATE_SLACK
+        sx, sy = self._short_xy
         gated = []
         for row in near:
             x, y, p00, p01, p10, p11 = blocks[row]
             radius2 = slack * self._gate_radius(p00, p11) ** 2
             s_inv: tuple[float, float, float, float] | None = None
             for j, (zx, zy) in enumerate(detections):
-                dx, dy = self._delta(zx - x, zy - y)  # nu = z - C xi-
+                dx, dy = zx - x, zy - y  # nu = z - C xi-
+                if not (-sx < dx < sx and -sy < dy < sy):  # else its own shortest difference
+                    dx, dy = self._delta(dx, dy)
                 if dx * dx + dy * dy > radius2:
                     continue
                 if s_inv is None:  # S = C P- C^T + R

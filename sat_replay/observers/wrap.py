@@ -57,6 +57,11 @@ class Torus:
             )
         return cls(np.array([area.x_min_m, area.y_min_m], dtype=float), period)
 
+    @property
+    def short_xy(self) -> tuple[float, float]:
+        """(x, y) lengths below which a difference is its own :meth:`delta_xy` (0.4 periods)."""
+        return self._short_xy
+
     def delta(self, delta_m: np.ndarray) -> np.ndarray:
         """Shortest periodic representative of a difference, each component in
         [-period/2, period/2)."""
