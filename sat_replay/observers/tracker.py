@@ -154,7 +154,11 @@ class TrackManager:
         self._torus = Torus.from_area(area) if area is not None and is_periodic(area) else None
         # the difference of two positions (the shortest periodic one on a wrapping area)
         self._delta = _plain_delta if self._torus is None else self._torus.delta_xy
+        # Torus.delta_xy inline where a scan takes many differences: below the short lengths
+        # a difference is its own shortest one (never, off a torus), else less the periods
         self._short_xy = (math.inf, math.inf) if self._torus is None else self._torus.short_xy
+        self._period_xy = (math.inf, math.inf) if self._torus is None else self._torus.period_xy
+        self._lower_x = 0.0 if self._torus is None else float(self._torus.lower_m[0])
         self._fov2 = float(fov_radius_m) ** 2
         self._gamma = gate_threshold(settings.gate_probability)
         clutter = max(settings.clutter_per_scan, MIN_CLUTTER_PER_SCAN)
@@ -236,11 +240,14 @@ class TrackManager:
         delta = self._delta
         if len(uavs) == 1:  # one UAV: its distance (min(inf, d2) is d2)
             (u, v), out = uavs[0], []
-            sx, sy = self._short_xy
+            (sx, sy), (px, py), floor = self._short_xy, self._period_xy, math.floor
             for point in points:
                 dx, dy = u - point[0], v - point[1]
-                if not (-sx < dx < sx and -sy < dy < sy):  # else its own shortest difference
-                    dx, dy = delta(dx, dy)
+                # Torus.delta_xy by component: a short one is its own shortest difference
+                if not -sx < dx < sx:
+                    dx = dx - px * floor(dx / px + 0.5)
+                if not -sy < dy < sy:
+                    dy = dy - py * floor(dy / py + 0.5)
                 out.append(dx * dx + dy * dy)
             return out
         out = []
@@ -379,25 +386,33 @@ class TrackManager:
         self, previous: list[_Point], z: list[_Point], radius_m: float
     ) -> Iterator[tuple[int, int, float, float]]:
         """(candidate, detection, nu = z - candidate) of the pairs whose x differ by at most
-        ``radius_m`` (all the pairs across a wrapping area's edge), in increasing candidate then
-        detection. A sweep over the detections sorted by x: a gate is a few metres wide, the
-        FOV a few hundred, so a candidate meets one detection or none."""
-        if self._torus is not None and not self._torus.spans_short(previous + z):
+        ``radius_m`` (and a rounding's slack), in increasing candidate then detection. A sweep
+        over the detections sorted by x: a gate is a few metres wide, the FOV a few hundred, so
+        a candidate meets one detection or none. On a wrapping area the x are taken modulo
+        the width, the window wraps with them, and nu is the shortest periodic difference."""
+        width = self._period_xy[0]
+        periodic = self._torus is not None
+        half = radius_m * (1.0 + _GATE_SLACK) + (_GATE_SLACK * width if periodic else 0.0)
+        if periodic and not 2.0 * half < width:  # the window would cover the period
             for c, (cx, cy) in enumerate(previous):
                 for j, (zx, zy) in enumerate(z):
                     yield c, j, *self._delta(zx - cx, zy - cy)
             return
-        x_of = [point[0] for point in z]
+        x0 = self._lower_x
+        x_of = [(point[0] - x0) % width for point in z] if periodic else [p[0] for p in z]
         order = sorted(range(len(z)), key=x_of.__getitem__)
         xs = [x_of[j] for j in order]
         left, right = bisect.bisect_left, bisect.bisect_right
         for c, (cx, cy) in enumerate(previous):
-            low = left(xs, cx - radius_m)
-            high = right(xs, cx + radius_m, low)
-            if low == high:  # the usual case: no detection within the gate's width
-                continue
-            for j in sorted(order[low:high]):
-                yield c, j, x_of[j] - cx, z[j][1] - cy
+            x = (cx - x0) % width if periodic else cx
+            found = order[left(xs, x - half) : right(xs, x + half)]
+            if periodic and x - half < 0.0:  # the window's part across the left edge
+                found += order[left(xs, x - half + width) :]
+            if periodic and x + half >= width:  # and across the right edge
+                found += order[: right(xs, x + half - width)]
+            for j in sorted(found):  # usually none: no detection within the gate's width
+                zx, zy = z[j]
+                yield c, j, *self._delta(zx - cx, zy - cy)
 
     def _candidate_gate(self, steps: int) -> tuple[tuple[float, float, float, float], float]:
         """S^-1 of a candidate ``steps`` steps after its detection: P_0 (5.4b) predicted

@@ -13,7 +13,6 @@ operations, so callers need not branch. Hot loops build a :class:`Torus` once in
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,6 +61,11 @@ class Torus:
         """(x, y) lengths below which a difference is its own :meth:`delta_xy` (0.4 periods)."""
         return self._short_xy
 
+    @property
+    def period_xy(self) -> tuple[float, float]:
+        """The periods (width, height) in metres, as floats."""
+        return self._period_xy
+
     def delta(self, delta_m: np.ndarray) -> np.ndarray:
         """Shortest periodic representative of a difference, each component in
         [-period/2, period/2)."""
@@ -96,16 +100,6 @@ class Torus:
             return dx_m, dy_m
         px, py = self._period_xy
         return dx_m - px * math.floor(dx_m / px + 0.5), dy_m - py * math.floor(dy_m / py + 0.5)
-
-    def spans_short(self, points: Sequence[Sequence[float]]) -> bool:
-        """Whether the points (x, y) lie within 0.4 periods of each other both ways: every
-        difference between two of them is then its own :meth:`delta_xy`, and a caller may
-        subtract (a scan's candidates and detections all lie around the UAV)."""
-        if not points:
-            return True
-        xs, ys = zip(*points, strict=True)
-        sx, sy = self._short_xy
-        return max(xs) - min(xs) < sx and max(ys) - min(ys) < sy
 
     def wrap_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
         """:meth:`wrap` of one position, in floats."""

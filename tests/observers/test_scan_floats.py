@@ -174,3 +174,30 @@ def test_one_uav_is_the_nearest_of_it_twice() -> None:
     points = (rng.uniform(-1.0, 2.0, (50, 2)) * 1700.0).tolist()
     uav = [(1690.0, 105.0)]
     assert manager._nearest2(points, uav) == manager._nearest2(points, uav * 2)
+
+
+@pytest.mark.parametrize("area", [None, WRAPPING], ids=["plane", "wrapping"])
+def test_the_candidate_sweep_finds_every_pair_within_the_gate(area: Area | None) -> None:
+    """Candidates and detections around a corner (and, wrapping, across both edges): the
+    sweep yields every pair within the radius, with the shortest differences."""
+    manager = TrackManager(TrackerSettings(), Q, R, DT, (-3.0, 3.0), area, 200.0)
+    torus = Torus.from_area(area) if area is not None else None
+    rng = np.random.default_rng(4)
+    corner = np.array([WRAPPING.x_max_m, WRAPPING.y_max_m])
+    for _ in range(200):
+        previous = corner + rng.uniform(-40.0, 40.0, (6, 2))
+        z = np.vstack(
+            [previous[:3] + rng.normal(0.0, 8.0, (3, 2)), corner + rng.uniform(-40, 40, (4, 2))]
+        )
+        if torus is not None:
+            previous, z = torus.wrap(previous), torus.wrap(z)
+        radius = 15.0
+        pairs = list(manager._candidate_pairs(previous.tolist(), z.tolist(), radius))
+        within = [(c, j, dx, dy) for c, j, dx, dy in pairs if dx * dx + dy * dy <= radius**2]
+        expected = []
+        for c, p in enumerate(previous):
+            for j, q in enumerate(z):
+                d = q - p if torus is None else torus.delta(q - p)
+                if d @ d <= radius**2:
+                    expected.append((c, j, *d.tolist()))
+        assert within == expected
