@@ -48,9 +48,14 @@ def estimate_q_command(
 
 
 def estimate_q(
-    logs: list[Path], step_s: float, max_gap_s: float, iterations: int
+    logs: list[Path],
+    step_s: float,
+    max_gap_s: float,
+    iterations: int,
+    start: tuple[Any, Any] | None = None,
 ) -> dict[str, Any]:
-    """The fit as a JSON-ready dict (see the command)."""
+    """The fit as a JSON-ready dict (see the command). ``start``: EM's initial (continuous Q,
+    R) instead of the default diag(1e-3, 1e-3, 1e-2, 1e-2) and 5 I."""
     import numpy as np
 
     from sat_replay.errors import ParameterError
@@ -72,8 +77,10 @@ def estimate_q(
         raise ParameterError(f"estimate-q: the logs' filter steps differ: {sorted(dt_values)}")
     dt_s = dt_values.pop()
     data = q_fit.Segments.from_lists(segments, step_s)
-    r0 = np.eye(2) * 5.0
-    q0 = q_fit.step_q(np.diag([1e-3, 1e-3, 1e-2, 1e-2]), step_s, dt_s)
+    q_start, r0 = (
+        start if start is not None else (np.diag([1e-3, 1e-3, 1e-2, 1e-2]), 5.0 * np.eye(2))
+    )
+    q0 = q_fit.step_q(np.asarray(q_start, dtype=float), step_s, dt_s)
     fit = q_fit.fit_noise(data, q0, r0, iterations=iterations)
     q = q_fit.continuous_q(fit.q_step, step_s, dt_s)
     q_se = q_fit.continuous_q_se(fit.q_step_se, step_s, dt_s)
