@@ -21,8 +21,9 @@ def _simulated_segment(rng: np.random.Generator, steps: int, step_s: float) -> n
         if k:
             x = A @ x + rng.multivariate_normal(np.zeros(4), q)
         y[k] = x[:2] + rng.multivariate_normal(np.zeros(2), R_TABLE_5_1)
+    first = y[0].copy()
     y[rng.random(steps) < 0.3] = np.nan  # missing observations
-    y[0] = x[:2] if np.isnan(y[0]).any() else y[0]
+    y[0] = first  # a segment starts with a measurement
     return y
 
 
