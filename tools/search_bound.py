@@ -85,11 +85,12 @@ def main() -> None:
         }
         pooled.setdefault("bound_H", []).append(bound)
         if means is not None:
-            for planner, h in means.filter(pl.col("area_x") == x).select("planner", "H").rows():
+            h_of = dict(means.filter(pl.col("area_x") == x).select("planner", "H").rows())
+            for planner, h in h_of.items():
                 line[f"H_{planner}"] = round(h, 4)
                 pooled.setdefault(f"H_{planner}", []).append(h)
-            if "H_oracle" in line:
-                line["bound_over_oracle"] = round(bound / float(line["H_oracle"]), 4)  # type: ignore[arg-type]
+            if "oracle" in h_of:
+                line["bound_over_oracle"] = round(bound / h_of["oracle"], 4)
         print(json.dumps(line))
     if means is not None and "H_oracle" in pooled:
         mean = {k: sum(v) / len(v) for k, v in pooled.items() if len(v) == len(AREAS_M)}
